@@ -1,0 +1,1 @@
+"""flatpilot.planning."""

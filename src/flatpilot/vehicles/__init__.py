@@ -1,0 +1,16 @@
+"""Vehicle models and parameter sets."""
+
+from flatpilot.vehicles.mixing import allocate, rotor_thrusts_to_wrench, wrench_to_rotor_thrusts
+from flatpilot.vehicles.params import QuadrotorParams, load_params, preset, preset_names
+from flatpilot.vehicles.quadrotor import Quadrotor
+
+__all__ = [
+    "Quadrotor",
+    "QuadrotorParams",
+    "allocate",
+    "load_params",
+    "preset",
+    "preset_names",
+    "rotor_thrusts_to_wrench",
+    "wrench_to_rotor_thrusts",
+]

@@ -1,0 +1,122 @@
+"""Rotor mixing: ``(F, M) <-> (f1..f4)`` and saturation to per-rotor limits with a stated priority.
+
+``[F, Mx, My, Mz] = A @ f`` with ``A`` the parameter set's :attr:`~QuadrotorParams.mixing_matrix`
+(``+`` frame: ``M = [d (f2 - f4), d (f3 - f1), c (f1 - f2 + f3 - f4)]``).
+
+Saturation priority (:func:`allocate`): collective thrust first (clipped to ``[4 f_min, 4 f_max]``),
+then roll/pitch moments scaled down together by the largest factor in [0, 1] that fits, then the yaw
+moment likewise in whatever margin remains. Thrust direction and tilt authority are what keep a
+vehicle in the air; yaw is the first thing to give.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.vehicles import preset
+>>> from flatpilot.vehicles.mixing import wrench_to_rotor_thrusts, rotor_thrusts_to_wrench
+>>> p = preset("hector")
+>>> f = wrench_to_rotor_thrusts([p.weight, 0.1, -0.2, 0.01], p)
+>>> np.allclose(rotor_thrusts_to_wrench(f, p), [p.weight, 0.1, -0.2, 0.01])
+True
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from flatpilot.errors import check_array
+
+__all__ = ["rotor_thrusts_to_wrench", "wrench_to_rotor_thrusts", "allocate"]
+
+
+def rotor_thrusts_to_wrench(rotor_thrusts, params) -> np.ndarray:
+    """``[F, Mx, My, Mz]`` from rotor thrusts ``(..., 4)`` (N) for ``params``; shape (..., 4)."""
+    f = check_array("rotor_thrusts", rotor_thrusts)
+    if f.shape[-1:] != (4,):
+        _raise_shape("rotor_thrusts", f.shape)
+    return f @ params.mixing_matrix.T
+
+
+def wrench_to_rotor_thrusts(wrench, params) -> np.ndarray:
+    """Exact inverse of :func:`rotor_thrusts_to_wrench`, no limits applied; shape (..., 4)."""
+    w = check_array("wrench", wrench)
+    if w.shape[-1:] != (4,):
+        _raise_shape("wrench", w.shape)
+    return w @ np.linalg.inv(params.mixing_matrix).T
+
+
+def allocate(wrench, params):
+    """Rotor thrusts within ``[rotor_thrust_min, rotor_thrust_max]`` for a wanted wrench.
+
+    Parameters
+    ----------
+    wrench : array_like, shape (..., 4)
+        Wanted ``[F, Mx, My, Mz]`` (N, N m).
+    params : QuadrotorParams
+
+    Returns
+    -------
+    rotor_thrusts : numpy.ndarray, shape (..., 4)
+        Thrusts (N), equal to the exact inverse whenever that is within limits.
+    saturated : numpy.ndarray of bool, shape (...)
+        True where any part of the wrench had to give.
+    """
+    w = check_array("wrench", wrench)
+    if w.shape[-1:] != (4,):
+        _raise_shape("wrench", w.shape)
+    flat = w.reshape(-1, 4)
+    out = np.empty_like(flat)
+    sat = np.empty(flat.shape[0], dtype=np.bool_)
+    A_inv = np.ascontiguousarray(np.linalg.inv(params.mixing_matrix))
+    allocate_batch(flat, A_inv, params.rotor_thrust_min, params.rotor_thrust_max, out, sat)
+    return out.reshape(w.shape), sat.reshape(w.shape[:-1])
+
+
+def _raise_shape(name, shape):
+    from flatpilot.errors import InvalidInput
+
+    raise InvalidInput(f"{name}: expected shape (..., 4), got {shape}")
+
+
+@nb.njit(cache=True, inline="always")
+def _largest_scale(base, delta, f_min, f_max):
+    """Largest s in [0, 1] with f_min <= base + s delta <= f_max elementwise (base assumed inside)."""
+    s = 1.0
+    for i in range(4):
+        if delta[i] > 0.0:
+            room = (f_max - base[i]) / delta[i]
+        elif delta[i] < 0.0:
+            room = (f_min - base[i]) / delta[i]
+        else:
+            continue
+        if room < s:
+            s = room
+    return max(s, 0.0)
+
+
+@nb.njit(cache=True)
+def allocate_one(wrench, A_inv, f_min, f_max, out):
+    """Numba kernel of :func:`allocate` for one wrench ``(4,)``; writes ``out`` and returns saturated."""
+    F = min(max(wrench[0], 4.0 * f_min), 4.0 * f_max)
+    saturated = F != wrench[0]
+    base = np.empty(4)
+    rp = np.empty(4)
+    yaw = np.empty(4)
+    for i in range(4):
+        base[i] = A_inv[i, 0] * F
+        rp[i] = A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]
+        yaw[i] = A_inv[i, 3] * wrench[3]
+    beta = _largest_scale(base, rp, f_min, f_max)
+    for i in range(4):
+        base[i] += beta * rp[i]
+    alpha = _largest_scale(base, yaw, f_min, f_max)
+    for i in range(4):
+        out[i] = min(max(base[i] + alpha * yaw[i], f_min), f_max)
+    return saturated or beta < 1.0 or alpha < 1.0
+
+
+@nb.njit(cache=True)
+def allocate_batch(wrenches, A_inv, f_min, f_max, out, saturated):
+    """:func:`allocate_one` over a batch ``(N, 4)``."""
+    for n in range(wrenches.shape[0]):
+        saturated[n] = allocate_one(wrenches[n], A_inv, f_min, f_max, out[n])

@@ -1,0 +1,194 @@
+"""3-D quadrotor, Newton-Euler (seed 000/001 eq. 5-7, z up), vectorized over a leading batch axis.
+
+::
+
+    p' = v
+    m v' = -m g e3 + F R e3 + F_ext - R D R^T (v - v_wind)
+    q' = 1/2 q (x) [w_B, 0]                      (scalar-last quaternion product)
+    J w_B' = M + tau_ext - w_B x J w_B
+
+``F`` and ``M`` come from the rotor thrusts through the mixing matrix. With motor dynamics on,
+the state carries rotor speeds ``w_i`` (rad/s), the inputs are commanded speeds, ``w_i' =
+(w_cmd_i - w_i) / tau_m`` and ``f_i = k_thrust w_i^2``. State layout: :mod:`flatpilot.vehicles.layout`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.vehicles import Quadrotor, preset
+>>> quad = Quadrotor(preset("crazyflie"))
+>>> x = quad.hover_state([0.0, 0.0, 1.0])
+>>> f = np.full(4, quad.params.hover_thrust)
+>>> float(np.abs(quad.derivative(x, f)).max())     # hover is an exact equilibrium
+0.0
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_array
+from flatpilot.vehicles.layout import STATE_DIM, STATE_DIM_WITH_MOTORS
+from flatpilot.vehicles.params import QuadrotorParams
+
+__all__ = ["Quadrotor", "pack_plant", "PLANT_DIM"]
+
+# Packed plant vector for compiled kernels (indices private to this module and the simulator).
+_M, _G, _J, _JINV, _MIX, _DRAG, _KT, _TAU, _FMIN, _FMAX, _AINV = 0, 1, 2, 11, 20, 36, 39, 40, 41, 42, 43
+PLANT_DIM = 59
+
+
+def pack_plant(params: QuadrotorParams) -> np.ndarray:
+    """Pack ``params`` into the flat float vector the compiled kernels read, shape (PLANT_DIM,)."""
+    v = np.zeros(PLANT_DIM)
+    v[_M], v[_G] = params.mass, params.gravity
+    v[_J:_J + 9] = params.inertia.ravel()
+    v[_JINV:_JINV + 9] = np.linalg.inv(params.inertia).ravel()
+    v[_MIX:_MIX + 16] = params.mixing_matrix.ravel()
+    v[_DRAG:_DRAG + 3] = params.drag_coefficients
+    v[_KT] = params.k_thrust or 0.0
+    v[_TAU] = params.motor_time_constant or 0.0
+    v[_FMIN], v[_FMAX] = params.rotor_thrust_min, params.rotor_thrust_max
+    v[_AINV:_AINV + 16] = np.linalg.inv(params.mixing_matrix).ravel()
+    return v
+
+
+@nb.njit(cache=True)
+def quat_to_rotmat_kernel(qx, qy, qz, qw, R):
+    """Rotation matrix of a unit scalar-last quaternion into ``R`` (3, 3)."""
+    R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
+    R[0, 1] = 2 * (qx * qy - qz * qw)
+    R[0, 2] = 2 * (qx * qz + qy * qw)
+    R[1, 0] = 2 * (qx * qy + qz * qw)
+    R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
+    R[1, 2] = 2 * (qy * qz - qx * qw)
+    R[2, 0] = 2 * (qx * qz - qy * qw)
+    R[2, 1] = 2 * (qy * qz + qx * qw)
+    R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+
+
+@nb.njit(cache=True)
+def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
+    """State derivative of one vehicle.
+
+    ``x`` (13,) or (17,); ``u`` rotor thrusts (N) or, with ``motors``, commanded rotor speeds
+    (rad/s); ``wind``, ``force``, ``torque`` (3,) world-frame wind (m/s), external force (N) and
+    body-frame external torque (N m). Writes ``out`` like ``x``.
+    """
+    R = np.empty((3, 3))
+    qx, qy, qz, qw = x[6], x[7], x[8], x[9]
+    inv = 1.0 / np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    qx, qy, qz, qw = qx * inv, qy * inv, qz * inv, qw * inv
+    quat_to_rotmat_kernel(qx, qy, qz, qw, R)
+    f = np.empty(4)
+    if motors:
+        kt, tau = plant[_KT], plant[_TAU]
+        for i in range(4):
+            w_i = x[13 + i]
+            f[i] = kt * w_i * w_i
+            out[13 + i] = (u[i] - w_i) / tau
+    else:
+        for i in range(4):
+            f[i] = u[i]
+    wr = np.zeros(4)
+    for r in range(4):
+        for c in range(4):
+            wr[r] += plant[_MIX + 4 * r + c] * f[c]
+    m = plant[_M]
+    # aerodynamic drag on the body-frame airspeed
+    va = np.empty(3)
+    for i in range(3):
+        va[i] = x[3 + i] - wind[i]
+    vb = np.empty(3)
+    for i in range(3):
+        vb[i] = R[0, i] * va[0] + R[1, i] * va[1] + R[2, i] * va[2]
+    for i in range(3):
+        vb[i] *= -plant[_DRAG + i]
+    for i in range(3):
+        out[i] = x[3 + i]
+        drag_w = R[i, 0] * vb[0] + R[i, 1] * vb[1] + R[i, 2] * vb[2]
+        out[3 + i] = (wr[0] * R[i, 2] + force[i] + drag_w) / m
+    out[5] -= plant[_G]
+    p, q, r = x[10], x[11], x[12]
+    # q' = 1/2 q (x) [w, 0]
+    out[6] = 0.5 * (qw * p + qy * r - qz * q)
+    out[7] = 0.5 * (qw * q + qz * p - qx * r)
+    out[8] = 0.5 * (qw * r + qx * q - qy * p)
+    out[9] = -0.5 * (qx * p + qy * q + qz * r)
+    J = plant[_J:_J + 9]
+    Jw0 = J[0] * p + J[1] * q + J[2] * r
+    Jw1 = J[3] * p + J[4] * q + J[5] * r
+    Jw2 = J[6] * p + J[7] * q + J[8] * r
+    t0 = wr[1] + torque[0] - (q * Jw2 - r * Jw1)
+    t1 = wr[2] + torque[1] - (r * Jw0 - p * Jw2)
+    t2 = wr[3] + torque[2] - (p * Jw1 - q * Jw0)
+    Ji = plant[_JINV:_JINV + 9]
+    out[10] = Ji[0] * t0 + Ji[1] * t1 + Ji[2] * t2
+    out[11] = Ji[3] * t0 + Ji[4] * t1 + Ji[5] * t2
+    out[12] = Ji[6] * t0 + Ji[7] * t1 + Ji[8] * t2
+
+
+@nb.njit(cache=True)
+def derivative_batch(x, u, plant, wind, force, torque, motors, out):
+    """:func:`derivative_kernel` over a batch: ``x`` (N, n), ``u`` (N, 4), disturbances (N, 3)."""
+    for n in range(x.shape[0]):
+        derivative_kernel(x[n], u[n], plant, wind[n], force[n], torque[n], motors, out[n])
+
+
+class Quadrotor:
+    """The 3-D quadrotor model for a parameter set.
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+    motor_dynamics : bool, optional
+        Add four rotor speeds (rad/s) to the state with a first-order lag; the inputs become
+        commanded rotor speeds. Needs ``k_thrust`` and ``motor_time_constant`` in ``params``.
+    """
+
+    def __init__(self, params: QuadrotorParams, motor_dynamics: bool = False):
+        if not isinstance(params, QuadrotorParams):
+            raise InvalidInput(f"params: expected QuadrotorParams, got {type(params).__name__}")
+        if motor_dynamics and (params.k_thrust is None or params.motor_time_constant is None):
+            raise InvalidInput(
+                f"motor_dynamics: parameter set {params.name!r} has no k_thrust / motor_time_constant"
+            )
+        self.params = params
+        self.motor_dynamics = bool(motor_dynamics)
+        self.state_dim = STATE_DIM_WITH_MOTORS if motor_dynamics else STATE_DIM
+        self.plant = pack_plant(params)
+
+    def hover_state(self, position, yaw: float = 0.0) -> np.ndarray:
+        """Equilibrium state at ``position`` (m) with heading ``yaw`` (rad), shape (state_dim,)."""
+        pos = check_array("position", position, shape=(3,))
+        x = np.zeros(self.state_dim)
+        x[0:3] = pos
+        x[6:10] = [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]
+        if self.motor_dynamics:
+            x[13:17] = np.sqrt(self.params.hover_thrust / self.params.k_thrust)
+        return x
+
+    def derivative(self, state, inputs, wind=None, force=None, torque=None) -> np.ndarray:
+        """State derivative, shapes ``(state_dim,)`` or ``(N, state_dim)``.
+
+        Parameters
+        ----------
+        state : array_like, shape (..., state_dim)
+        inputs : array_like, shape (..., 4)
+            Rotor thrusts (N), or commanded rotor speeds (rad/s) with motor dynamics.
+        wind, force, torque : array_like, shape (3,) or (N, 3), optional
+            World-frame wind velocity (m/s), world-frame external force (N), body-frame external
+            torque (N m).
+        """
+        x = check_array("state", state)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        if x.shape[1] != self.state_dim:
+            raise InvalidInput(f"state: expected last dimension {self.state_dim}, got {x.shape}")
+        n = x.shape[0]
+        u = np.broadcast_to(check_array("inputs", inputs), (n, 4)).copy()
+        dist = [np.broadcast_to(check_array(k, np.zeros(3) if v is None else v), (n, 3)).copy()
+                for k, v in (("wind", wind), ("force", force), ("torque", torque))]
+        out = np.empty_like(x)
+        derivative_batch(x, u, self.plant, dist[0], dist[1], dist[2], self.motor_dynamics, out)
+        return out[0] if single else out
