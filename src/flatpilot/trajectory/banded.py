@@ -1,0 +1,235 @@
+"""The default O(N) minimum-derivative solver: a banded Cholesky solve of the optimality system.
+
+Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's cost is a quadratic
+form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
+(``H_ab = K0_ab T^(1 - 2n + j_a + j_b)``, :func:`flatpilot.trajectory.basis.hermite_cost`), so
+the Hessian over the free derivatives, ordered knot by knot, is symmetric positive definite with
+half-bandwidth below ``2n``. One compiled pass assembles it, factors it (banded Cholesky), solves
+for every output at once, and builds the normalized coefficients, the cost and the exact gradient
+of the optimal cost with respect to the durations (envelope theorem: the fixed data do not
+depend on ``T``, so ``dJ*/dT_i = d_i' (dH/dT_i) d_i`` at the optimum). Time and memory are linear
+in the number of segments.
+
+Examples
+--------
+>>> from flatpilot.trajectory.problem import waypoint_problem
+>>> from flatpilot.trajectory.banded import solve_banded
+>>> sol = solve_banded(waypoint_problem([0.0, 1.0], [1.0], order=3))
+>>> round(sol.cost, 9)                     # min jerk rest to rest over 1 m in 1 s: 720
+720.0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from flatpilot.errors import SolverError
+from flatpilot.trajectory.basis import hermite_cost, hermite_inverse
+from flatpilot.trajectory.problem import WaypointProblem
+
+__all__ = ["Solution", "solve_banded"]
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """What every minimum-derivative solver returns.
+
+    Attributes
+    ----------
+    coefficients : numpy.ndarray, shape (N, 2n, dim)
+        Normalized-time coefficients (see :mod:`flatpilot.trajectory.polynomial`).
+    knots : numpy.ndarray, shape (N + 1, n, dim)
+        Knot derivatives ``0 .. n-1`` (fixed and optimized).
+    costs : numpy.ndarray, shape (dim,)
+        Cost of each output, ``integral (d^n p / dt^n)^2 dt``.
+    gradient : numpy.ndarray or None, shape (N,)
+        ``d cost / d T_i`` (summed over outputs) when requested.
+    """
+
+    coefficients: np.ndarray
+    knots: np.ndarray
+    costs: np.ndarray
+    gradient: np.ndarray | None = None
+
+    @property
+    def cost(self) -> float:
+        """Total cost over all outputs."""
+        return float(self.costs.sum())
+
+
+def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
+    """Solve ``problem`` in O(N) time and memory.
+
+    Parameters
+    ----------
+    problem : WaypointProblem
+    gradient : bool, optional
+        Also return ``d cost / d durations`` (shape (N,)).
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    SolverError
+        If the Hessian is numerically not positive definite (a degenerate problem).
+    """
+    n = problem.order
+    N, dim = problem.n_segments, problem.dim
+    coeffs = np.empty((N, 2 * n, dim))
+    knots = np.empty((N + 1, n, dim))
+    costs = np.zeros(dim)
+    grad = np.empty(N) if gradient else np.empty(0)
+    status = _solve(problem.durations, problem.fixed, problem.values, hermite_cost(n), hermite_inverse(n),
+                    gradient, coeffs, knots, costs, grad)
+    if status != 0:
+        raise SolverError(f"minimum-derivative Hessian not positive definite at unknown {status - 1} "
+                          "(degenerate durations?)")
+    return Solution(coeffs, knots, costs, grad if gradient else None)
+
+
+@nb.njit(cache=True)
+def _index(fixed):
+    """Free-variable index of each knot derivative (-1 when fixed), count, half-bandwidth."""
+    M, n = fixed.shape
+    idx = np.full((M, n), -1, dtype=np.int64)
+    count = 0
+    for k in range(M):
+        for j in range(n):
+            if not fixed[k, j]:
+                idx[k, j] = count
+                count += 1
+    band = 0
+    for k in range(M - 1):
+        lo, hi = count, -1
+        for kk in range(k, k + 2):
+            for j in range(n):
+                g = idx[kk, j]
+                if g >= 0:
+                    lo = min(lo, g)
+                    hi = max(hi, g)
+        band = max(band, hi - lo)
+    return idx, count, band
+
+
+@nb.njit(cache=True)
+def _segment_scale(T, n, pw):
+    """``pw[j] = T^j`` for ``j < n``; returns ``T^(1 - 2n)``."""
+    pw[0] = 1.0
+    for j in range(1, n):
+        pw[j] = pw[j - 1] * T
+    return T ** (1 - 2 * n)
+
+
+@nb.njit(cache=True)
+def _assemble(T, fixed, values, K0, idx, count, band):
+    M, n = fixed.shape
+    dim = values.shape[2]
+    L = np.zeros((band + 1, count))
+    b = np.zeros((count, dim))
+    pw = np.empty(n)
+    m = 2 * n
+    for i in range(M - 1):
+        pre = _segment_scale(T[i], n, pw)
+        for a in range(m):
+            ka, ja = i + a // n, a % n
+            ga = idx[ka, ja]
+            if ga < 0:
+                continue
+            for c in range(m):
+                kc, jc = i + c // n, c % n
+                h = K0[a, c] * pre * pw[ja] * pw[jc]
+                gc = idx[kc, jc]
+                if gc < 0:
+                    for d in range(dim):
+                        b[ga, d] -= h * values[kc, jc, d]
+                elif gc <= ga:
+                    L[ga - gc, gc] += h
+    return L, b
+
+
+@nb.njit(cache=True)
+def _cholesky_banded(L, band):
+    """In-place lower banded Cholesky ``L[r, j] = A[j + r, j]``; returns 0 or 1 + failing row."""
+    count = L.shape[1]
+    for j in range(count):
+        s = L[0, j]
+        for k in range(max(0, j - band), j):
+            s -= L[j - k, k] * L[j - k, k]
+        if not s > 0.0:
+            return j + 1
+        djj = np.sqrt(s)
+        L[0, j] = djj
+        for i in range(j + 1, min(count, j + band + 1)):
+            s = L[i - j, j]
+            for k in range(max(0, i - band), j):
+                s -= L[i - k, k] * L[j - k, k]
+            L[i - j, j] = s / djj
+    return 0
+
+
+@nb.njit(cache=True)
+def _substitute(L, band, b):
+    count, dim = b.shape
+    for j in range(count):                      # L y = b
+        for d in range(dim):
+            s = b[j, d]
+            for k in range(max(0, j - band), j):
+                s -= L[j - k, k] * b[k, d]
+            b[j, d] = s / L[0, j]
+    for j in range(count - 1, -1, -1):          # L' x = y
+        for d in range(dim):
+            s = b[j, d]
+            for k in range(j + 1, min(count, j + band + 1)):
+                s -= L[k - j, j] * b[k, d]
+            b[j, d] = s / L[0, j]
+
+
+@nb.njit(cache=True)
+def _outputs(T, fixed, values, K0, Ainv, idx, x, want_grad, coeffs, knots, costs, grad):
+    M, n = fixed.shape
+    dim = values.shape[2]
+    for k in range(M):
+        for j in range(n):
+            g = idx[k, j]
+            for d in range(dim):
+                knots[k, j, d] = values[k, j, d] if g < 0 else x[g, d]
+    m = 2 * n
+    pw = np.empty(n)
+    u = np.empty(m)
+    for i in range(M - 1):
+        pre = _segment_scale(T[i], n, pw)
+        gsum = 0.0
+        for d in range(dim):
+            for a in range(m):
+                u[a] = pw[a % n] * knots[i + a // n, a % n, d]
+            for r in range(m):
+                s = 0.0
+                for a in range(m):
+                    s += Ainv[r, a] * u[a]
+                coeffs[i, r, d] = s
+            for a in range(m):
+                for c in range(m):
+                    q = u[a] * K0[a, c] * u[c] * pre
+                    costs[d] += q
+                    if want_grad:
+                        gsum += q * (1 - m + a % n + c % n)
+        if want_grad:
+            grad[i] = gsum / T[i]
+
+
+@nb.njit(cache=True)
+def _solve(T, fixed, values, K0, Ainv, want_grad, coeffs, knots, costs, grad):
+    idx, count, band = _index(fixed)
+    L, b = _assemble(T, fixed, values, K0, idx, count, band)
+    if count > 0:
+        status = _cholesky_banded(L, band)
+        if status != 0:
+            return status
+        _substitute(L, band, b)
+    _outputs(T, fixed, values, K0, Ainv, idx, b, want_grad, coeffs, knots, costs, grad)
+    return 0
