@@ -102,7 +102,9 @@ def check_array(
         On wrong type, number of dimensions, shape, or non-finite values.
     """
     try:
-        arr = np.ascontiguousarray(value, dtype=dtype)
+        arr = np.asarray(value, dtype=dtype)
+        if not arr.flags.c_contiguous:
+            arr = np.ascontiguousarray(arr)
     except (TypeError, ValueError) as exc:
         raise InvalidInput(f"{name}: expected an array of {np.dtype(dtype).name}, got {type(value).__name__} ({exc})") from None
     if shape is not None:

@@ -81,15 +81,14 @@ def integrate(f, x0, inputs, dt, *, method: str = "rk4"):
     return out
 
 
-@nb.njit(cache=True)
-def quad_rk4_one(x, u, plant, wind, force, torque, motors, dt, out):
-    """One RK4 step of one quadrotor (``x`` (n,) -> ``out`` (n,)), quaternion renormalized."""
+@nb.njit(cache=True, error_model="numpy")
+def quad_rk4_one(x, u, plant, wind, force, torque, motors, dt, out, work):
+    """One RK4 step of one quadrotor (``x`` (n,) -> ``out`` (n,)), quaternion renormalized.
+
+    ``work`` is scratch space of shape (5, n), so the hot loop allocates nothing.
+    """
     n = x.shape[0]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    tmp = np.empty(n)
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     derivative_kernel(x, u, plant, wind, force, torque, motors, k1)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * dt * k1[i]
@@ -107,8 +106,9 @@ def quad_rk4_one(x, u, plant, wind, force, torque, motors, dt, out):
         out[i] /= qn
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def quad_rk4_batch(x, u, plant, wind, force, torque, motors, dt, out):
     """:func:`quad_rk4_one` over a batch ``(N, n)``; disturbances ``(N, 3)``."""
+    work = np.empty((5, x.shape[1]))
     for m in range(x.shape[0]):
-        quad_rk4_one(x[m], u[m], plant, wind[m], force[m], torque[m], motors, dt, out[m])
+        quad_rk4_one(x[m], u[m], plant, wind[m], force[m], torque[m], motors, dt, out[m], work)

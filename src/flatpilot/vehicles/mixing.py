@@ -78,44 +78,40 @@ def _raise_shape(name, shape):
     raise InvalidInput(f"{name}: expected shape (..., 4), got {shape}")
 
 
-@nb.njit(cache=True, inline="always")
-def _largest_scale(base, delta, f_min, f_max):
-    """Largest s in [0, 1] with f_min <= base + s delta <= f_max elementwise (base assumed inside)."""
-    s = 1.0
-    for i in range(4):
-        if delta[i] > 0.0:
-            room = (f_max - base[i]) / delta[i]
-        elif delta[i] < 0.0:
-            room = (f_min - base[i]) / delta[i]
-        else:
-            continue
-        if room < s:
-            s = room
-    return max(s, 0.0)
+@nb.njit(cache=True, error_model="numpy")
+def _room(base, delta, f_min, f_max, s):
+    """Shrink ``s`` so that ``f_min <= base + s delta <= f_max`` (``base`` assumed inside)."""
+    if delta > 0.0:
+        return min(s, (f_max - base) / delta)
+    if delta < 0.0:
+        return min(s, (f_min - base) / delta)
+    return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def allocate_one(wrench, A_inv, f_min, f_max, out):
-    """Numba kernel of :func:`allocate` for one wrench ``(4,)``; writes ``out`` and returns saturated."""
+    """Numba kernel of :func:`allocate` for one wrench ``(4,)``; writes ``out`` and returns saturated.
+
+    Scalar arithmetic only (no allocation): it runs once per vehicle and step.
+    """
     F = min(max(wrench[0], 4.0 * f_min), 4.0 * f_max)
-    saturated = F != wrench[0]
-    base = np.empty(4)
-    rp = np.empty(4)
-    yaw = np.empty(4)
+    beta = 1.0
     for i in range(4):
-        base[i] = A_inv[i, 0] * F
-        rp[i] = A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]
-        yaw[i] = A_inv[i, 3] * wrench[3]
-    beta = _largest_scale(base, rp, f_min, f_max)
+        rp = A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]
+        beta = _room(A_inv[i, 0] * F, rp, f_min, f_max, beta)
+    beta = max(beta, 0.0)
+    alpha = 1.0
     for i in range(4):
-        base[i] += beta * rp[i]
-    alpha = _largest_scale(base, yaw, f_min, f_max)
+        base = A_inv[i, 0] * F + beta * (A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2])
+        alpha = _room(base, A_inv[i, 3] * wrench[3], f_min, f_max, alpha)
+    alpha = max(alpha, 0.0)
     for i in range(4):
-        out[i] = min(max(base[i] + alpha * yaw[i], f_min), f_max)
-    return saturated or beta < 1.0 or alpha < 1.0
+        f = A_inv[i, 0] * F + beta * (A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]) + alpha * A_inv[i, 3] * wrench[3]
+        out[i] = min(max(f, f_min), f_max)
+    return F != wrench[0] or beta < 1.0 or alpha < 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def allocate_batch(wrenches, A_inv, f_min, f_max, out, saturated):
     """:func:`allocate_one` over a batch ``(N, 4)``."""
     for n in range(wrenches.shape[0]):

@@ -53,62 +53,53 @@ def pack_plant(params: QuadrotorParams) -> np.ndarray:
     return v
 
 
-@nb.njit(cache=True)
-def quat_to_rotmat_kernel(qx, qy, qz, qw, R):
-    """Rotation matrix of a unit scalar-last quaternion into ``R`` (3, 3)."""
-    R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
-    R[0, 1] = 2 * (qx * qy - qz * qw)
-    R[0, 2] = 2 * (qx * qz + qy * qw)
-    R[1, 0] = 2 * (qx * qy + qz * qw)
-    R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
-    R[1, 2] = 2 * (qy * qz - qx * qw)
-    R[2, 0] = 2 * (qx * qz - qy * qw)
-    R[2, 1] = 2 * (qy * qz + qx * qw)
-    R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+@nb.njit(cache=True, error_model="numpy")
+def rotmat_of_state(x):
+    """Rotation matrix of the (normalized) quaternion ``x[6:10]`` as a row-major 9-tuple.
+
+    A tuple, not an array, so kernels that call it once per step allocate nothing.
+    """
+    qx, qy, qz, qw = x[6], x[7], x[8], x[9]
+    inv = 1.0 / np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    qx, qy, qz, qw = qx * inv, qy * inv, qz * inv, qw * inv
+    return (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw),
+            2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw),
+            2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
-    """State derivative of one vehicle.
+    """State derivative of one vehicle (scalar arithmetic only: no allocation in the hot loop).
 
     ``x`` (13,) or (17,); ``u`` rotor thrusts (N) or, with ``motors``, commanded rotor speeds
     (rad/s); ``wind``, ``force``, ``torque`` (3,) world-frame wind (m/s), external force (N) and
     body-frame external torque (N m). Writes ``out`` like ``x``.
     """
-    R = np.empty((3, 3))
-    qx, qy, qz, qw = x[6], x[7], x[8], x[9]
-    inv = 1.0 / np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    qx, qy, qz, qw = qx * inv, qy * inv, qz * inv, qw * inv
-    quat_to_rotmat_kernel(qx, qy, qz, qw, R)
-    f = np.empty(4)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotmat_of_state(x)
+    inv = 1.0 / np.sqrt(x[6] ** 2 + x[7] ** 2 + x[8] ** 2 + x[9] ** 2)
+    qx, qy, qz, qw = x[6] * inv, x[7] * inv, x[8] * inv, x[9] * inv
     if motors:
         kt, tau = plant[_KT], plant[_TAU]
+        f0, f1, f2, f3 = kt * x[13] ** 2, kt * x[14] ** 2, kt * x[15] ** 2, kt * x[16] ** 2
         for i in range(4):
-            w_i = x[13 + i]
-            f[i] = kt * w_i * w_i
-            out[13 + i] = (u[i] - w_i) / tau
+            out[13 + i] = (u[i] - x[13 + i]) / tau
     else:
-        for i in range(4):
-            f[i] = u[i]
-    wr = np.zeros(4)
-    for r in range(4):
-        for c in range(4):
-            wr[r] += plant[_MIX + 4 * r + c] * f[c]
+        f0, f1, f2, f3 = u[0], u[1], u[2], u[3]
+    A = plant[_MIX:_MIX + 16]
+    F = A[0] * f0 + A[1] * f1 + A[2] * f2 + A[3] * f3
+    Mx = A[4] * f0 + A[5] * f1 + A[6] * f2 + A[7] * f3
+    My = A[8] * f0 + A[9] * f1 + A[10] * f2 + A[11] * f3
+    Mz = A[12] * f0 + A[13] * f1 + A[14] * f2 + A[15] * f3
     m = plant[_M]
-    # aerodynamic drag on the body-frame airspeed
-    va = np.empty(3)
-    for i in range(3):
-        va[i] = x[3 + i] - wind[i]
-    vb = np.empty(3)
-    for i in range(3):
-        vb[i] = R[0, i] * va[0] + R[1, i] * va[1] + R[2, i] * va[2]
-    for i in range(3):
-        vb[i] *= -plant[_DRAG + i]
-    for i in range(3):
-        out[i] = x[3 + i]
-        drag_w = R[i, 0] * vb[0] + R[i, 1] * vb[1] + R[i, 2] * vb[2]
-        out[3 + i] = (wr[0] * R[i, 2] + force[i] + drag_w) / m
-    out[5] -= plant[_G]
+    # linear drag on the body-frame airspeed: F_drag = -R D R^T (v - v_wind)
+    ax, ay, az = x[3] - wind[0], x[4] - wind[1], x[5] - wind[2]
+    bx = -plant[_DRAG] * (r00 * ax + r10 * ay + r20 * az)
+    by = -plant[_DRAG + 1] * (r01 * ax + r11 * ay + r21 * az)
+    bz = -plant[_DRAG + 2] * (r02 * ax + r12 * ay + r22 * az)
+    out[0], out[1], out[2] = x[3], x[4], x[5]
+    out[3] = (F * r02 + force[0] + r00 * bx + r01 * by + r02 * bz) / m
+    out[4] = (F * r12 + force[1] + r10 * bx + r11 * by + r12 * bz) / m
+    out[5] = (F * r22 + force[2] + r20 * bx + r21 * by + r22 * bz) / m - plant[_G]
     p, q, r = x[10], x[11], x[12]
     # q' = 1/2 q (x) [w, 0]
     out[6] = 0.5 * (qw * p + qy * r - qz * q)
@@ -119,16 +110,16 @@ def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
     Jw0 = J[0] * p + J[1] * q + J[2] * r
     Jw1 = J[3] * p + J[4] * q + J[5] * r
     Jw2 = J[6] * p + J[7] * q + J[8] * r
-    t0 = wr[1] + torque[0] - (q * Jw2 - r * Jw1)
-    t1 = wr[2] + torque[1] - (r * Jw0 - p * Jw2)
-    t2 = wr[3] + torque[2] - (p * Jw1 - q * Jw0)
+    t0 = Mx + torque[0] - (q * Jw2 - r * Jw1)
+    t1 = My + torque[1] - (r * Jw0 - p * Jw2)
+    t2 = Mz + torque[2] - (p * Jw1 - q * Jw0)
     Ji = plant[_JINV:_JINV + 9]
     out[10] = Ji[0] * t0 + Ji[1] * t1 + Ji[2] * t2
     out[11] = Ji[3] * t0 + Ji[4] * t1 + Ji[5] * t2
     out[12] = Ji[6] * t0 + Ji[7] * t1 + Ji[8] * t2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def derivative_batch(x, u, plant, wind, force, torque, motors, out):
     """:func:`derivative_kernel` over a batch: ``x`` (N, n), ``u`` (N, 4), disturbances (N, 3)."""
     for n in range(x.shape[0]):

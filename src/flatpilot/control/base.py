@@ -1,0 +1,114 @@
+"""The quadrotor controller contract (see ``docs/develop.md``).
+
+A controller maps a state ``(13,)`` and a flat reference ``(18,)`` to a wrench
+``[F, Mx, My, Mz]`` and reports the attitude error function ``Psi``: a row of 5 numbers.
+Each controller class has a compiled kernel (used by the simulator's compiled closed loop through
+:func:`flatpilot.control.dispatch.controller_kernel`) and a batched Python entry point
+:meth:`QuadController.wrench`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_array
+from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
+from flatpilot.vehicles.params import QuadrotorParams
+from flatpilot.vehicles.quadrotor import pack_plant
+
+__all__ = ["QuadController", "CONTROL_OUT_DIM"]
+
+#: Width of a controller's output row: ``[F, Mx, My, Mz, Psi]``.
+CONTROL_OUT_DIM = 5
+
+
+@dataclass(frozen=True, eq=False)
+class QuadController:
+    """Base of the quadrotor controllers.
+
+    Subclasses define ``kind`` (the dispatch index), ``gain_names`` (the order of
+    :meth:`gains_vector`), ``needs`` (the highest reference derivative they use: 2 for
+    acceleration, 4 for snap), and the gain fields themselves.
+
+    Parameters
+    ----------
+    model : QuadrotorParams
+        What the controller believes about the vehicle (mass, inertia, gravity); it may differ from
+        the simulated plant to study model mismatch.
+    """
+
+    model: QuadrotorParams
+    kind: ClassVar[int] = -1
+    gain_names: ClassVar[tuple[str, ...]] = ()
+    needs: ClassVar[int] = 2
+
+    def __post_init__(self):
+        if not isinstance(self.model, QuadrotorParams):
+            raise InvalidInput(f"model: expected QuadrotorParams, got {type(self.model).__name__}")
+        for name in self.gain_names:
+            g = check_array(name, getattr(self, name))
+            if np.any(g <= 0):
+                raise InvalidInput(f"{name}: gains must be positive, got {g.tolist()}")
+            object.__setattr__(self, name, g if g.ndim else float(g))
+
+    def gains_vector(self) -> np.ndarray:
+        """The gains flattened in ``gain_names`` order, shape (G,)."""
+        return np.concatenate([np.ravel(np.asarray(getattr(self, n), dtype=float)) for n in self.gain_names])
+
+    @classmethod
+    def gain_sizes(cls) -> dict[str, int]:
+        """Length of each gain in :meth:`gains_vector` (1 for a scalar, 3 for a per-axis gain)."""
+        raise NotImplementedError
+
+    def with_gains_vector(self, vector) -> "QuadController":
+        """A copy with gains taken from a vector laid out as :meth:`gains_vector`."""
+        v = check_array("gains", vector, ndim=1)
+        sizes = self.gain_sizes()
+        total = sum(sizes.values())
+        if v.size != total:
+            raise InvalidInput(f"gains: expected {total} values ({', '.join(sizes)}), got {v.size}")
+        changes, i = {}, 0
+        for name in self.gain_names:
+            n = sizes[name]
+            changes[name] = v[i] if n == 1 else v[i:i + n].copy()
+            i += n
+        import dataclasses
+
+        return dataclasses.replace(self, **changes)
+
+    def packed_model(self) -> np.ndarray:
+        """The controller's model packed for the compiled kernels, shape (PLANT_DIM,)."""
+        return pack_plant(self.model)
+
+    def wrench(self, states, refs) -> np.ndarray:
+        """Batched control law.
+
+        Parameters
+        ----------
+        states : array_like, shape (N, 13) or (13,)
+        refs : array_like, shape (N, 18) or (18,)
+            Flat references (broadcast against ``states``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, 5) or (5,)
+            ``[F, Mx, My, Mz, Psi]`` per vehicle (N, N m, dimensionless).
+        """
+        from flatpilot.control.dispatch import controller_batch
+
+        x = check_array("states", states)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        if x.shape[1] < STATE_DIM:
+            raise InvalidInput(f"states: expected last dimension {STATE_DIM}, got {x.shape}")
+        r = check_array("refs", refs)
+        if r.shape[-1] != FLAT_DIM:
+            raise InvalidInput(f"refs: expected last dimension {FLAT_DIM}, got {r.shape}")
+        r = np.ascontiguousarray(np.broadcast_to(r, (x.shape[0], FLAT_DIM)))
+        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (x.shape[0], self.gains_vector().size)))
+        out = np.empty((x.shape[0], CONTROL_OUT_DIM))
+        controller_batch(self.kind, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, self.packed_model(), out)
+        return out[0] if single else out
