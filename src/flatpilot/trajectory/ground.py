@@ -778,7 +778,7 @@ def minimum_duration(path, *, v_max: float, a_max: float | None = None, w_max: f
     Examples
     --------
     >>> line = SplinePath.through([[0.0, 0.0], [100.0, 0.0]])
-    >>> minimum_duration(line, v_max=5.0, profile="linear")
+    >>> round(minimum_duration(line, v_max=5.0, profile="linear"), 9)
     20.0
     >>> round(minimum_duration(line, v_max=5.0, profile="cubic"), 9)      # peak speed 1.5 S / T
     30.0
