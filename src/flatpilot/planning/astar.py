@@ -1,0 +1,212 @@
+"""A*, weighted A* and Dijkstra on 2-D and 3-D occupancy grids, compiled with numba.
+
+The search keeps a binary heap of ``(f, h)`` (ties go to the deeper node), pushes a node again
+when its cost improves and skips stale entries. With ``weight = 1`` the heuristic (see
+:mod:`flatpilot.planning.grid_graph`) is consistent and the returned cost is the exact optimum;
+``weight = w > 1`` returns a path at most ``w`` times the optimum, usually after fewer
+expansions. Dijkstra is the same loop with a zero heuristic.
+
+Examples
+--------
+>>> import numpy as np
+>>> occupied = np.zeros((5, 5), bool)
+>>> occupied[2, :4] = True                     # a wall at x = 2 with a gap at y = 4
+>>> result = astar(occupied, (0, 0), (4, 0))
+>>> result.status.name, round(result.cost, 4), len(result.cells)
+('FOUND', 9.6569, 9)
+>>> dijkstra(occupied, (0, 0), (4, 0)).cost == result.cost
+True
+>>> astar(occupied, (0, 0), (2, 0)).status.name
+'INVALID_GOAL'
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, quantize
+from flatpilot.planning.grid_graph import GridGraph
+from flatpilot.planning.result import GridPath, PlanStatus
+
+__all__ = ["astar", "dijkstra"]
+
+_SQRT2, _SQRT3 = np.sqrt(2.0), np.sqrt(3.0)
+_FOUND, _NO_PATH, _BUDGET = 0, 1, 2
+
+
+def astar(grid, start, goal, *, connectivity=None, corner_cutting=False, weight=1.0, max_expansions=None) -> GridPath:
+    """Shortest path between two cells with A* (exact for ``weight = 1``).
+
+    Parameters
+    ----------
+    grid : GridGraph, OccupancyGrid or array_like of bool (nx, ny) or (nx, ny, nz)
+        Arrays mean ``True`` = occupied. A :class:`GridGraph` is reused as is (fastest for
+        many queries) and its connectivity wins over the keyword arguments.
+    start, goal : sequence of int, length d
+        Cell indices.
+    connectivity : int, optional
+        4/8 (2-D, default 8) or 6/18/26 (3-D, default 26).
+    corner_cutting : bool, optional
+        Allow moves that touch an occupied cell of their bounding box (default False).
+    weight : float, optional
+        Heuristic inflation ``w >= 1``; the cost is then at most ``w`` times the optimum.
+    max_expansions : int, optional
+        Give up with ``BUDGET_EXHAUSTED`` after this many expansions.
+
+    Returns
+    -------
+    GridPath
+        ``cells`` (K, d), ``points`` (K, d) cell centres (m), ``cost`` (m), ``expansions``.
+    """
+    weight = check_positive("weight", weight)
+    if weight < 1.0:
+        raise InvalidInput(f"weight: must be >= 1 (a smaller weight is not faster and still exact), got {weight}")
+    graph = _as_graph(grid, connectivity, corner_cutting)
+    return _search(graph, start, goal, graph.heuristic_kind, weight, max_expansions)
+
+
+def dijkstra(grid, start, goal, *, connectivity=None, corner_cutting=False, max_expansions=None) -> GridPath:
+    """Shortest path between two cells with Dijkstra's algorithm; arguments as :func:`astar`."""
+    graph = _as_graph(grid, connectivity, corner_cutting)
+    return _search(graph, start, goal, 0, 1.0, max_expansions)
+
+
+def _as_graph(grid, connectivity, corner_cutting) -> GridGraph:
+    return grid if isinstance(grid, GridGraph) else GridGraph(grid, connectivity, corner_cutting)
+
+
+def validate_endpoints(graph: GridGraph, start, goal):
+    """Flat indices of start and goal, or the failure result that explains why not."""
+    cells = []
+    for name, cell, status in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
+        c = np.asarray(cell)
+        if c.shape != (graph.dim,) or not np.issubdtype(c.dtype, np.integer):
+            raise InvalidInput(f"{name}: expected {graph.dim} integer cell indices, got {cell!r}")
+        if not graph.grid.in_bounds(c)[0]:
+            return None, GridPath.failure(status, graph.dim, f"{name} {c.tolist()} is outside the grid {graph.grid.shape}")
+        if graph.grid.occupied[tuple(c)]:
+            return None, GridPath.failure(status, graph.dim, f"{name} {c.tolist()} is an occupied cell")
+        cells.append(graph.flat_index(c))
+    return cells, None
+
+
+def max_expansions_value(max_expansions) -> int:
+    if max_expansions is None:
+        return -1
+    if int(max_expansions) != max_expansions or max_expansions < 1:
+        raise InvalidInput(f"max_expansions: expected a positive integer, got {max_expansions!r}")
+    return int(max_expansions)
+
+
+def finish(graph: GridGraph, code: int, expansions: int, cost: float, flat_path: np.ndarray, what: str) -> GridPath:
+    """Turn a kernel's answer into a :class:`GridPath`."""
+    if code == _NO_PATH:
+        return GridPath.failure(PlanStatus.NO_PATH, graph.dim, f"{what}: the goal is not reachable", expansions)
+    if code == _BUDGET:
+        return GridPath.failure(PlanStatus.BUDGET_EXHAUSTED, graph.dim, f"{what}: stopped after {expansions} expansions", expansions)
+    cells = graph.cells_from_flat(flat_path)
+    res = graph.grid.resolution
+    return GridPath(PlanStatus.FOUND, cells, graph.grid.cell_to_world(cells), cost * res, expansions, f"{what}: found")
+
+
+def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, max_expansions) -> GridPath:
+    budget = max_expansions_value(max_expansions)
+    flat, failure = validate_endpoints(graph, start, goal)
+    if failure is not None:
+        return failure
+    g, parent, seen, closed = graph.buffers()
+    code, expansions, cost, path = _astar_kernel(
+        graph.move_mask, graph.strides, graph.offsets, graph.costs, heuristic_kind, weight, flat[0], flat[1], budget, g, parent, seen, closed, graph.next_query(),
+    )
+    return finish(graph, code, expansions, cost, path, "dijkstra" if heuristic_kind == 0 else "A*")
+
+
+@njit(cache=True)
+def free_distance(kind, ax, ay, az):
+    """Obstacle-free distance (cells) for absolute index differences; see ``grid_graph``."""
+    if kind == 0:
+        return 0.0
+    if kind == 1:
+        return float(ax + ay + az)
+    d1, d2, d3 = ax, ay, az
+    if d1 < d2:
+        d1, d2 = d2, d1
+    if d2 < d3:
+        d2, d3 = d3, d2
+    if d1 < d2:
+        d1, d2 = d2, d1
+    if kind == 2:
+        return d1 + (_SQRT2 - 1.0) * d2 + (_SQRT3 - _SQRT2) * d3
+    if d1 >= d2 + d3:
+        return _SQRT2 * (d2 + d3) + (d1 - d2 - d3)
+    total = d1 + d2 + d3
+    return _SQRT2 * (total // 2) + total % 2
+
+
+@njit(cache=True)
+def trace_back(parent, start, goal):
+    """Flat indices from start to goal following ``parent`` links."""
+    count = 1
+    node = goal
+    while node != start:
+        node = parent[node]
+        count += 1
+    path = np.empty(count, np.int64)
+    node = goal
+    for i in range(count - 1, -1, -1):
+        path[i] = node
+        node = parent[node]
+    return path
+
+
+@njit(cache=True)
+def _astar_kernel(move_mask, strides, offsets, costs, kind, weight,
+                  start, goal, budget, g, parent, seen, closed, query):
+    s0, s1 = strides[0], strides[1]
+    gx = goal // s0
+    gy = (goal - gx * s0) // s1
+    gz = goal - gx * s0 - gy * s1
+    heap = heap_new(4096)
+    g[start] = 0.0
+    parent[start] = start
+    seen[start] = query
+    sx = start // s0
+    sy = (start - sx * s0) // s1
+    h0 = weight * free_distance(kind, abs(sx - gx), abs(sy - gy), abs(start - sx * s0 - sy * s1 - gz))
+    size = heap_push(heap, 0, quantize(h0), h0, start)
+    expansions = 0
+    n_moves = offsets.size
+    while size > 0:
+        node, size = heap_pop(heap, size)
+        if closed[node] == query:
+            continue
+        closed[node] = query
+        if node == goal:
+            return _FOUND, expansions, g[goal], trace_back(parent, start, goal)
+        if expansions == budget:
+            return _BUDGET, expansions, np.inf, np.empty(0, np.int64)
+        expansions += 1
+        g_node = g[node]
+        bits = move_mask[node]
+        for m in range(n_moves):
+            if not (bits >> m) & 1:
+                continue
+            nb = node + offsets[m]
+            if closed[nb] == query:
+                continue
+            g_new = g_node + costs[m]
+            if seen[nb] == query and g_new >= g[nb]:
+                continue
+            seen[nb] = query
+            g[nb] = g_new
+            parent[nb] = node
+            x = nb // s0
+            y = (nb - x * s0) // s1
+            z = nb - x * s0 - y * s1
+            h = weight * free_distance(kind, abs(x - gx), abs(y - gy), abs(z - gz))
+            if size == heap.shape[0]:
+                heap = heap_grow(heap)
+            size = heap_push(heap, size, quantize(g_new + h), h, nb)
+    return _NO_PATH, expansions, np.inf, np.empty(0, np.int64)
