@@ -189,4 +189,4 @@ def attitude_error(R, R_d) -> np.ndarray:
     """``e_R = 1/2 vee(R_d^T R - R^T R_d)``, the SO(3) error of Lee et al. (2010), shape (..., 3)."""
     R, R_d = np.asarray(R, dtype=float), np.asarray(R_d, dtype=float)
     E = np.swapaxes(R_d, -1, -2) @ R
-    return vee(E - np.swapaxes(E, -1, -2))
+    return 0.5 * vee(E - np.swapaxes(E, -1, -2))
