@@ -113,9 +113,10 @@ def hermite_matrix(n: int) -> np.ndarray:
     return np.array(_hermite_exact(n), dtype=float)
 
 
+@lru_cache(maxsize=None)
 def hermite_inverse(n: int) -> np.ndarray:
-    """Exact inverse of :func:`hermite_matrix`, rounded once to float; shape (2n, 2n)."""
-    return np.array(_hermite_inverse_exact(n), dtype=float)
+    """Exact inverse of :func:`hermite_matrix`, rounded once to float; shape (2n, 2n), read-only."""
+    return _frozen(_hermite_inverse_exact(n))
 
 
 @lru_cache(maxsize=None)
@@ -128,6 +129,13 @@ def _hermite_cost_exact(n: int) -> tuple:
     return tuple(tuple(r) for r in K)
 
 
+@lru_cache(maxsize=None)
 def hermite_cost(n: int) -> np.ndarray:
-    """``K0 = A0^-T Q0 A0^-1``: the order-``n`` cost of a unit segment in Hermite data; (2n, 2n)."""
-    return np.array(_hermite_cost_exact(n), dtype=float)
+    """``K0 = A0^-T Q0 A0^-1``: the order-``n`` cost of a unit segment in Hermite data; (2n, 2n), read-only."""
+    return _frozen(_hermite_cost_exact(n))
+
+
+def _frozen(rows) -> np.ndarray:
+    a = np.array(rows, dtype=float)
+    a.flags.writeable = False
+    return a

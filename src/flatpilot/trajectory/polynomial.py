@@ -108,7 +108,7 @@ class PiecewisePolynomial:
         if j < 0:
             raise InvalidInput(f"derivative: must be non-negative, got {derivative}")
         seg, s = self.locate(t)
-        return self._eval_normalized(seg, s, j) / self.durations[seg, None] ** j
+        return self.evaluate_segments(seg, s, j)
 
     def locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Segment index ``(K,)`` and normalized time ``s`` in [0, 1] ``(K,)`` of (clipped) times ``t``."""
@@ -116,6 +116,14 @@ class PiecewisePolynomial:
         seg = np.clip(np.searchsorted(self.breakpoints, tc, side="right") - 1, 0, self.n_segments - 1)
         s = np.clip((tc - self.breakpoints[seg]) / self.durations[seg], 0.0, 1.0)
         return seg, s
+
+    def evaluate_segments(self, seg, s, derivative: int = 0) -> np.ndarray:
+        """Time derivative ``derivative`` on segments ``seg`` ``(K,)`` at normalized times ``s`` ``(K,)``.
+
+        No clipping: ``s`` outside [0, 1] extrapolates the segment's polynomial. Shape (K, dim).
+        """
+        j = int(derivative)
+        return self._eval_normalized(seg, np.asarray(s, dtype=float), j) / self.durations[seg, None] ** j
 
     def _eval_normalized(self, seg, s, j):
         D = self.degree
@@ -130,9 +138,7 @@ class PiecewisePolynomial:
     def knot_derivatives(self, derivative: int) -> tuple[np.ndarray, np.ndarray]:
         """Left and right limits of a derivative at the interior knots, each ``(N - 1, dim)``."""
         i = np.arange(self.n_segments - 1)
-        left = self._eval_normalized(i, np.ones(i.size), derivative) / self.durations[i, None] ** derivative
-        right = self._eval_normalized(i + 1, np.zeros(i.size), derivative) / self.durations[i + 1, None] ** derivative
-        return left, right
+        return self.evaluate_segments(i, np.ones(i.size), derivative), self.evaluate_segments(i + 1, np.zeros(i.size), derivative)
 
     # ---- transforms ------------------------------------------------------------------------
     def scaled(self, factor: float) -> "PiecewisePolynomial":
