@@ -62,8 +62,9 @@ def run_closed_loop(kind, x0, refs, ref_index, gains, models, plants, wind, wind
 
     ``x0`` (N, n); ``refs`` (R, steps + 1, 18) with ``ref_index`` (N,); ``gains`` (N, G);
     ``models``/``plants`` (N, PLANT_DIM); disturbances (S, steps + 1 or 1, 3 | 13) with an index
-    (N,) each. Outputs: ``states_out`` (M, N, n), ``control_out`` (M, N, 5), ``thrust_out``
-    (M, N, 4) with ``M = steps // stride + 1``; ``status``, ``end_step``, ``saturated_steps`` (N,).
+    (N,) each. Outputs, vehicle-major so each vehicle writes contiguous
+    memory: ``states_out`` (N, M, n), ``control_out`` (N, M, 5), ``thrust_out`` (N, M, 4) with
+    ``M = steps // stride + 1``; ``status``, ``end_step``, ``saturated_steps`` (N,).
     """
     for v in nb.prange(x0.shape[0]):
         _fly_one(v, kind, x0, refs[ref_index[v]], gains[v], models[v], plants[v], wind[wind_index[v]],
@@ -101,7 +102,7 @@ def _fly_one(v, kind, x0, ref_v, gains_v, model_v, plant, wind_v, force_v, torqu
         row = k // stride
         if record:
             for i in range(n):
-                states_out[row, v, i] = x[i]
+                states_out[v, row, i] = x[i]
             last_row = row
         nk = _row(noise_v, k)
         for i in range(n):
@@ -116,17 +117,17 @@ def _fly_one(v, kind, x0, ref_v, gains_v, model_v, plant, wind_v, force_v, torqu
             end_step[v] = k
             if record:  # the command that failed is not kept; the row holds the last valid one
                 for i in range(5):
-                    control_out[row, v, i] = control_out[row - 1, v, i] if row > 0 else 0.0
+                    control_out[v, row, i] = control_out[v, row - 1, i] if row > 0 else 0.0
                 for i in range(4):
-                    thrust_out[row, v, i] = thrust_out[row - 1, v, i] if row > 0 else 0.0
+                    thrust_out[v, row, i] = thrust_out[v, row - 1, i] if row > 0 else 0.0
             break
         if allocate_one(ctrl, A_inv, fmin, fmax, f) and k < steps:
             saturated_steps[v] += 1
         if record:
             for i in range(5):
-                control_out[row, v, i] = ctrl[i]
+                control_out[v, row, i] = ctrl[i]
             for i in range(4):
-                thrust_out[row, v, i] = f[i]
+                thrust_out[v, row, i] = f[i]
         if k == steps:
             break
         _rotor_inputs(f, plant, motors, speed_min, speed_max, u)
@@ -137,10 +138,10 @@ def _fly_one(v, kind, x0, ref_v, gains_v, model_v, plant, wind_v, force_v, torqu
             break
         for i in range(n):
             x[i] = x_next[i]
-    for row in range(last_row + 1, states_out.shape[0]):
+    for row in range(last_row + 1, states_out.shape[1]):
         for i in range(n):
-            states_out[row, v, i] = states_out[last_row, v, i]
+            states_out[v, row, i] = states_out[v, last_row, i]
         for i in range(5):
-            control_out[row, v, i] = control_out[last_row, v, i]
+            control_out[v, row, i] = control_out[v, last_row, i]
         for i in range(4):
-            thrust_out[row, v, i] = thrust_out[last_row, v, i]
+            thrust_out[v, row, i] = thrust_out[v, last_row, i]

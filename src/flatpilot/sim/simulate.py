@@ -147,9 +147,9 @@ def _run(vehicles, controllers, refs, x0, dist, dt, steps, stride, t, single):
     plants = np.stack([v.plant for v in vehicles])
     take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
     rows = steps // stride + 1
-    states = np.empty((rows, n, dim))
-    control = np.empty((rows, n, CONTROL_OUT_DIM))
-    thrusts = np.empty((rows, n, 4))
+    states = np.empty((n, rows, dim))
+    control = np.empty((n, rows, CONTROL_OUT_DIM))
+    thrusts = np.empty((n, rows, 4))
     status = np.empty(n, dtype=np.int64)
     end_step = np.empty(n, dtype=np.int64)
     sat = np.empty(n, dtype=np.int64)
@@ -163,7 +163,8 @@ def _run(vehicles, controllers, refs, x0, dist, dt, steps, stride, t, single):
         states, control, thrusts, status, end_step, sat,
     )
     return SimulationResult(
-        time=t[::stride][:rows], states_batch=states, control_batch=control, thrusts_batch=thrusts,
+        time=t[::stride][:rows], states_batch=states.swapaxes(0, 1), control_batch=control.swapaxes(0, 1),
+        thrusts_batch=thrusts.swapaxes(0, 1),
         refs=np.ascontiguousarray(refs[:, ::stride][:, :rows]), ref_index=_index(len(refs), n),
         status_codes=status, end_time=end_step * dt, saturated_fraction=sat / steps, dt=dt, single=single,
     )
