@@ -1,1 +1,22 @@
-"""flatpilot.planning."""
+"""Geometric path search: A*, Dijkstra and JPS on grids, PRM / RRT / RRT* in continuous space, pruning.
+
+See :mod:`flatpilot.planning.grid_graph` (moves, corner rule, heuristics),
+:mod:`flatpilot.planning.astar`, :mod:`flatpilot.planning.jps`, :mod:`flatpilot.planning.sampling`,
+:mod:`flatpilot.planning.prune` and :mod:`flatpilot.planning.on_world`. Every planner returns a
+result whose ``status`` is a :class:`PlanStatus`; it is truthy only when a path was found.
+"""
+
+from flatpilot.planning.astar import astar, dijkstra
+from flatpilot.planning.grid_graph import GridGraph
+from flatpilot.planning.jps import jps
+from flatpilot.planning.on_world import plan_path
+from flatpilot.planning.prune import prune_path, shortcut
+from flatpilot.planning.result import GridPath, PlanStatus, SampledPath
+from flatpilot.planning.sampling import discretized_motion_validator, prm, rrt, rrt_star, world_validators
+
+__all__ = [
+    "PlanStatus", "GridPath", "SampledPath", "GridGraph",
+    "astar", "dijkstra", "jps", "plan_path",
+    "prm", "rrt", "rrt_star", "discretized_motion_validator", "world_validators",
+    "shortcut", "prune_path",
+]

@@ -22,7 +22,7 @@ Examples
 >>> graph = GridGraph(np.zeros((5, 5), bool))
 >>> graph.connectivity, graph.move_count
 (8, 8)
->>> round(graph.heuristic_distance((0, 0), (4, 2)), 6)
+>>> round(float(graph.heuristic_distance((0, 0), (4, 2))), 6)
 4.828427
 """
 
