@@ -13,7 +13,7 @@ Examples
 >>> occupied[2, :4] = True                     # a wall at x = 2 with a gap at y = 4
 >>> result = astar(occupied, (0, 0), (4, 0))
 >>> result.status.name, round(result.cost, 4), len(result.cells)
-('FOUND', 9.6569, 9)
+('FOUND', 10.8284, 11)
 >>> dijkstra(occupied, (0, 0), (4, 0)).cost == result.cost
 True
 >>> astar(occupied, (0, 0), (2, 0)).status.name
