@@ -1,6 +1,22 @@
-"""Controllers: quadrotor (hover PD, SO(3), SE(3), planar PD) and ground robots."""
+"""Controllers: quadrotor (hover PD, SO(3), SE(3), planar PD), gain certificates, and ground robots.
+
+Quadrotor controllers follow the contract of ``docs/develop.md``; their compiled kinds are
+listed in :mod:`flatpilot.control.dispatch`.
+"""
 
 from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
+from flatpilot.control.dispatch import check_reference
 from flatpilot.control.hover import HoverPD
+from flatpilot.control.se3 import SE3Controller
+from flatpilot.control.so3 import SO3Controller
 
-__all__ = ["CONTROL_OUT_DIM", "HoverPD", "QuadController"]
+__all__ = [
+    # quadrotor controllers
+    "CONTROL_OUT_DIM",
+    "HoverPD",
+    "QuadController",
+    "SE3Controller",
+    "SO3Controller",
+    "check_reference",
+    # ground robots
+]

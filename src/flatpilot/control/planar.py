@@ -1,0 +1,250 @@
+"""Planar quadrotor in the (y, z) plane with roll ``phi`` (seed 000), its hover linearization, nested PD.
+
+Model (world z up, roll about the world x axis)::
+
+    y'' = -(u1 / m) sin phi,   z'' = -g + (u1 / m) cos phi,   phi'' = u2 / I_xx
+
+State ``x = [y, z, phi, y', z', phi']`` (m, m, rad, m/s, m/s, rad/s), input ``u = [u1, u2]``
+(thrust N, moment N m). Sign check against the physics: a positive roll turns the thrust axis
+``R_x(phi) e3 = [0, -sin phi, cos phi]`` toward ``-y``, so accelerating toward ``+y`` takes a negative
+roll. The notes are inconsistent here (one line has ``u2`` in ``y''``, ``phi`` instead of ``phi''``);
+the form above is the one that agrees with :class:`flatpilot.vehicles.Quadrotor`, and the tests
+check it against the 3-D model.
+
+Hover (``phi = 0``, ``u = [m g, 0]``) linearization: ``y'' = -g phi``, ``z'' = -g + u1 / m``,
+``phi'' = u2 / I_xx``.
+
+Nested PD (the notes' "control equations", with velocities where the OCR shows accelerations)::
+
+    u1    = m (g + z_T'' + K_dz (z_T' - z') + K_pz (z_T - z))
+    phi_c = -(y_T'' + K_dy (y_T' - y') + K_py (y_T - y)) / g
+    u2    = I_xx (phi_c'' + K_pphi (phi_c - phi) + K_dphi (phi_c' - phi'))
+
+with the reference feed-forward ``phi_c' = -y_T''' / g``, ``phi_c'' = -y_T'''' / g``. About hover the
+closed loop splits into ``s^2 + K_dz s + K_pz`` (height) and the lateral-roll quartic
+``s^4 + K_dphi s^3 + K_pphi s^2 + K_pphi K_dy s + K_pphi K_py``. With positive gains, Routh-Hurwitz
+says the quartic is Hurwitz exactly when ``K_pphi K_dy (K_dphi - K_dy) > K_dphi^2 K_py``
+(:meth:`PlanarPD.gain_conditions`); positive gains alone are not enough.
+
+Planar reference, shape ``(8,)`` or ``(K, 8)``: ``[y, z, y', z', y'', z'', y''', y'''']``;
+:func:`planar_reference` takes it from a 3-D flat reference (its y and z axes).
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.control.planar import PlanarQuadrotor, PlanarPD
+>>> model = PlanarQuadrotor(mass=0.18, inertia_xx=2.5e-4)
+>>> A, B = model.linearize()
+>>> float(A[3, 2])                        # y'' = -g phi
+-9.81
+>>> ctrl = PlanarPD(model)
+>>> ctrl.gain_conditions()["stable"], ctrl.is_hurwitz()
+(True, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.vehicles.params import QuadrotorParams
+
+__all__ = ["PlanarQuadrotor", "PlanarPD", "planar_reference", "PLANAR_STATE_DIM", "PLANAR_REF_DIM"]
+
+PLANAR_STATE_DIM = 6
+PLANAR_REF_DIM = 8
+
+
+@dataclass(frozen=True)
+class PlanarQuadrotor:
+    """The planar quadrotor of seed 000.
+
+    Parameters
+    ----------
+    mass : float
+        Mass (kg).
+    inertia_xx : float
+        Moment of inertia about the roll axis (kg m^2).
+    gravity : float
+        Gravitational acceleration (m/s^2).
+    """
+
+    mass: float
+    inertia_xx: float
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        for name in ("mass", "inertia_xx", "gravity"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+
+    @classmethod
+    def from_params(cls, params: QuadrotorParams) -> "PlanarQuadrotor":
+        """The (y, z) slice of a 3-D parameter set: its mass, ``J[0, 0]`` and gravity."""
+        if not isinstance(params, QuadrotorParams):
+            raise InvalidInput(f"params: expected QuadrotorParams, got {type(params).__name__}")
+        return cls(params.mass, float(params.inertia[0, 0]), params.gravity)
+
+    @property
+    def hover_input(self) -> np.ndarray:
+        """``[m g, 0]`` (N, N m), shape (2,)."""
+        return np.array([self.mass * self.gravity, 0.0])
+
+    def derivative(self, state, inputs) -> np.ndarray:
+        """Nonlinear dynamics ``x' = f(x, u)``.
+
+        Parameters
+        ----------
+        state : array_like, shape (..., 6)
+        inputs : array_like, shape (..., 2)
+            ``[u1, u2]`` (N, N m).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 6)
+        """
+        x, u = _state(state), _inputs(inputs)
+        m, g = self.mass, self.gravity
+        phi = x[..., 2]
+        u1, u2 = u[..., 0], u[..., 1]
+        acc = np.stack(np.broadcast_arrays(-u1 / m * np.sin(phi), -g + u1 / m * np.cos(phi), u2 / self.inertia_xx), -1)
+        return np.concatenate([np.broadcast_to(x[..., 3:6], acc.shape), acc], axis=-1)
+
+    def jacobians(self, state, inputs) -> tuple[np.ndarray, np.ndarray]:
+        """Analytic Jacobians ``df/dx`` (6, 6) and ``df/du`` (6, 2) at one state ``(6,)`` and input ``(2,)``."""
+        x = check_array("state", state, shape=(PLANAR_STATE_DIM,))
+        u = check_array("inputs", inputs, shape=(2,))
+        m = self.mass
+        s, c = np.sin(x[2]), np.cos(x[2])
+        A = np.zeros((6, 6))
+        A[0:3, 3:6] = np.eye(3)
+        A[3, 2] = -u[0] / m * c
+        A[4, 2] = -u[0] / m * s
+        B = np.zeros((6, 2))
+        B[3, 0], B[4, 0], B[5, 1] = -s / m, c / m, 1.0 / self.inertia_xx
+        return A, B
+
+    def linearize(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, B)`` of the hover linearization (``x = 0``, ``u = [m g, 0]``): shapes (6, 6), (6, 2)."""
+        return self.jacobians(np.zeros(PLANAR_STATE_DIM), self.hover_input)
+
+
+@dataclass(frozen=True)
+class PlanarPD:
+    """Nested PD for the planar quadrotor (seed 000); gains in acceleration units.
+
+    Parameters
+    ----------
+    model : PlanarQuadrotor
+    kp_y, kd_y : float
+        Lateral gains (1/s^2, 1/s).
+    kp_z, kd_z : float
+        Height gains (1/s^2, 1/s).
+    kp_phi, kd_phi : float
+        Roll gains (1/s^2, 1/s).
+    """
+
+    model: PlanarQuadrotor
+    kp_y: float = 4.0
+    kd_y: float = 3.0
+    kp_z: float = 16.0
+    kd_z: float = 8.0
+    kp_phi: float = 400.0
+    kd_phi: float = 40.0
+
+    GAINS = ("kp_y", "kd_y", "kp_z", "kd_z", "kp_phi", "kd_phi")
+
+    def __post_init__(self):
+        if not isinstance(self.model, PlanarQuadrotor):
+            raise InvalidInput(f"model: expected PlanarQuadrotor, got {type(self.model).__name__}")
+        for name in self.GAINS:
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+
+    def control(self, state, reference) -> np.ndarray:
+        """The control law.
+
+        Parameters
+        ----------
+        state : array_like, shape (..., 6)
+        reference : array_like, shape (..., 8)
+            ``[y, z, y', z', y'', z'', y''', y'''']`` (m, m/s, m/s^2, m/s^3, m/s^4).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            ``[u1, u2]`` (N, N m).
+        """
+        x = _state(state)
+        r = check_array("reference", reference)
+        if r.shape[-1:] != (PLANAR_REF_DIM,):
+            raise InvalidInput(f"reference: expected shape (..., {PLANAR_REF_DIM}), got {r.shape}")
+        m, g = self.model.mass, self.model.gravity
+        u1 = m * (g + r[..., 5] + self.kd_z * (r[..., 3] - x[..., 4]) + self.kp_z * (r[..., 1] - x[..., 1]))
+        phi_c = -(r[..., 4] + self.kd_y * (r[..., 2] - x[..., 3]) + self.kp_y * (r[..., 0] - x[..., 0])) / g
+        u2 = self.model.inertia_xx * (-r[..., 7] / g + self.kp_phi * (phi_c - x[..., 2])
+                                      + self.kd_phi * (-r[..., 6] / g - x[..., 5]))
+        return np.stack(np.broadcast_arrays(u1, u2), axis=-1)
+
+    def gain_matrix(self) -> np.ndarray:
+        """``K`` (2, 6) of the law about hover with a zero reference: ``u - u_hover = K x``."""
+        m, I, g = self.model.mass, self.model.inertia_xx, self.model.gravity
+        K = np.zeros((2, 6))
+        K[0, 1], K[0, 4] = -m * self.kp_z, -m * self.kd_z
+        K[1, 0], K[1, 3] = I * self.kp_phi * self.kp_y / g, I * self.kp_phi * self.kd_y / g
+        K[1, 2], K[1, 5] = -I * self.kp_phi, -I * self.kd_phi
+        return K
+
+    def closed_loop_matrix(self) -> np.ndarray:
+        """``A + B K`` (6, 6): the hover linearization in closed loop."""
+        A, B = self.model.linearize()
+        return A + B @ self.gain_matrix()
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of :meth:`closed_loop_matrix`, complex, shape (6,)."""
+        return np.linalg.eigvals(self.closed_loop_matrix())
+
+    def is_hurwitz(self) -> bool:
+        """Whether every closed-loop pole has a negative real part (from the eigenvalues)."""
+        return bool(np.all(self.poles().real < 0.0))
+
+    def characteristic_polynomials(self) -> dict:
+        """Coefficients (highest power first) of the height and lateral-roll closed loops."""
+        return {"height": np.array([1.0, self.kd_z, self.kp_z]),
+                "lateral": np.array([1.0, self.kd_phi, self.kp_phi, self.kp_phi * self.kd_y, self.kp_phi * self.kp_y])}
+
+    def gain_conditions(self) -> dict:
+        """Routh-Hurwitz conditions on the gains, with no eigenvalue computed.
+
+        Returns
+        -------
+        dict
+            ``height``: ``K_pz > 0 and K_dz > 0``; ``lateral``: ``K_pphi K_dy (K_dphi - K_dy) >
+            K_dphi^2 K_py``; ``lateral_margin``: the left side minus the right (1/s^5);
+            ``stable``: both.
+        """
+        margin = self.kp_phi * self.kd_y * (self.kd_phi - self.kd_y) - self.kd_phi ** 2 * self.kp_y
+        height = self.kp_z > 0 and self.kd_z > 0
+        return {"height": height, "lateral": margin > 0, "lateral_margin": margin, "stable": height and margin > 0}
+
+
+def planar_reference(flat) -> np.ndarray:
+    """Planar reference ``(K, 8)`` from 3-D flat outputs ``(K, 18)``: their y and z axes (and y jerk, snap)."""
+    f = check_array("flat", flat)
+    if f.shape[-1:] != (18,):
+        raise InvalidInput(f"flat: expected shape (..., 18), got {f.shape}")
+    return f[..., [1, 2, 4, 5, 7, 8, 10, 13]]
+
+
+def _state(state):
+    x = check_array("state", state)
+    if x.shape[-1:] != (PLANAR_STATE_DIM,):
+        raise InvalidInput(f"state: expected shape (..., {PLANAR_STATE_DIM}), got {x.shape}")
+    return x
+
+
+def _inputs(inputs):
+    u = check_array("inputs", inputs)
+    if u.shape[-1:] != (2,):
+        raise InvalidInput(f"inputs: expected shape (..., 2), got {u.shape}")
+    return u

@@ -1,0 +1,318 @@
+"""Lee, Leok & McClamroch (CDC 2010) geometric tracking control on SE(3), written for z up.
+
+With ``e_x = p - p_d``, ``e_v = v - v_d`` (world frame) and the reference's yaw giving
+``b1d = [cos psi, sin psi, 0]``::
+
+    A   = -k_x e_x - k_v e_v + m g e3 + m p_d''         (desired force, N, world)
+    f   = A . R e3                                      (total thrust, N)
+    b3d = A / |A|,  b2d = (b3d x b1d) / |b3d x b1d|,  R_d = [b2d x b3d, b2d, b3d]
+    Psi = 1/2 tr(I - R_d^T R),  e_R = 1/2 vee(R_d^T R - R^T R_d),  e_W = w - R^T R_d W_d
+    M   = -k_R e_R - k_W e_W + w x J w - J (hat(w) R^T R_d W_d - R^T R_d W_d')
+
+``W_d`` and ``W_d'`` are exact: ``A'`` and ``A''`` use the reference jerk and snap and the
+acceleration and jerk the model predicts from the current thrust and body rates
+(``e_a = -g e3 + (f/m) R e3 - p_d''``, ``e_j = (f'/m) R e3 + (f/m) R hat(w) e3 - p_d'''``), the unit
+vectors are differentiated twice in closed form, and ``hat(W_d) = R_d^T R_d'``,
+``hat(W_d') = skew(R_d^T R_d'')``. Nothing is differenced.
+
+The paper's frame is z down (``m v' = m g e3 - f R e3``). Its quantities map to these by
+``S = diag(1, -1, -1)`` (a half turn about x): ``p_up = S p_down``, ``R_up = S R_down S``,
+``w_up = S w_down``, ``M_up = S M_down``; ``f``, ``Psi`` and ``|e_x|`` are unchanged.
+
+Degenerate cases are explicit, so the kernel never writes a non-finite number: when ``|A|`` is
+(nearly) zero the current thrust axis is kept as ``b3d`` with zero rates; when ``b3d`` is (nearly)
+parallel to ``b1d`` the body x (or y) axis, whichever is farther from ``b3d``, stands in for
+``b1d``.
+
+Derivatives of the reference. These controllers need position derivatives up to snap
+(``needs = 4``). A reference advertises how many it provides with an optional integer attribute
+``derivatives`` (default 4: position, velocity, acceleration, jerk, snap); see
+:func:`flatpilot.control.check_reference`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.vehicles import preset, Quadrotor
+>>> from flatpilot.control import SE3Controller
+>>> p = preset("crazyflie")
+>>> ctrl = SE3Controller(p)
+>>> x = Quadrotor(p).hover_state([0.0, 0.0, 1.0])
+>>> ref = np.zeros(18); ref[2] = 1.0
+>>> np.allclose(ctrl.wrench(x, ref), [p.weight, 0, 0, 0, 0])
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numba as nb
+import numpy as np
+
+from flatpilot.control.base import QuadController
+from flatpilot.control.hover import prepare_gains
+from flatpilot.errors import InvalidInput, check_array
+from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
+from flatpilot.vehicles.quadrotor import rotmat_of_state
+
+__all__ = ["SE3Controller", "se3_kernel", "desired_attitude"]
+
+#: Below this fraction of the weight, the desired force gives no thrust direction.
+_FORCE_TINY = 1e-9
+#: Below this ``|b3d x b1d|`` (sine of the angle), ``b1d`` gives no heading.
+_CROSS_TINY = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class SE3Controller(QuadController):
+    """Lee geometric SE(3) tracking controller (kind 2), gains as in the paper.
+
+    Parameters
+    ----------
+    model : QuadrotorParams
+    k_x : float, optional
+        Position gain (N/m). Default ``m * 9`` (3 rad/s natural frequency).
+    k_v : float, optional
+        Velocity gain (N s/m). Default ``m * 5.4`` (damping 0.9).
+    k_R : float, optional
+        Attitude gain (N m/rad). Default ``lambda_min(J) * 625`` (25 rad/s on the lightest axis).
+    k_Omega : float, optional
+        Angular-rate gain (N m s/rad). Default ``lambda_min(J) * 45``.
+
+    Examples
+    --------
+    >>> from flatpilot.vehicles import preset
+    >>> SE3Controller(preset("lee2010"), k_x=16, k_v=5.6, k_R=8.81, k_Omega=2.54).gains_vector()
+    array([16.  ,  5.6 ,  8.81,  2.54])
+    """
+
+    k_x: float | None = None
+    k_v: float | None = None
+    k_R: float | None = None
+    k_Omega: float | None = None
+
+    kind: ClassVar[int] = 2
+    gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega")
+    needs: ClassVar[int] = 4
+
+    def __post_init__(self):
+        prepare_gains(self, self.default_gains)
+        super().__post_init__()
+
+    @classmethod
+    def gain_sizes(cls):
+        return {name: 1 for name in cls.gain_names}
+
+    @staticmethod
+    def default_gains(model) -> dict:
+        """Gains scaled by the vehicle's mass (kg) and smallest principal inertia (kg m^2)."""
+        j = float(np.linalg.eigvalsh(model.inertia).min())
+        return {"k_x": model.mass * 9.0, "k_v": model.mass * 5.4, "k_R": j * 625.0, "k_Omega": j * 45.0}
+
+    def check_reference(self, reference) -> None:
+        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks jerk or snap."""
+        from flatpilot.control.dispatch import check_reference
+
+        check_reference(self, reference)
+
+    def desired(self, states, refs):
+        """The desired attitude and its exact body rates, for analysis and plots.
+
+        Parameters
+        ----------
+        states : array_like, shape (N, 13) or (13,)
+        refs : array_like, shape (N, 18) or (18,)
+
+        Returns
+        -------
+        R_d : numpy.ndarray, shape (N, 3, 3) or (3, 3)
+            Desired attitude (body to world).
+        W_d, W_d_dot : numpy.ndarray, shape (N, 3) or (3,)
+            ``vee(R_d^T R_d')`` (rad/s) and its time derivative (rad/s^2), desired body frame.
+        """
+        x = check_array("states", states)
+        single = x.ndim == 1
+        x = np.ascontiguousarray(np.atleast_2d(x)[:, :STATE_DIM])
+        r = check_array("refs", refs)
+        if r.shape[-1] != FLAT_DIM:
+            raise InvalidInput(f"refs: expected last dimension {FLAT_DIM}, got {r.shape}")
+        n = x.shape[0]
+        r = np.ascontiguousarray(np.broadcast_to(r, (n, FLAT_DIM)))
+        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, 4)))
+        R_d, W, W1 = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3))
+        se3_desired_batch(x, r, gains, self.packed_model(), R_d, W, W1)
+        return (R_d[0], W[0], W1[0]) if single else (R_d, W, W1)
+
+
+# ---- scalar 3-vector helpers (tuples: no allocation) -------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _lin(a, x, b, y):
+    """``a x + b y`` for scalars ``a, b`` and 3-tuples ``x, y``."""
+    return (a * x[0] + b * y[0], a * x[1] + b * y[1], a * x[2] + b * y[2])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _lin3(a, x, b, y, c, z):
+    return (a * x[0] + b * y[0] + c * z[0], a * x[1] + b * y[1] + c * z[1], a * x[2] + b * y[2] + c * z[2])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _unit(q, q1, q2):
+    """``u = q / |q|`` and its first two time derivatives from ``q, q', q''``."""
+    n2 = _dot(q, q)
+    n = np.sqrt(n2)
+    i1, i3 = 1.0 / n, 1.0 / (n * n2)
+    s = _dot(q, q1)
+    c = (_dot(q1, q1) + _dot(q, q2)) * i3 - 3.0 * s * s * i3 / n2
+    u = _lin(i1, q, 0.0, q)
+    u1 = _lin(i1, q1, -s * i3, q)
+    u2 = _lin3(i1, q2, -2.0 * s * i3, q1, -c, q)
+    return u, u1, u2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _cross_d(a, a1, a2, b, b1, b2):
+    """``a x b`` and its first two derivatives."""
+    c = _cross(a, b)
+    c1 = _lin(1.0, _cross(a1, b), 1.0, _cross(a, b1))
+    c2 = _lin3(1.0, _cross(a2, b), 2.0, _cross(a1, b1), 1.0, _cross(a, b2))
+    return c, c1, c2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
+    """Desired frame ``R_d = [b1c, b2d, b3d]`` from the desired force and yaw, with ``W_d``, ``W_d'``.
+
+    Parameters
+    ----------
+    A, A1, A2 : 3-tuples
+        Desired force (N, world) and its first two time derivatives (N/s, N/s^2).
+    psi, psi1, psi2 : float
+        Yaw (rad) and its derivatives (rad/s, rad/s^2); ``b1d = [cos psi, sin psi, 0]``.
+    R : 9-tuple
+        Current attitude, row-major; its axes stand in when ``A`` or ``b1d`` is degenerate.
+    weight : float
+        ``m g`` (N), the scale of "nearly zero" force.
+
+    Returns
+    -------
+    (b1c, b2d, b3d, W_d, W_d1) : 3-tuples
+        Columns of ``R_d``, desired body rates (rad/s) and their derivative (rad/s^2), body frame.
+    """
+    z = (0.0, 0.0, 0.0)
+    if np.sqrt(_dot(A, A)) > _FORCE_TINY * weight:
+        b3, b31, b32 = _unit(A, A1, A2)
+    else:
+        b3, b31, b32 = (R[2], R[5], R[8]), z, z
+    c, s = np.cos(psi), np.sin(psi)
+    b1 = (c, s, 0.0)
+    b11 = (-s * psi1, c * psi1, 0.0)
+    b12 = (-s * psi2 - c * psi1 * psi1, c * psi2 - s * psi1 * psi1, 0.0)
+    C, C1, C2 = _cross_d(b3, b31, b32, b1, b11, b12)
+    if np.sqrt(_dot(C, C)) < _CROSS_TINY:
+        ex, ey = (R[0], R[3], R[6]), (R[1], R[4], R[7])
+        cx, cy = _cross(b3, ex), _cross(b3, ey)
+        alt = ex if _dot(cx, cx) >= _dot(cy, cy) else ey
+        C, C1, C2 = _cross_d(b3, b31, b32, alt, z, z)
+    b2, b21, b22 = _unit(C, C1, C2)
+    a, a1, a2 = _cross_d(b2, b21, b22, b3, b31, b32)
+    W = (0.5 * (_dot(b3, b21) - _dot(b2, b31)), 0.5 * (_dot(a, b31) - _dot(b3, a1)),
+         0.5 * (_dot(b2, a1) - _dot(a, b21)))
+    W1 = (0.5 * (_dot(b3, b22) - _dot(b2, b32)), 0.5 * (_dot(a, b32) - _dot(b3, a2)),
+          0.5 * (_dot(b2, a2) - _dot(a, b22)))
+    return a, b2, b3, W, W1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out):
+    """Attitude errors against ``R_d`` (columns ``d1..d3``) and the moment, written to ``out[1:5]``.
+
+    ``M = u + w x J w - J (hat(w) R^T F W - R^T F W')`` with the feedback ``u = -kR e_R - kW e_W``
+    (per-axis 3-tuples of gains; N m, or rad/s^2 multiplied by ``J`` when ``scaled``),
+    ``e_W = w - R^T F W``. The feed-forward ``W, W'`` are the body rates (rad/s) and angular
+    acceleration (rad/s^2) of the frame ``F`` with columns ``f1..f3`` (``R_d`` itself for SE(3)).
+    ``J`` is the row-major inertia (kg m^2). ``out[4]`` gets ``Psi(R, R_d)``.
+    """
+    c0, c1, c2 = (R[0], R[3], R[6]), (R[1], R[4], R[7]), (R[2], R[5], R[8])
+    eR = (0.5 * (_dot(d3, c1) - _dot(d2, c2)), 0.5 * (_dot(d1, c2) - _dot(d3, c0)),
+          0.5 * (_dot(d2, c0) - _dot(d1, c1)))
+    # R^T F W for the feed-forward frame F = [f1 f2 f3]: component i is c_i . (F W)
+    FW = _lin3(W[0], f1, W[1], f2, W[2], f3)
+    FW1 = _lin3(W1[0], f1, W1[1], f2, W1[2], f3)
+    wd = (_dot(c0, FW), _dot(c1, FW), _dot(c2, FW))
+    wd1 = (_dot(c0, FW1), _dot(c1, FW1), _dot(c2, FW1))
+    Jw = (J[0] * w[0] + J[1] * w[1] + J[2] * w[2], J[3] * w[0] + J[4] * w[1] + J[5] * w[2],
+          J[6] * w[0] + J[7] * w[1] + J[8] * w[2])
+    gyro = _cross(w, Jw)
+    k = _cross(w, wd)
+    u = (-kR[0] * eR[0] - kW[0] * (w[0] - wd[0]), -kR[1] * eR[1] - kW[1] * (w[1] - wd[1]),
+         -kR[2] * eR[2] - kW[2] * (w[2] - wd[2]))
+    # h = hat(w) R^T F W - R^T F W', minus the feedback when it is in acceleration units
+    h = (k[0] - wd1[0], k[1] - wd1[1], k[2] - wd1[2])
+    if scaled:
+        h = (h[0] - u[0], h[1] - u[1], h[2] - u[2])
+        u = (0.0, 0.0, 0.0)
+    for i in range(3):
+        out[1 + i] = u[i] + gyro[i] - (J[3 * i] * h[0] + J[3 * i + 1] * h[1] + J[3 * i + 2] * h[2])
+    out[4] = 0.5 * (3.0 - _dot(d1, c0) - _dot(d2, c1) - _dot(d3, c2))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se3_targets(x, ref, gains, m, g):
+    """Thrust (N), attitude ``R`` (9-tuple) and the desired frame with its exact rates."""
+    kx, kv = gains[0], gains[1]
+    R = rotmat_of_state(x)
+    b3 = (R[2], R[5], R[8])
+    w = (x[10], x[11], x[12])
+    ex = (x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
+    ev = (x[3] - ref[3], x[4] - ref[4], x[5] - ref[5])
+    ad = (ref[6], ref[7], ref[8])
+    A = (-kx * ex[0] - kv * ev[0] + m * ad[0], -kx * ex[1] - kv * ev[1] + m * ad[1],
+         -kx * ex[2] - kv * ev[2] + m * (g + ad[2]))
+    f = _dot(A, b3)
+    # b3' = R hat(w) e3 = w_y R e1 - w_x R e2
+    b3dot = (w[1] * R[0] - w[0] * R[1], w[1] * R[3] - w[0] * R[4], w[1] * R[6] - w[0] * R[7])
+    ea = (f / m * b3[0] - ad[0], f / m * b3[1] - ad[1], f / m * b3[2] - g - ad[2])
+    A1 = (-kx * ev[0] - kv * ea[0] + m * ref[9], -kx * ev[1] - kv * ea[1] + m * ref[10],
+          -kx * ev[2] - kv * ea[2] + m * ref[11])
+    fdot = _dot(A1, b3) + _dot(A, b3dot)
+    jerk = _lin(fdot / m, b3, f / m, b3dot)
+    A2 = (-kx * ea[0] - kv * (jerk[0] - ref[9]) + m * ref[12], -kx * ea[1] - kv * (jerk[1] - ref[10]) + m * ref[13],
+          -kx * ea[2] - kv * (jerk[2] - ref[11]) + m * ref[14])
+    d1, d2, d3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)
+    return f, R, w, d1, d2, d3, W, W1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def se3_kernel(x, ref, gains, model, out):
+    """Compiled :class:`SE3Controller` law; ``gains = [k_x, k_v, k_R, k_Omega]`` (4,).
+
+    ``x`` (13,) state, ``ref`` (18,) flat reference, ``model`` (PLANT_DIM,) packed parameters;
+    writes ``[F, Mx, My, Mz, Psi]`` into ``out`` (5,).
+    """
+    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model[0], model[1])
+    kR = (gains[2], gains[2], gains[2])
+    kW = (gains[3], gains[3], gains[3])
+    out[0] = f
+    attitude_moment(R, w, d1, d2, d3, d1, d2, d3, W, W1, kR, kW, model[2:11], False, out)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def se3_desired_batch(states, refs, gains, model, R_d, W_d, W_d1):
+    """Desired attitudes ``R_d`` (N, 3, 3) and their exact body rates ``W_d``, ``W_d'`` (N, 3)."""
+    for n in range(states.shape[0]):
+        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model[0], model[1])
+        for i in range(3):
+            R_d[n, i, 0], R_d[n, i, 1], R_d[n, i, 2] = d1[i], d2[i], d3[i]
+            W_d[n, i], W_d1[n, i] = W[i], W1[i]

@@ -1,0 +1,119 @@
+"""Mellinger & Kumar (ICRA 2011) nonlinear SO(3) controller, z up, with exact flatness feed-forward.
+
+Position loop with per-axis gains in acceleration units (1/s^2, 1/s)::
+
+    a_c  = p_T'' + K_d (v_T - v) + K_p (p_T - p)
+    F_d  = m (a_c + g e3),   u1 = F_d . R e3
+    z_Bd = F_d / |F_d|,  x_C = [cos psi_T, sin psi_T, 0],  y_Bd = z_Bd x x_C / |.|,  R_d = [y_Bd x z_Bd, y_Bd, z_Bd]
+
+Attitude loop on the full rotation (no small-angle step), per-axis gains in 1/s^2 and 1/s
+scaled by the inertia::
+
+    e_R = 1/2 vee(R_d^T R - R^T R_d),  e_w = w - R^T R_T w_T
+    M   = J (-K_R e_R - K_w e_w) + w x J w - J (hat(w) R^T R_T w_T - R^T R_T w_T')
+
+The feed-forward ``R_T``, ``w_T``, ``w_T'`` is the attitude, body rates and angular acceleration
+of the *reference* itself through the flatness map (thrust direction ``p_T'' + g e3``, yaw
+``psi_T``), computed exactly from its jerk and snap. Unlike :class:`~flatpilot.control.SE3Controller`
+it does not differentiate the feedback terms; on the reference (zero error) both controllers give
+the same wrench. ``Psi`` is reported against ``R_d``.
+
+The reference needs position derivatives up to snap (``needs = 4``; a reference's optional
+``derivatives`` attribute, see :func:`flatpilot.control.check_reference`). Degenerate thrust
+directions and headings are handled as in :mod:`flatpilot.control.se3`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.vehicles import preset, Quadrotor
+>>> from flatpilot.control import SO3Controller
+>>> p = preset("hummingbird")
+>>> x = Quadrotor(p).hover_state([0.0, 0.0, 1.0])
+>>> ref = np.zeros(18); ref[2] = 1.0
+>>> np.allclose(SO3Controller(p).wrench(x, ref), [p.weight, 0, 0, 0, 0])
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numba as nb
+import numpy as np
+
+from flatpilot.control.base import QuadController
+from flatpilot.control.hover import prepare_gains
+from flatpilot.control.se3 import attitude_moment, desired_attitude
+from flatpilot.vehicles.quadrotor import rotmat_of_state
+
+__all__ = ["SO3Controller", "so3_kernel"]
+
+
+@dataclass(frozen=True, eq=False)
+class SO3Controller(QuadController):
+    """Mellinger-Kumar SO(3) controller (kind 1); gains in acceleration units, per axis.
+
+    Parameters
+    ----------
+    model : QuadrotorParams
+    kp_position, kd_position : array_like, shape (3,) or scalar
+        Position gains (1/s^2, 1/s) per world axis. Default 3 rad/s, damping 0.9 on x, y and
+        4 rad/s, damping 1 on z.
+    kp_attitude, kd_attitude : array_like, shape (3,) or scalar
+        Attitude gains (1/s^2, 1/s) per body axis, multiplied by ``J``. Default 25 rad/s, damping
+        0.9 on roll and pitch, 12 rad/s, damping 1 on yaw.
+
+    Examples
+    --------
+    >>> from flatpilot.vehicles import preset
+    >>> SO3Controller(preset("crazyflie"), kp_position=4.0).kp_position
+    array([4., 4., 4.])
+    """
+
+    kp_position: np.ndarray = field(default_factory=lambda: np.array([9.0, 9.0, 16.0]))
+    kd_position: np.ndarray = field(default_factory=lambda: np.array([5.4, 5.4, 8.0]))
+    kp_attitude: np.ndarray = field(default_factory=lambda: np.array([625.0, 625.0, 144.0]))
+    kd_attitude: np.ndarray = field(default_factory=lambda: np.array([45.0, 45.0, 24.0]))
+
+    kind: ClassVar[int] = 1
+    gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
+    needs: ClassVar[int] = 4
+
+    def __post_init__(self):
+        prepare_gains(self)
+        super().__post_init__()
+
+    @classmethod
+    def gain_sizes(cls):
+        return {name: 3 for name in cls.gain_names}
+
+    def check_reference(self, reference) -> None:
+        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks jerk or snap."""
+        from flatpilot.control.dispatch import check_reference
+
+        check_reference(self, reference)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def so3_kernel(x, ref, gains, model, out):
+    """Compiled :class:`SO3Controller` law; ``gains`` as :meth:`SO3Controller.gains_vector` (12,).
+
+    ``x`` (13,), ``ref`` (18,), ``model`` (PLANT_DIM,); writes ``[F, Mx, My, Mz, Psi]`` to ``out``.
+    """
+    m, g = model[0], model[1]
+    R = rotmat_of_state(x)
+    w = (x[10], x[11], x[12])
+    z = (0.0, 0.0, 0.0)
+    F = (m * (ref[6] + gains[3] * (ref[3] - x[3]) + gains[0] * (ref[0] - x[0])),
+         m * (ref[7] + gains[4] * (ref[4] - x[4]) + gains[1] * (ref[1] - x[1])),
+         m * (g + ref[8] + gains[5] * (ref[5] - x[5]) + gains[2] * (ref[2] - x[2])))
+    out[0] = F[0] * R[2] + F[1] * R[5] + F[2] * R[8]
+    d1, d2, d3, _, _ = desired_attitude(F, z, z, ref[15], 0.0, 0.0, R, m * g)
+    A = (m * ref[6], m * ref[7], m * (g + ref[8]))
+    A1 = (m * ref[9], m * ref[10], m * ref[11])
+    A2 = (m * ref[12], m * ref[13], m * ref[14])
+    t1, t2, t3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)
+    kR = (gains[6], gains[7], gains[8])
+    kW = (gains[9], gains[10], gains[11])
+    attitude_moment(R, w, d1, d2, d3, t1, t2, t3, W, W1, kR, kW, model[2:11], True, out)
