@@ -52,7 +52,9 @@ class Scenarios:
     optimal : ndarray, shape (N,)
         Optimal path cost as printed in the file (cells).
     tolerance : ndarray, shape (N,)
-        Half a unit of the last printed digit of each cost: the printed precision.
+        How far a correct cost may differ from the printed one: one unit of the last printed
+        digit (the 3-D files truncate rather than round) plus ``1e-9`` times the cost (the
+        files' own floating-point sums).
     bucket : ndarray of int, shape (N,)
         The file's bucket column (2-D); the row number for 3-D files.
     map_name : str
@@ -155,7 +157,7 @@ def read_scen(path) -> Scenarios:
     data = np.array(rows, dtype=float).reshape(-1, 9)
     return Scenarios(
         start=data[:, 3:5].astype(np.int64), goal=data[:, 5:7].astype(np.int64),
-        optimal=data[:, 7], tolerance=data[:, 8], bucket=data[:, 0].astype(np.int64), map_name=map_name,
+        optimal=data[:, 7], tolerance=data[:, 8] + 1e-9 * data[:, 7], bucket=data[:, 0].astype(np.int64), map_name=map_name,
     )
 
 
@@ -214,7 +216,7 @@ def read_3dscen(path) -> Scenarios:
     data = np.array(rows, dtype=float).reshape(-1, 8)
     return Scenarios(
         start=data[:, 0:3].astype(np.int64), goal=data[:, 3:6].astype(np.int64), optimal=data[:, 6],
-        tolerance=data[:, 7], bucket=np.arange(len(data)), map_name=lines[1].strip(),
+        tolerance=data[:, 7] + 1e-9 * data[:, 6], bucket=np.arange(len(data)), map_name=lines[1].strip(),
     )
 
 

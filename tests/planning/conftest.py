@@ -1,0 +1,35 @@
+"""Where the MovingAI benchmark files live: the ``shared`` folder beside the checkout."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+MOVINGAI = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "movingai"
+
+
+@pytest.fixture(scope="session")
+def movingai_dir() -> Path:
+    if not (MOVINGAI / "2d").is_dir():
+        pytest.skip(f"MovingAI benchmark files not found at {MOVINGAI.resolve()} (see its PROVENANCE.md)")
+    return MOVINGAI
+
+
+def even_sample(count: int, size: int) -> np.ndarray:
+    """``size`` indices spread evenly over ``range(count)`` (all of them when count <= size)."""
+    if count <= size:
+        return np.arange(count)
+    return np.unique(np.linspace(0, count - 1, size).round().astype(int))
+
+
+def legal_moves_cost(occupied: np.ndarray, cells: np.ndarray, corner_cutting: bool = False) -> float:
+    """Cost of a cell path, asserting each move is a legal king move (bounding box free unless cutting)."""
+    steps = np.diff(cells, axis=0)
+    assert np.all(np.abs(steps) <= 1) and np.all(np.any(steps != 0, axis=1))
+    assert not occupied[tuple(cells.T)].any()
+    if not corner_cutting:
+        for a, step in zip(cells[:-1], steps):
+            lo, hi = np.minimum(a, a + step), np.maximum(a, a + step)
+            box = occupied[tuple(slice(l, h + 1) for l, h in zip(lo, hi))]
+            assert not box.any(), f"move {a} -> {a + step} cuts a corner"
+    return float(np.sum(np.sqrt(np.sum(steps != 0, axis=1))))
