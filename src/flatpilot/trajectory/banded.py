@@ -5,7 +5,8 @@ form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
 (``H_ab = K0_ab T^(1 - 2n + j_a + j_b)``, :func:`flatpilot.trajectory.basis.hermite_cost`), so
 the Hessian over the free derivatives, ordered knot by knot, is symmetric positive definite with
 half-bandwidth below ``2n``. One compiled pass assembles it, factors it (banded Cholesky), solves
-for every output at once, and builds the normalized coefficients, the cost and the exact gradient
+for every output at once, and builds the normalized coefficients, the cost (as a sum of squares,
+:func:`~flatpilot.trajectory.basis.hermite_cost_factor`) and the exact gradient
 of the optimal cost with respect to the durations (envelope theorem: the fixed data do not
 depend on ``T``, so ``dJ*/dT_i = d_i' (dH/dT_i) d_i`` at the optimum). Time and memory are linear
 in the number of segments.
@@ -27,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import SolverError
-from flatpilot.trajectory.basis import hermite_cost, hermite_inverse
+from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 from flatpilot.trajectory.problem import WaypointProblem
 
 __all__ = ["Solution", "solve_banded"]
@@ -84,8 +85,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
     knots = np.empty((N + 1, n, dim))
     costs = np.zeros(dim)
     grad = np.empty(N) if gradient else np.empty(0)
-    status = _solve(problem.durations, problem.fixed, problem.values, hermite_cost(n), hermite_inverse(n),
-                    gradient, coeffs, knots, costs, grad)
+    status = _solve(problem.durations, problem.fixed, problem.values, hermite_cost(n), hermite_cost_factor(n),
+                    hermite_inverse(n), gradient, coeffs, knots, costs, grad)
     if status != 0:
         raise SolverError(f"minimum-derivative Hessian not positive definite at unknown {status - 1} "
                           "(degenerate durations?)")
@@ -190,7 +191,7 @@ def _substitute(L, band, b):
 
 
 @nb.njit(cache=True)
-def _outputs(T, fixed, values, K0, Ainv, idx, x, want_grad, coeffs, knots, costs, grad):
+def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs, grad):
     M, n = fixed.shape
     dim = values.shape[2]
     for k in range(M):
@@ -212,18 +213,24 @@ def _outputs(T, fixed, values, K0, Ainv, idx, x, want_grad, coeffs, knots, costs
                 for a in range(m):
                     s += Ainv[r, a] * u[a]
                 coeffs[i, r, d] = s
-            for a in range(m):
-                for c in range(m):
-                    q = u[a] * K0[a, c] * u[c] * pre
-                    costs[d] += q
-                    if want_grad:
-                        gsum += q * (1 - m + a % n + c % n)
+            sq = 0.0      # |G u|^2, a sum of squares (no cancellation)
+            cross = 0.0   # (G u) . (G (j u)) for the duration gradient
+            for r in range(n):
+                gu = 0.0
+                gju = 0.0
+                for a in range(m):
+                    gu += G[r, a] * u[a]
+                    gju += G[r, a] * (a % n) * u[a]
+                sq += gu * gu
+                cross += gu * gju
+            costs[d] += pre * sq
+            gsum += pre * ((1 - m) * sq + 2.0 * cross)
         if want_grad:
             grad[i] = gsum / T[i]
 
 
 @nb.njit(cache=True)
-def _solve(T, fixed, values, K0, Ainv, want_grad, coeffs, knots, costs, grad):
+def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad):
     idx, count, band = _index(fixed)
     L, b = _assemble(T, fixed, values, K0, idx, count, band)
     if count > 0:
@@ -231,5 +238,5 @@ def _solve(T, fixed, values, K0, Ainv, want_grad, coeffs, knots, costs, grad):
         if status != 0:
             return status
         _substitute(L, band, b)
-    _outputs(T, fixed, values, K0, Ainv, idx, b, want_grad, coeffs, knots, costs, grad)
+    _outputs(T, fixed, values, G, Ainv, idx, b, want_grad, coeffs, knots, costs, grad)
     return 0

@@ -9,7 +9,10 @@ For minimum-derivative order ``n`` (degree ``2n - 1``) a segment is fixed by its
 ``0 .. n-1`` at both ends (Hermite data). With ``u = [T^j p^(j)(0) ; T^j p^(j)(T)]`` (``2n``):
 
 - ``c = hermite_inverse(n) @ u``,
-- ``integral_0^T (d^n p / dt^n)^2 dt = T^(1 - 2n) u' K0 u`` with ``K0 = hermite_cost(n)``.
+- ``integral_0^T (d^n p / dt^n)^2 dt = T^(1 - 2n) u' K0 u`` with ``K0 = hermite_cost(n)``,
+  computed as ``T^(1 - 2n) |G u|^2`` with ``G = hermite_cost_factor(n)`` (``K0 = G' G``): the
+  rows of ``G`` give the coefficients of ``d^n p / ds^n`` in orthonormal shifted Legendre
+  polynomials, so the cost is a sum of squares, free of the cancellation of the quadratic form.
 
 Examples
 --------
@@ -26,11 +29,12 @@ from __future__ import annotations
 
 from fractions import Fraction
 from functools import lru_cache
-from math import factorial
+from math import comb, factorial
 
 import numpy as np
 
-__all__ = ["falling", "cost_matrix", "hermite_matrix", "hermite_inverse", "hermite_cost", "MAX_ORDER"]
+__all__ = ["falling", "cost_matrix", "cost_factor", "hermite_matrix", "hermite_inverse", "hermite_cost",
+           "hermite_cost_factor", "MAX_ORDER"]
 
 #: Highest minimum-derivative order supported (degree 2 * MAX_ORDER - 1).
 MAX_ORDER = 10
@@ -70,6 +74,37 @@ def cost_matrix(n: int, degree: int) -> np.ndarray:
     numpy.ndarray, shape (degree + 1, degree + 1)
     """
     return np.array(_cost_exact(n, degree), dtype=float)
+
+
+@lru_cache(maxsize=None)
+def _legendre_exact(n: int, degree: int) -> tuple:
+    """``E[i, k] = falling(k, n) integral_0^1 s^(k-n) P_i(2s - 1) ds``, i < degree - n + 1."""
+    rows = []
+    for i in range(degree - n + 1):
+        leg = [Fraction((-1) ** (i + l) * comb(i, l) * comb(i + l, l)) for l in range(i + 1)]
+        rows.append(tuple(Fraction(0) if k < n else falling(k, n) * sum(a / (k - n + l + 1) for l, a in enumerate(leg))
+                          for k in range(degree + 1)))
+    return tuple(rows)
+
+
+def cost_factor(n: int, degree: int) -> np.ndarray:
+    """``F`` with ``cost_matrix(n, degree) = F' F``; shape (degree - n + 1, degree + 1).
+
+    Row ``i`` maps coefficients to the coefficient of the orthonormal shifted Legendre polynomial
+    ``sqrt(2i + 1) P_i(2s - 1)`` in ``d^n p / ds^n``.
+    """
+    E = np.array(_legendre_exact(n, degree), dtype=float)
+    return np.sqrt(2.0 * np.arange(E.shape[0]) + 1.0)[:, None] * E
+
+
+@lru_cache(maxsize=None)
+def hermite_cost_factor(n: int) -> np.ndarray:
+    """``G = cost_factor(n, 2n - 1) @ hermite_inverse(n)`` (exact product, then scaled); (n, 2n), read-only."""
+    E = _legendre_exact(n, 2 * n - 1)
+    Ainv = _hermite_inverse_exact(n)
+    m = 2 * n
+    EA = np.array([[float(sum(E[i][k] * Ainv[k][j] for k in range(m))) for j in range(m)] for i in range(n)])
+    return _frozen(np.sqrt(2.0 * np.arange(n) + 1.0)[:, None] * EA)
 
 
 @lru_cache(maxsize=None)
@@ -136,6 +171,7 @@ def hermite_cost(n: int) -> np.ndarray:
 
 
 def _frozen(rows) -> np.ndarray:
+    """A read-only float array."""
     a = np.array(rows, dtype=float)
     a.flags.writeable = False
     return a

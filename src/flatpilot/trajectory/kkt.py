@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg
 
 from flatpilot.trajectory.banded import Solution
-from flatpilot.trajectory.basis import cost_matrix, falling
+from flatpilot.trajectory.basis import cost_factor, cost_matrix, falling
 from flatpilot.trajectory.problem import WaypointProblem
 
 __all__ = ["solve_kkt", "constraint_rows", "knots_from_coefficients"]
@@ -84,9 +84,9 @@ def solve_kkt(problem: WaypointProblem) -> Solution:
     K = np.block([[2.0 * Q, A.T], [A, np.zeros((A.shape[0], A.shape[0]))]])
     rhs = np.vstack([np.zeros((N * m, problem.dim)), b])
     x = np.linalg.solve(K, rhs)
-    p = x[:N * m]
-    costs = np.einsum("id,ij,jd->d", p, Q, p)
-    coeffs = p.reshape(N, m, problem.dim)
+    coeffs = x[:N * m].reshape(N, m, problem.dim)
+    Fc = np.einsum("rk,ikd->ird", cost_factor(n, m - 1), coeffs)           # p'Qp as a sum of squares
+    costs = np.einsum("i,ird->d", T ** (1.0 - 2 * n), Fc**2)
     return Solution(coeffs, knots_from_coefficients(coeffs, T, n), costs)
 
 

@@ -3,7 +3,8 @@
 The knot derivatives ``d`` (``n`` per knot) determine every segment through the Hermite map
 ``c = A^-1 d``, so the constraints disappear: ``J = d' C A^-T Q A^-1 C' d`` with ``C`` the
 permutation that puts the fixed derivatives first. Partitioning ``R = C A^-T Q A^-1 C'`` into
-fixed / free blocks gives the optimum ``d_free* = -R22^-1 R12' d_fix`` (seed 003). Here ``R`` is
+fixed / free blocks gives the optimum ``d_free* = -R22^-1 R12' d_fix`` (seed 003); the cost is
+then summed segment by segment as squares. Here ``R`` is
 assembled densely and solved by a dense Cholesky factorization: cubic in N, an independent check
 on :func:`flatpilot.trajectory.banded.solve_banded`, which exploits the band structure of the
 same system.
@@ -22,7 +23,7 @@ import numpy as np
 import scipy.linalg
 
 from flatpilot.trajectory.banded import Solution
-from flatpilot.trajectory.basis import hermite_cost, hermite_inverse
+from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 from flatpilot.trajectory.problem import WaypointProblem
 
 __all__ = ["solve_unconstrained", "reduced_hessian"]
@@ -60,10 +61,10 @@ def solve_unconstrained(problem: WaypointProblem) -> Solution:
     R12, R22 = Rp[:nf, nf:], Rp[nf:, nf:]
     if R22.size:
         d[order[nf:]] = -scipy.linalg.solve(R22, R12.T @ d[order[:nf]], assume_a="pos")
-    costs = np.einsum("id,ij,jd->d", d, R, d)
     knots = d.reshape(N + 1, n, dim)
-    Ainv = hermite_inverse(n)
     scale = T[:, None] ** np.arange(n)[None, :]                            # (N, n): T^j
     u = np.concatenate([knots[:-1] * scale[..., None], knots[1:] * scale[..., None]], axis=1)
-    coeffs = np.einsum("ra,iad->ird", Ainv, u)
+    coeffs = np.einsum("ra,iad->ird", hermite_inverse(n), u)
+    Gu = np.einsum("ra,iad->ird", hermite_cost_factor(n), u)
+    costs = np.einsum("i,ird->d", T ** (1.0 - 2 * n), Gu**2)
     return Solution(coeffs, knots, costs)
