@@ -1,0 +1,414 @@
+"""The main job: plan and fly a scenario end to end, :func:`fly`.
+
+Stages, each timed: world -> grid search (inflated by radius + safety margin) -> line-of-sight
+pruning -> time allocation -> minimum snap -> collision check against the world inflated by the
+vehicle radius, repaired by inserting mid-way points (seed 003) for a bounded number of rounds
+-> feasibility (rotor thrust, tilt, body rate) and uniform time scaling when needed ->
+closed-loop simulation with the controller and disturbances -> metrics.
+
+A landing mission ends the search ``approach_height`` above the goal and adds a vertical descent
+to the touchdown point (the goal raised by ``landing_height``); during the descent the floor of
+the bounds is not an obstacle, the vehicle is meant to reach it.
+
+Examples
+--------
+>>> from flatpilot.scenario import builtin_scenario
+>>> from flatpilot.scenario.pipeline import fly
+>>> report = fly(builtin_scenario("window"))            # doctest: +SKIP
+>>> report.status.name, report.metrics["goal_error"] < 0.1  # doctest: +SKIP
+('SUCCESS', True)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flatpilot.errors import FlatpilotError, InfeasibleProblem, InvalidInput
+
+__all__ = ["MissionStatus", "FlightReport", "fly", "plan"]
+
+
+class MissionStatus(enum.Enum):
+    """How a mission ended. Only ``SUCCESS`` is truthy."""
+
+    SUCCESS = "success"
+    NO_PATH = "no path"
+    REPAIR_FAILED = "trajectory repair failed"
+    INFEASIBLE = "infeasible for the vehicle"
+    COLLIDED = "collided"
+    DIVERGED = "diverged"
+    MISSED_GOAL = "missed the goal"
+
+    def __bool__(self):
+        return self is MissionStatus.SUCCESS
+
+
+@dataclass(eq=False)
+class FlightReport:
+    """Everything :func:`fly` produced.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    world : World
+    status : MissionStatus
+    message : str
+        One line saying what happened.
+    search_path : ndarray (K, 3) or None
+        The grid path (m) before pruning.
+    waypoints : ndarray (M, 3) or None
+        Waypoints handed to the trajectory generator after pruning and repair (m).
+    trajectory : Trajectory or None
+    result : SimulationResult or None
+    metrics : dict
+        Flight metrics plus ``goal_error`` (m), ``min_clearance`` (m), ``collision_time`` (s or
+        None), ``repair_rounds``, ``time_scale``.
+    timings : dict
+        Seconds per stage.
+    report_dir : Path or None
+        Set by :func:`flatpilot.scenario.report.write_report`.
+    """
+
+    scenario: object
+    world: object = None
+    status: MissionStatus = MissionStatus.SUCCESS
+    message: str = ""
+    search_path: np.ndarray | None = None
+    waypoints: np.ndarray | None = None
+    trajectory: object = None
+    result: object = None
+    metrics: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    target: np.ndarray | None = None
+    radius: float = 0.0
+    report_dir: object = None
+
+
+class _Stages:
+    def __init__(self, report, progress):
+        self.report = report
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=9, desc="flatpilot", unit="stage", disable=None, leave=False)
+
+    @contextmanager
+    def stage(self, name):
+        if self.bar is not None:
+            self.bar.set_postfix_str(name)
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.report.timings[name] = round(time.perf_counter() - t0, 4)
+            if self.bar is not None:
+                self.bar.update(1)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------------------------------------
+def build_world(spec):
+    """The :class:`~flatpilot.world.World` a :class:`WorldSpec` names."""
+    from flatpilot.world import Bounds, Box, World, builtin_world, read_world
+
+    if spec.file:
+        return read_world(spec.file)
+    if spec.bounds is not None:
+        b = np.array(spec.bounds)
+        boxes = [Box(np.array(e)[[0, 2, 4]], np.array(e)[[1, 3, 5]]) for e in spec.boxes]
+        return World(Bounds(b[[0, 2, 4]], b[[1, 3, 5]]), boxes, name="inline")
+    return builtin_world(spec.builtin or "rubble", seed=spec.seed)
+
+
+def build_vehicle(spec):
+    """``(QuadrotorParams, radius)`` for a :class:`VehicleSpec` (radius default: 1.5 arm lengths)."""
+    from flatpilot.vehicles import preset
+
+    params = preset(spec.preset)
+    if spec.overrides:
+        try:
+            params = params.replace(**{k: (np.array(v) if isinstance(v, list) else v) for k, v in spec.overrides.items()})
+        except TypeError as exc:
+            raise InvalidInput(f"vehicle.overrides: {exc}") from None
+    radius = spec.radius if spec.radius is not None else 1.5 * params.arm_length
+    return params, radius
+
+
+_CONTROLLER_CLASSES = {"pd": "HoverPD", "so3": "SO3Controller", "se3": "SE3Controller"}
+
+
+def build_controller(spec, params):
+    """The controller a :class:`ControllerSpec` names, for the vehicle ``params``."""
+    import flatpilot.control as control
+
+    cls = getattr(control, _CONTROLLER_CLASSES[spec.kind], None)
+    if cls is None:
+        raise InvalidInput(f"controller.kind: {spec.kind!r} is not available in this installation")
+    if spec.gains_file:
+        from flatpilot.tuning import load_gains
+
+        return load_gains(spec.gains_file, params)
+    gains = {k: (np.array(v, dtype=float) if isinstance(v, list) else v) for k, v in spec.gains.items()}
+    unknown = sorted(set(gains) - set(cls.gain_names))
+    if unknown:
+        raise InvalidInput(f"controller.gains: unknown gain {unknown[0]!r} for {spec.kind}; expected {list(cls.gain_names)}")
+    return cls(params, **gains)
+
+
+def build_disturbances(spec, seed):
+    """:class:`flatpilot.sim.Disturbances` from a :class:`DisturbanceSpec` and the scenario seed."""
+    from flatpilot.sim import Disturbances
+
+    return Disturbances(
+        wind=np.array(spec.wind), gust_std=spec.gust_std, gust_time_constant=spec.gust_time_constant,
+        position_noise=spec.position_noise, velocity_noise=spec.velocity_noise,
+        attitude_noise=spec.attitude_noise, rate_noise=spec.rate_noise, seed=seed,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+def _check_endpoints(world, mission, radius, planner):
+    """Raise :class:`InvalidInput` naming ``mission.start`` / ``goal`` / ``waypoints`` when unusable."""
+    start = np.array(mission.start)
+    goal = np.array(mission.goal)
+    points = [("mission.start", start)] + [(f"mission.waypoints[{i}]", np.array(p)) for i, p in enumerate(mission.waypoints)]
+    if mission.land:
+        approach = goal + [0.0, 0.0, planner.approach_height]
+        if not world.bounds.contains(goal)[0]:
+            raise InvalidInput(f"mission.goal: {goal.tolist()} is outside the world bounds")
+        if world.distance(goal[None])[0] <= 0:
+            raise InvalidInput(f"mission.goal: {goal.tolist()} is inside an obstacle")
+        points.append(("mission.goal (its approach point above)", approach))
+    else:
+        points.append(("mission.goal", goal))
+    for name, p in points:
+        if not world.bounds.contains(p)[0]:
+            raise InvalidInput(f"{name}: {p.tolist()} is outside the world bounds")
+        if world.distance(p[None])[0] <= 0:
+            raise InvalidInput(f"{name}: {p.tolist()} is inside an obstacle")
+        if not world.is_free(p[None], radius)[0]:
+            raise InvalidInput(f"{name}: {p.tolist()} is closer than the vehicle radius {radius:g} m to an obstacle or the bounds")
+
+
+def _search(world, report, mission, planner, radius):
+    """Grid search through the mission's points; returns (raw path, pruned waypoints) or None."""
+    from flatpilot.planning.on_world import plan_path
+
+    goal = np.array(mission.goal)
+    last = goal + [0.0, 0.0, planner.approach_height] if mission.land else goal
+    stops = [np.array(mission.start)] + [np.array(p) for p in mission.waypoints] + [last]
+    inflate = radius + planner.safety_margin
+    raw, pruned = [stops[0]], [stops[0]]
+    for a, b in zip(stops[:-1], stops[1:]):
+        result = plan_path(world, a, b, radius=inflate, resolution=planner.resolution,
+                           method=planner.algorithm if planner.algorithm in ("astar", "dijkstra", "jps") else "astar",
+                           prune=False)
+        if not result:
+            report.status, report.message = MissionStatus.NO_PATH, f"no path from {a.tolist()} to {b.tolist()}: {result.message}" if getattr(result, "message", "") else f"no path from {a.tolist()} to {b.tolist()}"
+            return None
+        raw.extend(result.points[1:])
+        from flatpilot.planning.prune import prune_path
+
+        pruned.extend(prune_path(world, result.points, inflate)[1:])
+    return np.array(raw), np.array(pruned)
+
+
+def _landing_world(world, radius):
+    """The world with the floor lowered below the vehicle, for checking the final descent."""
+    from flatpilot.world import Bounds, World
+
+    lower = world.bounds.lower.copy()
+    lower[2] -= 2.0 * radius + 1.0
+    return World(Bounds(lower, world.bounds.upper), world.obstacles, world.landmarks, world.name)
+
+
+def _min_snap(waypoints, spec, yaw):
+    from flatpilot.trajectory import min_snap_trajectory, optimize_durations, trapezoidal_durations
+
+    durations = trapezoidal_durations(waypoints, spec.v_max, spec.a_max)
+    if spec.time_allocation == "optimize" and len(waypoints) > 2:
+        durations = optimize_durations(waypoints, durations, time_weight=spec.time_weight, order=spec.order).durations
+    return min_snap_trajectory(waypoints, durations, yaw="facing" if spec.yaw == "facing" else yaw, order=spec.order)
+
+
+def _first_collision(traj, world, radius, descent_start, landing_world):
+    """Index of the first trajectory segment whose sampled path collides, or None."""
+    from flatpilot.world import check_trajectory
+
+    speed = float(np.linalg.norm(traj.flat_outputs(np.linspace(0, traj.duration, 400))[:, 3:6], axis=1).max()) * 1.2 + 1e-3
+    pos = lambda t: traj.flat_outputs(t)[:, 0:3]  # noqa: E731
+    end = descent_start if descent_start is not None else traj.duration
+    hit = check_trajectory(world, pos, 0.0, end, speed, radius=radius)
+    if not hit.collides and descent_start is not None:
+        hit = check_trajectory(landing_world, pos, descent_start, traj.duration, speed, radius=radius)
+    if not hit.collides:
+        return None
+    bounds = np.concatenate([[0.0], np.cumsum(traj.durations)])
+    return int(np.clip(np.searchsorted(bounds, hit.time, side="right") - 1, 0, len(traj.durations) - 1))
+
+
+def _repair(report, world, waypoints, spec, yaw, radius, land):
+    """Min-snap through ``waypoints``; insert mid-way points into colliding segments until clear."""
+    landing_world = _landing_world(world, radius) if land else None
+    for round_ in range(spec.max_repair_rounds + 1):
+        traj = _min_snap(waypoints, spec, yaw)
+        descent = float(np.sum(traj.durations[:-1])) if land else None
+        seg = _first_collision(traj, world, radius, descent, landing_world)
+        if seg is None:
+            report.metrics["repair_rounds"] = round_
+            return traj, waypoints
+        mid = 0.5 * (waypoints[seg] + waypoints[seg + 1])
+        waypoints = np.insert(waypoints, seg + 1, mid, axis=0)
+    report.status = MissionStatus.REPAIR_FAILED
+    report.message = f"trajectory still collides after {spec.max_repair_rounds} repair rounds (segment {seg})"
+    report.metrics["repair_rounds"] = spec.max_repair_rounds
+    return None, waypoints
+
+
+def _feasible(report, traj, params, spec):
+    """Time-scale ``traj`` uniformly when it exceeds rotor thrust, tilt, body-rate or speed limits."""
+    from flatpilot.trajectory import feasibility, scale_to_limits
+
+    limits = dict(max_tilt=spec.max_tilt, max_body_rate=spec.max_body_rate, max_speed=spec.v_max)
+    if feasibility(traj, params, **limits).ok:
+        report.metrics["time_scale"] = 1.0
+        return traj
+    try:
+        traj, factor = scale_to_limits(traj, params, **limits)
+    except InfeasibleProblem as exc:
+        report.status, report.message = MissionStatus.INFEASIBLE, str(exc)
+        return None
+    report.metrics["time_scale"] = factor
+    return traj
+
+
+def plan(scenario, *, progress: bool = False) -> FlightReport:
+    """Every stage of :func:`fly` up to the trajectory, without flying."""
+    report = FlightReport(scenario)
+    stages = _Stages(report, progress)
+    try:
+        _plan_into(report, stages)
+    finally:
+        stages.close()
+    return report
+
+
+def _plan_into(report, stages):
+    s = report.scenario
+    with stages.stage("world"):
+        report.world = build_world(s.world)
+        params, radius = build_vehicle(s.vehicle)
+        report.radius = radius
+        _check_endpoints(report.world, s.mission, radius, s.planner)
+        goal = np.array(s.mission.goal)
+        report.target = goal + [0.0, 0.0, s.mission.landing_height] if s.mission.land else goal
+    with stages.stage("search"):
+        found = _search(report.world, report, s.mission, s.planner, radius)
+    if found is None:
+        return params
+    report.search_path, waypoints = found
+    if s.mission.land:
+        waypoints = np.vstack([waypoints, report.target])
+    with stages.stage("trajectory"):
+        traj, report.waypoints = _repair(report, report.world, waypoints, s.trajectory, s.mission.yaw, radius, s.mission.land)
+    if traj is None:
+        return params
+    with stages.stage("feasibility"):
+        report.trajectory = _feasible(report, traj, params, s.trajectory)
+    return params
+
+
+def fly(scenario, *, progress: bool = False) -> FlightReport:
+    """Plan and fly ``scenario``; see the module docstring for the stages.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    progress : bool
+        Show a progress bar over the stages (only on a terminal).
+
+    Returns
+    -------
+    FlightReport
+        ``status`` says whether the mission succeeded; mission failures (no path, collision,
+        divergence, missed goal) are reported there, not raised.
+
+    Raises
+    ------
+    InvalidInput
+        When the scenario cannot be flown as written (start or goal in an obstacle or outside
+        the bounds, unknown names), before any search.
+    """
+    report = FlightReport(scenario)
+    stages = _Stages(report, progress)
+    try:
+        params = _plan_into(report, stages)
+        if report.trajectory is not None:
+            _fly_into(report, stages, params)
+    finally:
+        stages.close()
+    return report
+
+
+def _fly_into(report, stages, params):
+    from flatpilot.sim import simulate
+    from flatpilot.vehicles import Quadrotor
+
+    s = report.scenario
+    with stages.stage("simulate"):
+        plant = params if s.disturbances.drag is None else params.replace(drag_coefficients=np.array(s.disturbances.drag))
+        vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
+        controller = build_controller(s.controller, params)
+        traj = report.trajectory
+        x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
+        report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
+                                 dt=s.simulation.dt, initial_state=x0,
+                                 disturbances=build_disturbances(s.disturbances, s.seed))
+    with stages.stage("metrics"):
+        _judge(report)
+
+
+def _judge(report):
+    """Fill ``metrics`` and decide the mission status from the flight."""
+    s, res = report.scenario, report.result
+    report.metrics.update({k: (float(v) if np.ndim(v) == 0 else v) for k, v in res.metrics().items()})
+    pos = res.positions
+    flown = res.time <= res.end_time[0] + 1e-12
+    radius = report.radius
+    descent = float(np.sum(report.trajectory.durations[:-1])) if s.mission.land else np.inf
+    before = flown & (res.time < descent)
+    after = flown & ~before
+    hits = np.zeros(len(pos), bool)
+    hits[before] = ~report.world.is_free(pos[before], radius)
+    if after.any():
+        hits[after] = ~_landing_world(report.world, radius).is_free(pos[after], radius)
+    clearance = report.world.distance(pos[flown])
+    report.metrics["min_clearance"] = float(np.min(clearance)) if np.isfinite(clearance).any() else None
+    report.metrics["goal_error"] = float(np.linalg.norm(pos[flown][-1] - report.target))
+    report.metrics["collision_time"] = float(res.time[np.argmax(hits)]) if hits.any() else None
+    from flatpilot.sim import ExitStatus
+
+    if res.status is not ExitStatus.COMPLETE:
+        report.status = MissionStatus.DIVERGED
+        report.message = f"the flight stopped at t = {res.end_time[0]:.2f} s: {res.status.name.lower()}"
+    elif hits.any():
+        report.status = MissionStatus.COLLIDED
+        report.message = f"collided at t = {report.metrics['collision_time']:.2f} s near {np.round(pos[np.argmax(hits)], 2).tolist()}"
+    elif report.metrics["goal_error"] > s.mission.landing_tolerance:
+        report.status = MissionStatus.MISSED_GOAL
+        report.message = f"ended {report.metrics['goal_error']:.3f} m from the goal (tolerance {s.mission.landing_tolerance} m)"
+    else:
+        what = "landed" if s.mission.land else "reached the goal"
+        report.message = (f"{what} {100 * report.metrics['goal_error']:.1f} cm from the target after "
+                          f"{res.time[-1]:.1f} s, tracking RMSE {100 * report.metrics['position_rmse']:.1f} cm, "
+                          f"no collision")

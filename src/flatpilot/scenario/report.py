@@ -1,0 +1,165 @@
+"""The report folder of a flight, written atomically (a temporary folder, then one rename).
+
+Contents: ``summary.json`` (status, message, metrics, stage timings, seed, versions),
+``scenario.toml`` (what was flown), ``trajectory.json`` and ``trajectory.csv`` (Crazyflie /
+Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png`` (3-D world,
+path, planned and flown trajectories), ``tracking.png`` (position against the reference, error,
+``Psi``, rotor thrusts), ``flight.gif`` (and ``flight.mp4`` when ffmpeg is present), and
+``index.html``, the interactive viewer, self-contained and offline.
+
+A failed mission still gets its report, with whatever stages produced.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput
+
+__all__ = ["write_report", "scene_of", "summary_of"]
+
+
+def _versions() -> dict:
+    import numba
+    import scipy
+
+    import flatpilot
+
+    return {"flatpilot": flatpilot.__version__, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "numba": numba.__version__}
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def summary_of(report) -> dict:
+    """The machine-readable summary of a :class:`FlightReport` (what ``--json`` prints)."""
+    s = report.scenario
+    return _jsonable({
+        "scenario": s.name, "source": s.source, "seed": s.seed, "status": report.status.name,
+        "success": bool(report.status), "message": report.message, "metrics": report.metrics,
+        "timings": report.timings, "waypoints": report.waypoints, "target": report.target,
+        "report_dir": str(report.report_dir) if report.report_dir else None, "versions": _versions(),
+    })
+
+
+def scene_of(report, max_samples: int = 4000) -> dict:
+    """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report."""
+    world = report.world
+    b = world.bounds
+    scene = {
+        "title": f"flatpilot - {report.scenario.name}",
+        "bounds": [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]],
+        "boxes": [[x.lower[0], x.upper[0], x.lower[1], x.upper[1], x.lower[2], x.upper[2]] for x in world.boxes()],
+        "polytopes": [_polytope_mesh(p) for p in world.polytopes()],
+        "markers": [{"name": "start", "position": list(report.scenario.mission.start), "radius": 0.1}],
+        "status": report.message,
+    }
+    if report.target is not None:
+        name = "pad" if report.scenario.mission.land else "goal"
+        scene["markers"].append({"name": name, "position": report.target, "radius": 0.15})
+    from flatpilot.vehicles import preset
+
+    params = preset(report.scenario.vehicle.preset)
+    robot = {"name": report.scenario.vehicle.preset, "arm_length": params.arm_length, "frame": params.frame}
+    if report.waypoints is not None:
+        robot["path"] = report.waypoints
+    if report.trajectory is not None:
+        t = np.linspace(0.0, report.trajectory.duration, min(max_samples, 600))
+        robot["planned"] = {"t": t, "p": report.trajectory.flat_outputs(t)[:, 0:3]}
+    if report.result is not None:
+        res = report.result
+        keep = np.unique(np.linspace(0, len(res.time) - 1, min(max_samples, len(res.time))).astype(int))
+        robot["flown"] = {"t": res.time[keep], "p": res.positions[keep], "q": res.states[keep, 6:10]}
+    scene["robots"] = [robot]
+    return _jsonable(scene)
+
+
+def _polytope_mesh(poly) -> dict:
+    from scipy.spatial import ConvexHull
+
+    v = np.asarray(poly.vertices)
+    hull = ConvexHull(v)
+    return {"vertices": v, "faces": hull.simplices}
+
+
+def _flight_csv(result, path):
+    cols = ["t", "x", "y", "z", "vx", "vy", "vz", "qx", "qy", "qz", "qw", "p", "q", "r",
+            "x_ref", "y_ref", "z_ref", "yaw_ref", "f1", "f2", "f3", "f4", "psi"]
+    ref = result.references
+    data = np.column_stack([result.time, result.states[:, :13], ref[:, 0:3], ref[:, 15], result.rotor_thrusts, result.psi])
+    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+
+
+def _write_contents(report, folder: Path, scenario_text: str | None):
+    from flatpilot.viz.viewer import write_viewer
+    from flatpilot.viz.world_plot import animate_scene, plot_scene
+
+    if scenario_text:
+        (folder / "scenario.toml").write_text(scenario_text)
+    if report.trajectory is not None:
+        from flatpilot.trajectory import to_crazyflie_csv
+
+        report.trajectory.save(folder / "trajectory.json")
+        to_crazyflie_csv(report.trajectory, folder / "trajectory.csv")
+    scene = scene_of(report)
+    plot_scene(scene, folder / "world.png")
+    if report.result is not None:
+        report.result.save(folder / "flight.npz")
+        _flight_csv(report.result, folder / "flight.csv")
+        report.result.plot(folder / "tracking.png")
+        animate_scene(scene, folder / "flight.gif")
+    write_viewer(scene, folder / "index.html")
+
+
+def write_report(report, out_dir, scenario_text: str | None = None) -> Path:
+    """Write the report folder ``out_dir`` (replacing an earlier report there) and return it.
+
+    Raises
+    ------
+    InvalidInput
+        When ``out_dir`` exists and is not a flatpilot report folder (nothing is overwritten),
+        or cannot be written.
+    """
+    out = Path(out_dir).resolve()
+    if out.exists() and not (out / "summary.json").exists() and any(out.iterdir()):
+        raise InvalidInput(f"--out: {out} exists and is not a flatpilot report; choose another folder")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:
+        raise InvalidInput(f"--out: cannot write to {out.parent} ({exc.strerror})") from None
+    try:
+        report.report_dir = out
+        _write_contents(report, tmp, scenario_text)
+        (tmp / "summary.json").write_text(json.dumps(summary_of(report), indent=2) + "\n")
+        if out.exists():
+            old = out.with_name(f".{out.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            out.rename(old)
+            tmp.rename(out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        report.report_dir = None
+        raise
+    return out

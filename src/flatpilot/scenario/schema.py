@@ -1,0 +1,396 @@
+"""Scenario files: TOML validated into frozen dataclasses, every error naming file, key and expectation.
+
+A scenario says where (world), who (vehicle), what (mission), and how (planner, trajectory,
+controller, disturbances, simulation). Every table and key is optional except the mission's
+start and goal (or waypoints); ``flatpilot scenario new`` writes a commented template with all
+of them.
+
+Examples
+--------
+>>> from flatpilot.scenario import parse_scenario
+>>> s = parse_scenario('''
+... [world]
+... builtin = "window"
+... [mission]
+... start = [1.5, 3.0, 1.0]
+... goal = [8.5, 3.0, 1.0]
+... ''', source="inline.toml")
+>>> s.world.builtin, s.planner.algorithm, s.controller.kind
+('window', 'astar', 'se3')
+>>> parse_scenario('[mission]\\nstart = [0, 0, 1]\\ngoal = [1, 1, 1]\\nspeed = 3', source="x.toml")
+Traceback (most recent call last):
+...
+flatpilot.errors.InvalidInput: x.toml: [mission] unknown key 'speed'; expected one of: goal, land, landing_height, landing_tolerance, start, waypoints, yaw
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from flatpilot.errors import FileFormatError, InvalidInput
+
+__all__ = [
+    "Scenario", "WorldSpec", "VehicleSpec", "MissionSpec", "PlannerSpec", "TrajectorySpec",
+    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "parse_scenario", "load_scenario",
+]
+
+PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
+TIME_ALLOCATIONS = ("trapezoidal", "optimize")
+YAW_MODES = ("constant", "facing")
+CONTROLLERS = ("se3", "so3", "pd")
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """Where: a built-in world, a world file (flatpilot or RotorPy/MEAM620 JSON), or inline boxes."""
+
+    builtin: str | None = "rubble"
+    file: str | None = None
+    bounds: tuple | None = None          # (xmin, xmax, ymin, ymax, zmin, zmax), with inline boxes
+    boxes: tuple = ()                    # ((xmin, xmax, ymin, ymax, zmin, zmax), ...)
+    seed: int = 0                        # layout seed of the random built-in worlds
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """Who: a parameter preset, optional overrides of its fields, and the collision radius."""
+
+    preset: str = "crazyflie"
+    overrides: dict = field(default_factory=dict)
+    radius: float | None = None          # m; default: arm length + a propeller (1.5 x arm)
+    motor_dynamics: bool = False
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """What: fly from ``start`` to ``goal`` (through ``waypoints`` if given), optionally landing."""
+
+    start: tuple = ()
+    goal: tuple | None = None
+    waypoints: tuple = ()                # extra points visited in order before the goal
+    yaw: float = 0.0                     # rad, heading at the start (and throughout with yaw "constant")
+    land: bool = False                   # descend vertically onto the goal at the end
+    landing_height: float = 0.05         # m, body centre above the goal when landed
+    landing_tolerance: float = 0.10      # m, success radius around the landing point
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """How to search: algorithm, grid resolution and safety margin added to the vehicle radius."""
+
+    algorithm: str = "astar"
+    resolution: float = 0.1              # m
+    safety_margin: float = 0.1           # m
+    max_iterations: int = 20000          # sampling planners
+    approach_height: float = 0.6         # m above a landing goal where the search ends
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """How to move: polynomial order, time allocation, limits, yaw mode, collision repair."""
+
+    order: int = 4                       # 4 = minimum snap
+    time_allocation: str = "optimize"
+    v_max: float = 1.0                   # m/s, top speed (time scaling enforces it)
+    a_max: float = 1.0                   # m/s^2, for the initial trapezoidal allocation
+    time_weight: float = 500.0           # c_tau of J + c_tau sum(T), with "optimize"
+    yaw: str = "constant"
+    max_repair_rounds: int = 12
+    max_tilt: float = 0.6                # rad, time-scale the trajectory to stay below
+    max_body_rate: float = 6.0           # rad/s
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Which controller; gains inline (``[controller.gains]``) or from a gains TOML file."""
+
+    kind: str = "se3"
+    gains: dict = field(default_factory=dict)
+    gains_file: str | None = None
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """Wind, gusts and sensor noise, as :class:`flatpilot.sim.Disturbances` (seeded by the scenario)."""
+
+    wind: tuple = (0.0, 0.0, 0.0)        # m/s, world frame
+    gust_std: float = 0.0                # m/s
+    gust_time_constant: float = 1.0      # s
+    position_noise: float = 0.0          # m
+    velocity_noise: float = 0.0          # m/s
+    attitude_noise: float = 0.0          # rad
+    rate_noise: float = 0.0              # rad/s
+    drag: tuple | None = None            # N s/m body drag (the preset's when absent)
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """The flight: step and how long to keep flying after the trajectory ends."""
+
+    dt: float = 0.002                    # s
+    settle_time: float = 2.0             # s
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; ``source`` is the file (or label) it came from."""
+
+    name: str = "scenario"
+    description: str = ""
+    seed: int = 0
+    world: WorldSpec = field(default_factory=WorldSpec)
+    vehicle: VehicleSpec = field(default_factory=VehicleSpec)
+    mission: MissionSpec = field(default_factory=MissionSpec)
+    planner: PlannerSpec = field(default_factory=PlannerSpec)
+    trajectory: TrajectorySpec = field(default_factory=TrajectorySpec)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    disturbances: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    simulation: SimulationSpec = field(default_factory=SimulationSpec)
+    source: str = "<scenario>"
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with top-level fields changed (e.g. ``seed``)."""
+        return dataclasses.replace(self, **changes)
+
+
+_TABLES = {
+    "world": WorldSpec, "vehicle": VehicleSpec, "mission": MissionSpec, "planner": PlannerSpec,
+    "trajectory": TrajectorySpec, "controller": ControllerSpec, "disturbances": DisturbanceSpec,
+    "simulation": SimulationSpec,
+}
+_TOP = {"name", "description", "seed"}
+
+
+class _Where:
+    """Formats ``file: [table] key: message``."""
+
+    def __init__(self, source, table=None):
+        self.source, self.table = source, table
+
+    def fail(self, key, message):
+        where = f"[{self.table}] " if self.table else ""
+        key_part = f"{key}: " if key else ""
+        raise InvalidInput(f"{self.source}: {where}{key_part}{message}")
+
+
+def _number(w, key, value, *, positive=False, non_negative=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        w.fail(key, f"expected a number, got {value!r}")
+    if integer and not isinstance(value, int):
+        w.fail(key, f"expected an integer, got {value!r}")
+    if not np.isfinite(value):
+        w.fail(key, f"expected a finite number, got {value!r}")
+    if positive and value <= 0:
+        w.fail(key, f"expected a positive number, got {value!r}")
+    if non_negative and value < 0:
+        w.fail(key, f"expected a non-negative number, got {value!r}")
+    return value
+
+
+def _vector(w, key, value, length):
+    if not isinstance(value, (list, tuple)) or len(value) != length:
+        w.fail(key, f"expected a list of {length} numbers, got {value!r}")
+    return tuple(float(_number(w, f"{key}[{i}]", v)) for i, v in enumerate(value))
+
+
+def _choice(w, key, value, options):
+    if value not in options:
+        w.fail(key, f"expected one of {', '.join(options)}, got {value!r}")
+    return value
+
+
+def _string(w, key, value):
+    if not isinstance(value, str):
+        w.fail(key, f"expected a string, got {value!r}")
+    return value
+
+
+def _bool(w, key, value):
+    if not isinstance(value, bool):
+        w.fail(key, f"expected true or false, got {value!r}")
+    return value
+
+
+def _check_keys(w, data, cls):
+    known = {f.name for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in known:
+            w.fail(None, f"unknown key {key!r}; expected one of: {', '.join(sorted(known))}")
+
+
+def _world(w, d):
+    out = {}
+    for key, value in d.items():
+        if key in ("builtin", "file"):
+            out[key] = _string(w, key, value)
+        elif key == "bounds":
+            out[key] = _vector(w, key, value, 6)
+        elif key == "boxes":
+            if not isinstance(value, list):
+                w.fail(key, f"expected a list of [xmin, xmax, ymin, ymax, zmin, zmax], got {value!r}")
+            out[key] = tuple(_vector(w, f"boxes[{i}]", b, 6) for i, b in enumerate(value))
+        elif key == "seed":
+            out[key] = int(_number(w, key, value, non_negative=True, integer=True))
+    given = [k for k in ("builtin", "file") if k in out] + (["boxes"] if "bounds" in out else [])
+    if len(given) > 1:
+        w.fail(None, f"give one of builtin, file or bounds + boxes, not {' and '.join(given)}")
+    if given and given[0] != "builtin":
+        out.setdefault("builtin", None)
+    if "boxes" in out and "bounds" not in out:
+        w.fail("bounds", "inline boxes need bounds = [xmin, xmax, ymin, ymax, zmin, zmax]")
+    return out
+
+
+def _vehicle(w, d):
+    out = {}
+    for key, value in d.items():
+        if key == "preset":
+            out[key] = _string(w, key, value)
+        elif key == "overrides":
+            if not isinstance(value, dict):
+                w.fail(key, f"expected a table of parameter fields, got {value!r}")
+            out[key] = dict(value)
+        elif key == "radius":
+            out[key] = float(_number(w, key, value, positive=True))
+        elif key == "motor_dynamics":
+            out[key] = _bool(w, key, value)
+    return out
+
+
+def _mission(w, d):
+    out = {}
+    for key, value in d.items():
+        if key in ("start", "goal"):
+            out[key] = _vector(w, key, value, 3)
+        elif key == "waypoints":
+            if not isinstance(value, list):
+                w.fail(key, f"expected a list of [x, y, z], got {value!r}")
+            out[key] = tuple(_vector(w, f"waypoints[{i}]", p, 3) for i, p in enumerate(value))
+        elif key == "yaw":
+            out[key] = float(_number(w, key, value))
+        elif key == "land":
+            out[key] = _bool(w, key, value)
+        elif key == "landing_height":
+            out[key] = float(_number(w, key, value, non_negative=True))
+        elif key == "landing_tolerance":
+            out[key] = float(_number(w, key, value, positive=True))
+    if "start" not in out:
+        w.fail("start", "missing; expected [x, y, z] in m")
+    if "goal" not in out:
+        w.fail("goal", "missing; expected [x, y, z] in m")
+    return out
+
+
+_POSITIVE = {
+    "planner": ("resolution", "approach_height"),
+    "trajectory": ("v_max", "a_max", "time_weight", "max_tilt", "max_body_rate"),
+    "simulation": ("dt",),
+    "disturbances": ("gust_time_constant",),
+}
+_NON_NEGATIVE = {
+    "planner": ("safety_margin",),
+    "simulation": ("settle_time",),
+    "disturbances": ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise"),
+}
+_INTEGERS = {"planner": ("max_iterations",), "trajectory": ("order", "max_repair_rounds")}
+_CHOICES = {
+    ("planner", "algorithm"): PLANNERS, ("trajectory", "time_allocation"): TIME_ALLOCATIONS,
+    ("trajectory", "yaw"): YAW_MODES, ("controller", "kind"): CONTROLLERS,
+}
+
+
+def _generic(w, table, d):
+    out = {}
+    for key, value in d.items():
+        if (table, key) in _CHOICES:
+            out[key] = _choice(w, key, value, _CHOICES[(table, key)])
+        elif key in _POSITIVE.get(table, ()):
+            out[key] = float(_number(w, key, value, positive=True))
+        elif key in _NON_NEGATIVE.get(table, ()):
+            out[key] = float(_number(w, key, value, non_negative=True))
+        elif key in _INTEGERS.get(table, ()):
+            out[key] = int(_number(w, key, value, positive=True, integer=True))
+        elif key in ("wind", "drag"):
+            out[key] = _vector(w, key, value, 3)
+        elif key == "gains":
+            if not isinstance(value, dict):
+                w.fail(key, f"expected a table of gain values, got {value!r}")
+            out[key] = dict(value)
+        elif key == "gains_file":
+            out[key] = _string(w, key, value)
+    return out
+
+
+def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scenario:
+    """Validate TOML text into a :class:`Scenario`.
+
+    Relative file names inside (world ``file``, ``gains_file``) are resolved against
+    ``base_dir`` (the scenario file's folder).
+
+    Raises
+    ------
+    FileFormatError
+        When the text is not valid TOML (with the line).
+    InvalidInput
+        For an unknown table or key, a wrong type or value (naming the source, table and key).
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise FileFormatError(source, f"invalid TOML ({exc})", getattr(exc, "lineno", None)) from None
+    top = _Where(source)
+    kwargs = {"source": source}
+    for key, value in data.items():
+        if key in _TABLES:
+            if not isinstance(value, dict):
+                top.fail(key, "expected a table")
+            w = _Where(source, key)
+            _check_keys(w, value, _TABLES[key])
+            parse = {"world": _world, "vehicle": _vehicle, "mission": _mission}.get(key)
+            fields = parse(w, value) if parse else _generic(w, key, value)
+            kwargs[key] = _TABLES[key](**fields)
+        elif key in ("name", "description"):
+            kwargs[key] = _string(top, key, value)
+        elif key == "seed":
+            kwargs[key] = int(_number(top, key, value, non_negative=True, integer=True))
+        else:
+            top.fail(None, f"unknown key {key!r}; expected one of: {', '.join(sorted(_TOP | set(_TABLES)))}")
+    if "mission" not in kwargs:
+        _Where(source, "mission").fail("start", "missing; a scenario needs [mission] start and goal")
+    scenario = Scenario(**kwargs)
+    return _resolve_paths(scenario, Path(base_dir) if base_dir else None)
+
+
+def _resolve_paths(s: Scenario, base: Path | None) -> Scenario:
+    if base is None:
+        return s
+    world, ctrl = s.world, s.controller
+    if world.file and not Path(world.file).is_absolute():
+        world = dataclasses.replace(world, file=str(base / world.file))
+    if ctrl.gains_file and not Path(ctrl.gains_file).is_absolute():
+        ctrl = dataclasses.replace(ctrl, gains_file=str(base / ctrl.gains_file))
+    return dataclasses.replace(s, world=world, controller=ctrl)
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file (see :func:`parse_scenario`).
+
+    Raises
+    ------
+    InvalidInput
+        When the file cannot be read, or its content is invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InvalidInput(f"{path}: cannot read the scenario ({exc.strerror})") from None
+    return parse_scenario(text, source=str(path), base_dir=path.parent)
