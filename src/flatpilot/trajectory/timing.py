@@ -125,7 +125,7 @@ def cost_and_gradient(problem: WaypointProblem, durations=None) -> tuple[float, 
 
 
 def optimize_durations(waypoints, durations, *, time_weight: float, order: int = 4, start="rest", end="rest",
-                       fixed=None, max_ratio: float = 1e3, tol: float = 1e-9,
+                       fixed=None, max_ratio: float = 1e3, tol: float = 1e-12,
                        max_iterations: int = 500) -> TimeAllocation:
     """Durations minimizing ``J(T) + time_weight * sum(T)``.
 
@@ -162,7 +162,7 @@ def optimize_durations(waypoints, durations, *, time_weight: float, order: int =
 
 
 def redistribute_durations(waypoints, total_time: float, durations=None, *, order: int = 4, start="rest",
-                           end="rest", fixed=None, tol: float = 1e-9, max_iterations: int = 500) -> TimeAllocation:
+                           end="rest", fixed=None, tol: float = 1e-12, max_iterations: int = 500) -> TimeAllocation:
     """Durations summing to ``total_time`` that minimize ``J(T)`` (Mellinger & Kumar 2011).
 
     Parameters
