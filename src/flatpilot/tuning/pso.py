@@ -76,6 +76,9 @@ class ParticleSwarm:
     bound_handling : {"reflect", "clip"}
     iterations : int, optional
         Planned number of iterations (needed by a decreasing inertia weight).
+    initial : array_like, shape (M, D), optional
+        Known good positions (``M <= P``, inside the bounds) that replace the first ``M`` random
+        initial positions, e.g. the default gains, so the result is never worse than them.
     seed : int or numpy.random.Generator
         Source of every random number (initial positions, velocities, ``r1``, ``r2``).
 
@@ -91,7 +94,7 @@ class ParticleSwarm:
 
     def __init__(self, lower, upper, particles: int, *, inertia=0.7298, cognitive: float = 1.49618,
                  social: float = 1.49618, velocity_clamp: float = 0.5, bound_handling: str = "reflect",
-                 iterations: int | None = None, seed=0):
+                 iterations: int | None = None, initial=None, seed=0):
         self.lower, self.upper = _check_bounds(lower, upper)
         self.particles = _check_count("particles", particles)
         self.inertia = _check_inertia(inertia, iterations)
@@ -107,6 +110,9 @@ class ParticleSwarm:
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(_check_seed(seed))
         width = self.upper - self.lower
         self.positions = self.lower + self.rng.random((self.particles, self.dimensions)) * width
+        if initial is not None:
+            seeds = self._check_initial(initial)
+            self.positions[:len(seeds)] = seeds
         self.velocities = (2.0 * self.rng.random((self.particles, self.dimensions)) - 1.0) * self.max_velocity
         self.personal_best_positions = self.positions.copy()
         self.personal_best_costs = np.full(self.particles, np.inf)
@@ -240,6 +246,14 @@ class ParticleSwarm:
         if len(swarm.history) != swarm.iteration:
             raise InvalidInput("swarm state: history length differs from the iteration count")
         return swarm
+
+    def _check_initial(self, initial):
+        x = check_array("initial", initial, ndim=2)
+        if x.shape[1] != self.dimensions or x.shape[0] > self.particles:
+            raise InvalidInput(f"initial: expected shape (M <= {self.particles}, {self.dimensions}), got {x.shape}")
+        if np.any(x < self.lower) or np.any(x > self.upper):
+            raise InvalidInput("initial: positions must lie inside [lower, upper]")
+        return x
 
     def _move(self) -> None:
         r1 = self.rng.random((self.particles, self.dimensions))

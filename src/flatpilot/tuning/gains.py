@@ -1,0 +1,171 @@
+"""Controller names and the gains TOML file that ``flatpilot tune`` writes and ``flatpilot fly`` reads.
+
+Format (``format = "flatpilot-gains-1"``)::
+
+    format = "flatpilot-gains-1"
+    controller = "pd"              # pd (HoverPD) | so3 (SO3Controller) | se3 (SE3Controller)
+    vehicle = "crazyflie"          # the model the gains were tuned for (informational)
+
+    [gains]                        # names and units as the controller class's fields
+    kp_position = [7.5, 7.5, 12.0] # a per-axis gain: 3 numbers, or one number for all axes
+    kd_position = [4.4, 4.4, 5.6]
+    kp_attitude = [250.0, 250.0, 60.0]
+    kd_attitude = [25.0, 25.0, 12.0]
+
+    [tuning]                       # optional provenance, never read back into the controller
+    cost = 0.031
+    default_cost = 0.052
+
+A gain missing from ``[gains]`` takes the controller's default for the model it is loaded with;
+unknown keys, unknown gain names and wrong sizes are errors naming the key and the file.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from flatpilot.control import HoverPD
+>>> from flatpilot.vehicles import preset
+>>> from flatpilot.tuning.gains import save_gains, load_gains
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "gains.toml"
+>>> _ = save_gains(path, HoverPD(preset("crazyflie"), kp_position=[9.0, 9.0, 14.0]), vehicle="crazyflie")
+>>> load_gains(path, preset("crazyflie")).kp_position.tolist()
+[9.0, 9.0, 14.0]
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from flatpilot.control import HoverPD, QuadController, SE3Controller, SO3Controller
+from flatpilot.errors import FileFormatError, InvalidInput
+from flatpilot.vehicles.params import QuadrotorParams
+
+__all__ = ["CONTROLLERS", "GAINS_FORMAT", "controller_class", "controller_name", "save_gains", "load_gains"]
+
+#: Controller names of the CLI and the gains file.
+CONTROLLERS = {"pd": HoverPD, "so3": SO3Controller, "se3": SE3Controller}
+
+#: Format tag of the gains file.
+GAINS_FORMAT = "flatpilot-gains-1"
+
+_TOP_KEYS = {"format", "controller", "vehicle", "gains", "tuning"}
+
+
+def controller_class(name: str) -> type:
+    """The controller class of a name in :data:`CONTROLLERS`, or :class:`InvalidInput` naming it."""
+    try:
+        return CONTROLLERS[name]
+    except (KeyError, TypeError):
+        raise InvalidInput(f"controller: expected one of {', '.join(CONTROLLERS)}, got {name!r}") from None
+
+
+def controller_name(controller: QuadController) -> str:
+    """The :data:`CONTROLLERS` name of a controller instance or class."""
+    cls = controller if isinstance(controller, type) else type(controller)
+    for name, known in CONTROLLERS.items():
+        if cls is known:
+            return name
+    raise InvalidInput(f"controller: {cls.__name__} has no gains-file name (expected one of {', '.join(CONTROLLERS)})")
+
+
+def save_gains(path, controller: QuadController, *, vehicle: str | None = None, tuning: dict | None = None) -> Path:
+    """Write ``controller``'s gains as a gains TOML file (format in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+    controller : QuadController
+        One of :data:`CONTROLLERS`.
+    vehicle : str, optional
+        Name of the model the gains were tuned for (default: ``controller.model.name``).
+    tuning : dict, optional
+        Provenance written to ``[tuning]``: str, int, float or bool values.
+
+    Returns
+    -------
+    Path
+        ``path``, written through a temporary file and renamed.
+    """
+    name = controller_name(controller)
+    lines = [f'format = "{GAINS_FORMAT}"', f'controller = "{name}"  # {type(controller).__name__}',
+             f"vehicle = {_toml_value(vehicle or controller.model.name)}", "", "[gains]"]
+    for gain in controller.gain_names:
+        lines.append(f"{gain} = {_toml_value(getattr(controller, gain))}")
+    if tuning:
+        lines += ["", "[tuning]"] + [f"{key} = {_toml_value(value)}" for key, value in tuning.items()]
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+def load_gains(path, model: QuadrotorParams) -> QuadController:
+    """Read a gains TOML file into a controller for ``model``.
+
+    Parameters
+    ----------
+    path : str or Path
+    model : QuadrotorParams
+        The model the controller believes in (gains missing from the file take its defaults).
+
+    Returns
+    -------
+    QuadController
+        An instance of the class named by ``controller``.
+
+    Raises
+    ------
+    FileFormatError
+        When the file is missing, not TOML, of another format, or has an unknown key, controller
+        or gain, or a gain of the wrong size or sign (the message names the file and the key).
+    """
+    data = _read_toml(path)
+    unknown = sorted(set(data) - _TOP_KEYS)
+    if unknown:
+        raise FileFormatError(path, f"unknown key {unknown[0]!r} (expected {', '.join(sorted(_TOP_KEYS))})")
+    if data.get("format") != GAINS_FORMAT:
+        raise FileFormatError(path, f"format: expected {GAINS_FORMAT!r}, got {data.get('format')!r}")
+    try:
+        cls = controller_class(data.get("controller"))
+        gains = data.get("gains", {})
+        if not isinstance(gains, dict):
+            raise InvalidInput("gains: expected a table")
+        for key in gains:
+            if key not in cls.gain_names:
+                raise InvalidInput(f"gains: unknown gain {key!r} for {cls.__name__} (expected {', '.join(cls.gain_names)})")
+        return cls(model, **gains)
+    except InvalidInput as exc:
+        raise FileFormatError(path, str(exc)) from None
+
+
+def _read_toml(path):
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise FileFormatError(path, f"cannot read gains file ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise FileFormatError(path, f"not valid TOML ({exc})", line=getattr(exc, "lineno", None)) from None
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    x = float(value)
+    if not math.isfinite(x):
+        raise InvalidInput(f"gains file: cannot write the non-finite number {x}")
+    return repr(x)

@@ -1,0 +1,157 @@
+"""The search space of a gain tuning: which gains move, their bounds, and the log-scale map.
+
+Gains are positive and span decades (an attitude gain of hundreds beside a position gain of a
+few), so the swarm searches ``z = ln(gain)``: one unit of ``z`` is the same relative change for
+every gain. The decision vector lists every component of every tuned gain, in the controller's
+``gain_names`` order (a per-axis gain contributes 3 entries, named ``kp_position[0]`` ...);
+gains not tuned keep the template's values.
+
+Default bounds are ``[g / spread, g * spread]`` around each template gain ``g``.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.control import SE3Controller
+>>> from flatpilot.vehicles import preset
+>>> space = GainSpace.around(SE3Controller(preset("crazyflie")), names=["k_x", "k_v"], spread=2.0)
+>>> space.labels
+('k_x', 'k_v')
+>>> gains = space.to_gains(space.to_position(space.template.gains_vector())[None, :])
+>>> bool(np.allclose(gains[0], space.template.gains_vector()))
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flatpilot.control import QuadController
+from flatpilot.errors import InvalidInput, check_array, check_positive
+
+__all__ = ["GainSpace"]
+
+
+@dataclass(frozen=True, eq=False)
+class GainSpace:
+    """Tuned gains of a controller and their bounds (gain units).
+
+    Parameters
+    ----------
+    template : QuadController
+        Supplies the class, the model and the values of the gains not tuned.
+    names : tuple of str
+        Tuned gains, a subset of ``template.gain_names`` (kept in that order).
+    lower, upper : numpy.ndarray, shape (D,)
+        Bounds of every tuned component (gain units, ``0 < lower < upper``).
+    """
+
+    template: QuadController
+    names: tuple
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @classmethod
+    def around(cls, template: QuadController, names=None, bounds=None, spread: float = 4.0) -> "GainSpace":
+        """Build a space around ``template``'s gains.
+
+        Parameters
+        ----------
+        template : QuadController
+        names : sequence of str, optional
+            Gains to tune (default: all of ``template.gain_names``).
+        bounds : dict, optional
+            ``{name: (low, high)}`` in gain units, each a number or one per component; overrides
+            the default ``[g / spread, g * spread]`` of that gain.
+        spread : float
+            Factor of the default bounds, > 1.
+
+        Raises
+        ------
+        InvalidInput
+            Unknown gain name, empty selection, non-positive or inverted bounds, ``spread <= 1``.
+        """
+        if not isinstance(template, QuadController):
+            raise InvalidInput(f"controller: expected a QuadController, got {type(template).__name__}")
+        chosen = _chosen_names(template, names, bounds)
+        spread = check_positive("spread", spread)
+        if spread <= 1.0:
+            raise InvalidInput(f"spread: must be greater than 1, got {spread!r}")
+        sizes = template.gain_sizes()
+        lows, highs = [], []
+        for name in chosen:
+            g = np.ravel(np.asarray(getattr(template, name), dtype=float))
+            low, high = (bounds or {}).get(name, (g / spread, g * spread))
+            lows.append(_bound(f"bounds[{name!r}] low", low, sizes[name]))
+            highs.append(_bound(f"bounds[{name!r}] high", high, sizes[name]))
+        lower, upper = np.concatenate(lows), np.concatenate(highs)
+        bad = np.flatnonzero(~(lower < upper))
+        if bad.size:
+            label = _labels(chosen, sizes)[bad[0]]
+            raise InvalidInput(f"bounds: {label} has low {lower[bad[0]]!r} >= high {upper[bad[0]]!r}")
+        return cls(template, chosen, lower, upper)
+
+    @property
+    def labels(self) -> tuple:
+        """Name of each decision variable, e.g. ``kp_position[0]``; shape (D,)."""
+        return _labels(self.names, self.template.gain_sizes())
+
+    @property
+    def dimensions(self) -> int:
+        """Number of decision variables ``D``."""
+        return self.lower.size
+
+    def search_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds in the search coordinates ``z = ln(gain)``, two arrays of shape (D,)."""
+        return np.log(self.lower), np.log(self.upper)
+
+    def to_gains(self, positions) -> np.ndarray:
+        """Full gain vectors ``(P, G)`` (template layout) of search positions ``(P, D)``."""
+        z = check_array("positions", positions, shape=(None, self.dimensions))
+        gains = np.tile(self.template.gains_vector(), (z.shape[0], 1))
+        gains[:, self._columns()] = np.exp(z)
+        return gains
+
+    def to_position(self, gains) -> np.ndarray:
+        """Search position ``(D,)`` of a full gain vector ``(G,)``, clipped into the bounds."""
+        g = check_array("gains", gains, shape=(self.template.gains_vector().size,))
+        lo, hi = self.search_bounds()
+        return np.clip(np.log(g[self._columns()]), lo, hi)
+
+    def controller(self, gains) -> QuadController:
+        """The template with the full gain vector ``gains`` (G,)."""
+        return self.template.with_gains_vector(gains)
+
+    def _columns(self):
+        sizes = self.template.gain_sizes()
+        starts = np.cumsum([0] + [sizes[n] for n in self.template.gain_names])
+        where = dict(zip(self.template.gain_names, starts))
+        return np.concatenate([np.arange(where[n], where[n] + sizes[n]) for n in self.names])
+
+
+def _chosen_names(template, names, bounds):
+    known = template.gain_names
+    chosen = known if names is None else tuple(names)
+    if not chosen:
+        raise InvalidInput("gains: no gain selected for tuning")
+    for name in list(chosen) + list(bounds or {}):
+        if name not in known:
+            raise InvalidInput(f"gains: unknown gain {name!r} for {type(template).__name__} "
+                               f"(expected {', '.join(known)})")
+    return tuple(n for n in known if n in chosen)
+
+
+def _bound(name, value, size):
+    b = check_array(name, value)
+    if b.ndim == 0:
+        b = np.full(size, float(b))
+    if b.shape != (size,):
+        raise InvalidInput(f"{name}: expected a number or {size} numbers, got shape {b.shape}")
+    if np.any(b <= 0):
+        raise InvalidInput(f"{name}: gains are positive; bounds must be > 0, got {b.tolist()}")
+    return b
+
+
+def _labels(names, sizes):
+    return tuple(n if sizes[n] == 1 else f"{n}[{i}]" for n in names for i in range(sizes[n]))
