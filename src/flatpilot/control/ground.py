@@ -148,19 +148,26 @@ class AicardiPoseController:
         _require_positive("k2", self.k2, "V' = -k1 cos^2(alpha) rho^2 - k2 alpha^2 <= 0 needs k2 > 0")
         _require_positive("k3", self.k3, "V = rho^2/2 + (alpha^2 + k3 delta^2)/2 is positive definite only for k3 > 0")
 
-    def polar(self, state, goal=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(rho, alpha, delta)`` of ``state`` (N, 3) about ``goal`` (3,); each shape (N,) (m, rad, rad)."""
-        return _polar(state, goal)
+    def polar(self, state, goal=(0.0, 0.0, 0.0), *, reverse: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rho, alpha, delta)`` of ``state`` (N, 3) about ``goal`` (3,); each shape (N,) (m, rad, rad).
 
-    def lyapunov(self, state, goal=(0.0, 0.0, 0.0)) -> np.ndarray:
+        With ``reverse`` the robot's back counts as its front: headings of robot and goal turned by pi.
+        """
+        return _polar(*_flipped(state, goal, reverse))
+
+    def lyapunov(self, state, goal=(0.0, 0.0, 0.0), *, reverse: bool = False) -> np.ndarray:
         """``V = 1/2 rho^2 + 1/2 (alpha^2 + k3 delta^2)`` for ``state`` (N, 3); shape (N,)."""
-        rho, alpha, delta = _polar(state, goal)
+        rho, alpha, delta = self.polar(state, goal, reverse=reverse)
         return 0.5 * rho**2 + 0.5 * (alpha**2 + self.k3 * delta**2)
 
-    def command(self, state, goal=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def command(self, state, goal=(0.0, 0.0, 0.0), *, reverse: bool = False) -> np.ndarray:
         """``[v, w]`` (N, 2) for ``state`` (N, 3) and ``goal`` (3,).
 
-        ``sin(alpha) / alpha`` is evaluated as ``numpy.sinc(alpha / pi)``, exact at 0.
+        ``sin(alpha) / alpha`` is evaluated as ``numpy.sinc(alpha / pi)``, exact at 0. With
+        ``reverse`` the law runs on the robot turned by pi (heading ``theta + pi``, goal heading
+        ``theta_g + pi``) and ``v`` changes sign: the robot backs into the goal instead of turning
+        around, with the same Lyapunov function in the turned coordinates. Choose the direction
+        once per manoeuvre (e.g. ``reverse = |alpha| > pi/2`` at the start) and keep it.
 
         Raises
         ------
@@ -168,10 +175,10 @@ class AicardiPoseController:
             When a robot sits exactly on the goal position with a different heading: ``alpha`` and
             ``delta`` are undefined at ``rho = 0`` and this law cannot turn in place.
         """
-        rho, alpha, delta = _polar(state, goal, at_goal_error=True)
+        rho, alpha, delta = _polar(*_flipped(state, goal, reverse), at_goal_error=True)
         v = self.k1 * rho * np.cos(alpha)
         w = self.k2 * alpha + self.k1 * np.sinc(alpha / np.pi) * np.cos(alpha) * (alpha + self.k3 * delta)
-        return np.column_stack([v, w])
+        return np.column_stack([-v if reverse else v, w])
 
 
 @dataclass(frozen=True)
@@ -261,6 +268,15 @@ class SiegwartPoseController:
         beta = np.where(behind, wrap_angle(beta + np.pi), beta)
         v = np.where(behind, -1.0, 1.0) * self.k_rho * rho
         return np.column_stack([v, self.k_alpha * alpha + self.k_beta * beta])
+
+
+def _flipped(state, goal, reverse: bool):
+    """Robot and goal headings turned by pi when ``reverse`` (the back becomes the front)."""
+    x = check_array("state", state, shape=(None, 3))
+    g = check_array("goal", goal, shape=(3,))
+    if reverse:
+        x, g = x + [0.0, 0.0, np.pi], g + [0.0, 0.0, np.pi]
+    return x, g
 
 
 def _polar(state, goal, at_goal_error: bool = False):
