@@ -1,0 +1,88 @@
+"""The main job end to end: plan, repair, fly, judge; honest failures."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from flatpilot.errors import InvalidInput
+from flatpilot.scenario import builtin_scenario, parse_scenario
+from flatpilot.scenario.pipeline import MissionStatus, fly, plan
+
+
+def test_window_is_flown_through_the_gap_without_collision():
+    report = fly(builtin_scenario("window"))
+    assert report.status is MissionStatus.SUCCESS, report.message
+    assert report.metrics["goal_error"] < 0.1 and report.metrics["collision_time"] is None
+    # independent check: every planned point keeps the vehicle radius from the wall
+    t = np.linspace(0, report.trajectory.duration, 3000)
+    planned = report.trajectory.flat_outputs(t)[:, 0:3]
+    assert report.world.distance(planned).min() > report.radius
+    flown = report.result.positions
+    assert report.world.distance(flown).min() > report.radius
+    # it really went through the window: crossed the wall plane
+    assert planned[:, 0].min() < 5.0 < planned[:, 0].max()
+    assert set(report.timings) >= {"world", "search", "trajectory", "feasibility", "simulate", "metrics"}
+
+
+def test_rubble_lands_on_the_pad():
+    report = fly(builtin_scenario("rubble"))
+    assert report.status is MissionStatus.SUCCESS, report.message
+    pad = report.world.landmarks["pad"]
+    landed = report.result.positions[-1]
+    assert np.linalg.norm(landed[:2] - pad[:2]) < 0.1 and abs(landed[2] - pad[2] - 0.05) < 0.1
+    assert report.metrics["collision_time"] is None
+
+
+def _enclosed_goal_scenario():
+    walls = [[4, 6, 4, 6, 0, 0.5], [4, 6, 4, 6, 2.5, 3], [4, 4.5, 4, 6, 0, 3], [5.5, 6, 4, 6, 0, 3],
+             [4, 6, 4, 4.5, 0, 3], [4, 6, 5.5, 6, 0, 3]]
+    boxes = ", ".join(str(w) for w in walls)
+    return parse_scenario(f"""
+[world]
+bounds = [0, 10, 0, 10, 0, 3]
+boxes = [{boxes}]
+[vehicle]
+preset = "crazyflie"
+radius = 0.1
+[mission]
+start = [1.0, 1.0, 1.0]
+goal = [5.0, 5.0, 1.5]
+[planner]
+resolution = 0.1
+""", source="enclosed.toml")
+
+
+def test_unreachable_goal_reports_no_path_without_a_trajectory():
+    report = fly(_enclosed_goal_scenario())
+    assert report.status is MissionStatus.NO_PATH and not report.status
+    assert "no path" in report.message and report.trajectory is None and report.result is None
+
+
+def test_goal_inside_an_obstacle_is_bad_input_naming_the_goal():
+    s = builtin_scenario("window")
+    s = s.replace(mission=dataclasses.replace(s.mission, goal=(5.0, 1.0, 1.0)))
+    with pytest.raises(InvalidInput, match=r"mission.goal: \[5.0, 1.0, 1.0\] is inside an obstacle"):
+        plan(s)
+    s = s.replace(mission=dataclasses.replace(s.mission, start=(-1.0, 1.0, 1.0)))
+    with pytest.raises(InvalidInput, match="mission.start.*outside the world bounds"):
+        plan(s)
+
+
+def test_collision_repair_inserts_midpoints_until_the_trajectory_is_clear():
+    """A fast 90-degree corner overshoots into a box beyond it; mid-way points pull it back."""
+    from flatpilot.scenario.pipeline import FlightReport, _repair
+    from flatpilot.world import Bounds, Box, World
+
+    world = World(Bounds([0, 0, 0], [10, 10, 3]), [Box([5.15, 0, 0], [6, 2, 3])])
+    waypoints = np.array([[1.0, 1.0, 1.0], [5.0, 1.0, 1.0], [5.0, 5.0, 1.0]])
+    assert world.distance(np.linspace(waypoints[0], waypoints[1], 50)).min() > 0.1  # the polyline is clear
+    spec = builtin_scenario("window").trajectory
+    spec = dataclasses.replace(spec, time_allocation="trapezoidal", v_max=3.0, a_max=4.0)
+    report = FlightReport(None)
+    traj, repaired = _repair(report, world, waypoints, spec, 0.0, 0.1, land=False)
+    assert traj is not None and report.metrics["repair_rounds"] >= 1 and len(repaired) > 3
+    t = np.linspace(0, traj.duration, 5000)
+    assert world.distance(traj.flat_outputs(t)[:, 0:3]).min() > 0.1
+    first = _repair(FlightReport(None), world, waypoints, dataclasses.replace(spec, max_repair_rounds=0), 0.0, 0.1, False)
+    assert first[0] is None  # without repair it does collide
