@@ -1,5 +1,6 @@
 """Where the MovingAI benchmark files live: the ``shared`` folder beside the checkout."""
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -28,8 +29,7 @@ def legal_moves_cost(occupied: np.ndarray, cells: np.ndarray, corner_cutting: bo
     assert np.all(np.abs(steps) <= 1) and np.all(np.any(steps != 0, axis=1))
     assert not occupied[tuple(cells.T)].any()
     if not corner_cutting:
-        for a, step in zip(cells[:-1], steps):
-            lo, hi = np.minimum(a, a + step), np.maximum(a, a + step)
-            box = occupied[tuple(slice(l, h + 1) for l, h in zip(lo, hi))]
-            assert not box.any(), f"move {a} -> {a + step} cuts a corner"
+        for corner in itertools.product((0, 1), repeat=cells.shape[1]):  # every cell of each bounding box
+            inside = cells[:-1] + steps * np.array(corner)
+            assert not occupied[tuple(inside.T)].any(), f"a move cuts a corner (box offset {corner})"
     return float(np.sum(np.sqrt(np.sum(steps != 0, axis=1))))

@@ -52,6 +52,8 @@ def jps(grid, start, goal, *, max_expansions=None):
         Same cost as :func:`astar`; ``cells`` is the full cell path, ``expansions`` counts jump
         points.
     """
+    if not isinstance(grid, GridGraph) and np.ndim(getattr(grid, "occupied", grid)) != 2:
+        raise InvalidInput("jps: needs an 8-connected 2-D grid without corner cutting")
     graph = grid if isinstance(grid, GridGraph) else GridGraph(grid, 8, False)
     if graph.dim != 2 or graph.connectivity != 8 or graph.corner_cutting:
         raise InvalidInput("jps: needs an 8-connected 2-D grid without corner cutting")
