@@ -1,0 +1,104 @@
+"""PRM, RRT and RRT* with fixed seeds: statistical bounds on a fixed map, as OMPL's planner tests do.
+
+Map: the 10 m x 10 m square with three boxes below; start (1, 1), goal (9, 9), robot radius 0.2 m.
+The reference optimum is A* on a 0.05 m grid of the same world (26-/8-connected paths are at
+most ~8 % longer than the Euclidean optimum, so ``grid_optimum / 1.09`` is a lower bound).
+"""
+
+import numpy as np
+import pytest
+
+from flatpilot.errors import InvalidInput
+from flatpilot.planning import PlanStatus, plan_path, prm, rrt, rrt_star, world_validators
+from flatpilot.world import Bounds, Box, World, segments_collide
+
+WORLD = World(Bounds([0, 0], [10, 10]), [Box([2, 0], [3, 7]), Box([5, 3], [6, 10]), Box([7.5, 0], [8.5, 6])])
+START, GOAL, RADIUS = np.array([1.0, 1.0]), np.array([9.0, 9.0]), 0.2
+VALID, MOTION = world_validators(WORLD, RADIUS)
+
+
+@pytest.fixture(scope="module")
+def grid_optimum():
+    return plan_path(WORLD, START, GOAL, radius=RADIUS, resolution=0.05).cost
+
+
+def assert_valid_path(result):
+    assert result and np.allclose(result.points[0], START) and np.allclose(result.points[-1], GOAL)
+    assert not segments_collide(WORLD, result.points[:-1], result.points[1:], RADIUS).any()
+    assert result.cost == pytest.approx(np.sum(np.linalg.norm(np.diff(result.points, axis=0), axis=1)))
+
+
+def run(planner, seeds, **kwargs):
+    return [planner(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, seed=s, **kwargs) for s in seeds]
+
+
+def test_rrt_success_rate_and_length(grid_optimum):
+    results = run(rrt, range(20), step=0.7, goal_bias=0.1, max_iterations=3000)
+    found = [r for r in results if r]
+    assert len(found) >= 19
+    for r in found:
+        assert_valid_path(r)
+        assert r.cost >= grid_optimum / 1.09
+    assert np.mean([r.cost for r in found]) < 1.6 * grid_optimum
+
+
+def test_rrt_star_is_near_optimal_and_beats_rrt(grid_optimum):
+    stars = run(rrt_star, range(6), step=1.0, goal_bias=0.05, max_iterations=1200)
+    assert all(stars)
+    for r in stars:
+        assert_valid_path(r)
+    mean_star = np.mean([r.cost for r in stars])
+    mean_rrt = np.mean([r.cost for r in run(rrt, range(6), step=1.0, goal_bias=0.05, max_iterations=1200) if r])
+    assert grid_optimum / 1.09 <= mean_star < 1.12 * grid_optimum
+    assert mean_star < mean_rrt
+
+
+def test_rrt_star_cost_never_increases_with_iterations():
+    costs = [run(rrt_star, [3], step=1.0, max_iterations=n)[0].cost for n in (400, 800, 1600)]
+    assert costs[0] >= costs[1] >= costs[2] and costs[0] > costs[2]
+
+
+def test_prm_success_rate_and_length(grid_optimum):
+    results = run(prm, range(10), samples=600, neighbors=12)
+    found = [r for r in results if r]
+    assert len(found) >= 9
+    for r in found:
+        assert_valid_path(r)
+    assert np.mean([r.cost for r in found]) < 1.25 * grid_optimum
+
+
+def test_same_seed_same_path_and_generators_accepted():
+    a = run(rrt, [5], max_iterations=2000)[0]
+    b = rrt(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, max_iterations=2000, seed=np.random.default_rng(5))
+    assert np.array_equal(a.points, b.points)
+
+
+def test_default_motion_validator_catches_thin_walls():
+    thin = World(Bounds([0, 0], [10, 10]), [Box([4.95, 0], [5.05, 9.5])])
+    valid = lambda p: thin.is_free(p, 0.0)
+    result = rrt_star(valid, [0, 0], [10, 10], [1, 5], [9, 5], resolution=0.02, step=1.0, max_iterations=2000, seed=0)
+    assert result and not segments_collide(thin, result.points[:-1], result.points[1:]).any()
+    assert result.points[:, 1].max() > 9.5  # went around the top of the wall
+
+
+@pytest.mark.parametrize("planner", [prm, rrt, rrt_star])
+def test_invalid_endpoints_and_exhausted_budgets(planner):
+    inside = planner(VALID, [0, 0], [10, 10], [2.5, 1.0], GOAL, motion_valid=MOTION, seed=0)
+    assert inside.status is PlanStatus.INVALID_START and inside.points.shape == (0, 2)
+    outside = planner(VALID, [0, 0], [10, 10], START, [11.0, 9.0], motion_valid=MOTION, seed=0)
+    assert outside.status is PlanStatus.INVALID_GOAL and not outside
+    boxed = World(Bounds([0, 0], [10, 10]), [Box([6, 6], [10, 7]), Box([6, 6], [7, 10])])
+    valid, motion = world_validators(boxed, 0.1)
+    kwargs = {"samples": 300} if planner is prm else {"max_iterations": 300}
+    sealed = planner(valid, [0, 0], [10, 10], START, GOAL, motion_valid=motion, seed=0, **kwargs)
+    expected = PlanStatus.NO_PATH if planner is prm else PlanStatus.BUDGET_EXHAUSTED
+    assert sealed.status is expected and sealed.cost == np.inf and len(sealed.points) == 0
+
+
+def test_bad_arguments():
+    with pytest.raises(InvalidInput, match="resolution"):
+        rrt(VALID, [0, 0], [10, 10], START, GOAL)
+    with pytest.raises(InvalidInput, match="goal_bias"):
+        rrt(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, goal_bias=2.0)
+    with pytest.raises(InvalidInput, match="upper"):
+        prm(VALID, [0, 0], [0, 10], START, GOAL, motion_valid=MOTION)
