@@ -146,7 +146,7 @@ def inflate(grid: OccupancyGrid, radius: float, *, border_is_wall: bool = True) 
     Examples
     --------
     >>> occ = np.zeros((5, 5), bool); occ[2, 2] = True
-    >>> inflate(OccupancyGrid(occ), 0.6, border_is_wall=False).occupied.sum()   # the 4 side neighbours
+    >>> int(inflate(OccupancyGrid(occ), 0.6, border_is_wall=False).occupied.sum())   # and its 4 side neighbours
     5
     """
     _check_2d(grid)
