@@ -95,6 +95,8 @@ def place(A, B, poles, *, convention: str = "notes") -> np.ndarray:
     sign = _sign(convention)
     system = _controllable(A, B, "pole placement")
     poles = check_array("poles", poles, dtype=complex, ndim=1)
+    if not np.all(np.isfinite(poles)):
+        raise InvalidInput("poles: must be finite")
     if poles.size != system.state_dim:
         raise InvalidInput(f"poles: expected {system.state_dim} (one per state), got {poles.size}")
     if np.all(poles.imag == 0.0):

@@ -3,8 +3,9 @@
 :func:`fly_ground_mission` runs the whole chain for a unicycle-type robot with a disc footprint
 on a 2-D occupancy grid:
 
-1. inflate the map by the footprint (:func:`inflate`), plus ``resolution * sqrt(2)`` so that
-   every point of every segment between free 8-connected cell centres keeps the footprint clear;
+1. inflate the map by the footprint (:func:`inflate`) plus half a cell diagonal, so that every
+   point within half a diagonal of a free cell centre (every point of a segment between
+   8-connected free centres) keeps the footprint clear;
 2. A* on the inflated grid (:func:`flatpilot.planning.astar`);
 3. prune the cell path by line of sight (:func:`flatpilot.planning.shortcut`), with exact
    point-to-cell distances;
@@ -255,7 +256,7 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
         raise InvalidInput(
             f"goal: {goal.tolist()} lies on top of the start {start.tolist()} (closer than one cell); there is "
             "nothing to plan, and the pose law is undefined at rho = 0 with a different heading")
-    cspace = inflate(grid, radius + grid.resolution * math.sqrt(2.0))
+    cspace = inflate(grid, radius + grid.resolution * math.sqrt(0.5))
     cell_path = _search(cspace, start[:2], goal[:2])
     clear = _clearance_test(grid, radius)
     waypoints = shortcut(cell_path, lambda a, b: _segments_clear(a, b, clear, grid.resolution / 4))
