@@ -8,8 +8,10 @@ For vehicle ``j`` flying scenario ``s`` (cost window ``T_s``), with the recorded
   ``2 arccos |q . q_ref|`` (rad), times ``attitude_weight`` (m/rad);
 - plus ``saturation_weight * saturated_fraction`` (m) for the steps in which rotor allocation
   had to give;
-- a vehicle that stopped before ``T_s`` (diverged, non-finite command) costs
-  ``crash_cost * (2 - t_end / T_s)``: at least ``crash_cost``, more for an earlier crash.
+- a vehicle that stopped before ``T_s`` (diverged, non-finite command) or strayed farther than
+  ``lost_distance`` from its reference (flew away, typically saturated) costs
+  ``crash_cost * (2 - t_end / T_s)``, ``t_end`` the time it stopped or strayed: at least
+  ``crash_cost``, more for an earlier crash.
 
 Every flight that finished costs at most ``crash_cost`` (its cost is capped there), so any
 finished flight ranks above any crash. A particle's cost is the weighted mean over scenarios.
@@ -47,16 +49,20 @@ class CostModel:
         Penalty for flying saturated all the time (m); proportional to the saturated fraction.
     crash_cost : float
         Cost of a flight that ends early (m-equivalent); the cap of every finished flight.
+    lost_distance : float
+        Position error (m) beyond which a flight counts as a crash.
     """
 
     attitude_weight: float = 0.5
     saturation_weight: float = 0.2
     crash_cost: float = 100.0
+    lost_distance: float = 2.0
 
     def __post_init__(self):
         check_positive("attitude_weight", self.attitude_weight, allow_zero=True)
         check_positive("saturation_weight", self.saturation_weight, allow_zero=True)
         check_positive("crash_cost", self.crash_cost)
+        check_positive("lost_distance", self.lost_distance)
 
 
 def tracking_rmse(result, window) -> np.ndarray:
@@ -73,9 +79,7 @@ def tracking_rmse(result, window) -> np.ndarray:
     -------
     numpy.ndarray, shape (N,)
     """
-    ref = np.swapaxes(result.refs[result.ref_index][:, :, FLAT_POS], 0, 1)       # (K, N, 3)
-    err_sq = np.sum((result.states_batch[..., POS] - ref) ** 2, axis=-1)       # (K, N)
-    return _windowed_rms(err_sq, result, window)
+    return _windowed_rms(_position_error_sq(result), result, window)
 
 
 def attitude_rmse(result, window) -> np.ndarray:
@@ -113,9 +117,12 @@ def flight_costs(result, scenarios, model: CostModel) -> np.ndarray:
     window = np.tile([s.duration for s in scenarios], result.n_vehicles // S)
     attitude = np.tile([s.kind == "attitude" for s in scenarios], result.n_vehicles // S)
     metric = np.where(attitude, model.attitude_weight * attitude_rmse(result, window), tracking_rmse(result, window))
-    finished = (result.status_codes == ExitStatus.COMPLETE) | (result.end_time >= window)
+    lost_at = _first_time_beyond(_position_error_sq(result), model.lost_distance**2, result, window)
+    stopped = (result.status_codes != ExitStatus.COMPLETE) & (result.end_time < window)
+    end = np.minimum(np.where(stopped, result.end_time, np.inf), lost_at)
     cost = np.minimum(metric + model.saturation_weight * result.saturated_fraction, model.crash_cost)
-    cost = np.where(finished & np.isfinite(cost), cost, crash_cost(result.end_time, window, model))
+    cost = np.where(np.isfinite(end) | ~np.isfinite(cost), crash_cost(np.where(np.isfinite(end), end, 0.0), window,
+                                                                      model), cost)
     return cost.reshape(-1, S)
 
 
@@ -123,6 +130,18 @@ def particle_costs(flights, scenarios) -> np.ndarray:
     """Weighted mean over scenarios of :func:`flight_costs`: ``(P, S) -> (P,)``."""
     w = np.array([s.weight for s in scenarios])
     return (flights * w).sum(axis=1) / w.sum()
+
+
+def _position_error_sq(result):
+    ref = np.swapaxes(result.refs[result.ref_index][:, :, FLAT_POS], 0, 1)       # (K, N, 3)
+    return np.sum((result.states_batch[..., POS] - ref) ** 2, axis=-1)          # (K, N), m^2
+
+
+def _first_time_beyond(values, limit, result, window):
+    """First recorded time inside the window at which ``values > limit``, ``inf`` if never; (N,)."""
+    beyond = (values > limit) & (result.time[:, None] <= np.asarray(window)[None, :] + 1e-9)
+    first = np.argmax(beyond, axis=0)
+    return np.where(beyond.any(axis=0), result.time[first], np.inf)
 
 
 def _windowed_rms(values, result, window):

@@ -6,9 +6,10 @@ position RMSE in m, seed 001's validation cost; ``"attitude"``: RMS attitude err
 step) and over how long (s).
 
 Random sets cycle through four shapes with parameters drawn from ``numpy.random.default_rng``:
-circles (radius 0.5-1.5 m, period 3-6 s, either direction), figure eights (half-width
-0.6-1.5 m, period 4-8 s), rest-to-rest steps along seed 001's seventh-order minimum-snap profile
-(0.5-1.5 m in 1-2 s, then hold) and Lee's helix (advance 0.2-0.5 m/s). Every flight starts at
+circles (radius 0.5-1.5 m, period 4-7 s, either direction), figure eights (half-width
+0.5-1.2 m, period 5-8 s), rest-to-rest steps along seed 001's seventh-order minimum-snap profile
+(0.5-1.5 m in 1-2 s, then hold) and Lee's helix (advance 0.2-0.5 m/s): accelerations up to about
+4 m/s^2, within reach of a near-hover controller on a Crazyflie. Every flight starts at
 1 m altitude; :func:`held_out_set` draws from an independent stream of the same seed, so it
 never repeats a training flight.
 
@@ -206,9 +207,9 @@ def _draw(shape, rng, flight_time):
     if shape == "circle":
         center = _START - [rng.uniform(0.5, 1.5), 0.0, 0.0]
         radius = -center[0]
-        return Circle(center, radius, rng.choice([-1.0, 1.0]) * rng.uniform(3.0, 6.0), duration=flight_time)
+        return Circle(center, radius, rng.choice([-1.0, 1.0]) * rng.uniform(4.0, 7.0), duration=flight_time)
     if shape == "figure8":
-        return Lemniscate(_START, rng.uniform(0.6, 1.5), rng.uniform(4.0, 8.0), duration=flight_time)
+        return Lemniscate(_START, rng.uniform(0.5, 1.2), rng.uniform(5.0, 8.0), duration=flight_time)
     if shape == "step":
         direction = rng.normal(size=3)
         end = _START + rng.uniform(0.5, 1.5) * direction / np.linalg.norm(direction)

@@ -2,9 +2,11 @@
 
 Gains are positive and span decades (an attitude gain of hundreds beside a position gain of a
 few), so the swarm searches ``z = ln(gain)``: one unit of ``z`` is the same relative change for
-every gain. The decision vector lists every component of every tuned gain, in the controller's
-``gain_names`` order (a per-axis gain contributes 3 entries, named ``kp_position[0]`` ...);
-gains not tuned keep the template's values.
+every gain. The decision vector lists the tuned gains in the controller's ``gain_names`` order: a scalar gain
+is one entry; a per-axis gain is two, ``kp_position[xy]`` (x and y tied, as a symmetric
+airframe wants, and as keeps the tuning from fitting one trajectory's axis) and
+``kp_position[z]``, or three (``[0]``, ``[1]``, ``[2]``) with ``tie_xy=False``. Gains not tuned
+keep the template's values.
 
 Default bounds are ``[g / spread, g * spread]`` around each template gain ``g``.
 
@@ -44,16 +46,20 @@ class GainSpace:
     names : tuple of str
         Tuned gains, a subset of ``template.gain_names`` (kept in that order).
     lower, upper : numpy.ndarray, shape (D,)
-        Bounds of every tuned component (gain units, ``0 < lower < upper``).
+        Bounds of every decision variable (gain units, ``0 < lower < upper``).
+    tie_xy : bool
+        One variable for the x and y components of each per-axis gain.
     """
 
     template: QuadController
     names: tuple
     lower: np.ndarray
     upper: np.ndarray
+    tie_xy: bool = True
 
     @classmethod
-    def around(cls, template: QuadController, names=None, bounds=None, spread: float = 4.0) -> "GainSpace":
+    def around(cls, template: QuadController, names=None, bounds=None, spread: float = 4.0,
+               tie_xy: bool = True) -> "GainSpace":
         """Build a space around ``template``'s gains.
 
         Parameters
@@ -66,6 +72,8 @@ class GainSpace:
             the default ``[g / spread, g * spread]`` of that gain.
         spread : float
             Factor of the default bounds, > 1.
+        tie_xy : bool
+            Tie the x and y components of per-axis gains (their bounds are taken from x).
 
         Raises
         ------
@@ -83,19 +91,20 @@ class GainSpace:
         for name in chosen:
             g = np.ravel(np.asarray(getattr(template, name), dtype=float))
             low, high = (bounds or {}).get(name, (g / spread, g * spread))
-            lows.append(_bound(f"bounds[{name!r}] low", low, sizes[name]))
-            highs.append(_bound(f"bounds[{name!r}] high", high, sizes[name]))
+            keep = _kept_components(sizes[name], tie_xy)
+            lows.append(_bound(f"bounds[{name!r}] low", low, sizes[name])[keep])
+            highs.append(_bound(f"bounds[{name!r}] high", high, sizes[name])[keep])
         lower, upper = np.concatenate(lows), np.concatenate(highs)
         bad = np.flatnonzero(~(lower < upper))
         if bad.size:
-            label = _labels(chosen, sizes)[bad[0]]
+            label = _labels(chosen, sizes, tie_xy)[bad[0]]
             raise InvalidInput(f"bounds: {label} has low {lower[bad[0]]!r} >= high {upper[bad[0]]!r}")
-        return cls(template, chosen, lower, upper)
+        return cls(template, chosen, lower, upper, bool(tie_xy))
 
     @property
     def labels(self) -> tuple:
-        """Name of each decision variable, e.g. ``kp_position[0]``; shape (D,)."""
-        return _labels(self.names, self.template.gain_sizes())
+        """Name of each decision variable, e.g. ``kp_position[xy]``; length D."""
+        return _labels(self.names, self.template.gain_sizes(), self.tie_xy)
 
     @property
     def dimensions(self) -> int:
@@ -110,24 +119,35 @@ class GainSpace:
         """Full gain vectors ``(P, G)`` (template layout) of search positions ``(P, D)``."""
         z = check_array("positions", positions, shape=(None, self.dimensions))
         gains = np.tile(self.template.gains_vector(), (z.shape[0], 1))
-        gains[:, self._columns()] = np.exp(z)
+        columns, variables = self._columns()
+        gains[:, columns] = np.exp(z[:, variables])
         return gains
 
     def to_position(self, gains) -> np.ndarray:
         """Search position ``(D,)`` of a full gain vector ``(G,)``, clipped into the bounds."""
         g = check_array("gains", gains, shape=(self.template.gains_vector().size,))
         lo, hi = self.search_bounds()
-        return np.clip(np.log(g[self._columns()]), lo, hi)
+        columns, variables = self._columns()
+        first = np.unique(variables, return_index=True)[1]
+        return np.clip(np.log(g[columns[first]]), lo, hi)
 
     def controller(self, gains) -> QuadController:
         """The template with the full gain vector ``gains`` (G,)."""
         return self.template.with_gains_vector(gains)
 
     def _columns(self):
+        """Tuned gain-vector columns and the decision variable that sets each, two int arrays."""
         sizes = self.template.gain_sizes()
         starts = np.cumsum([0] + [sizes[n] for n in self.template.gain_names])
         where = dict(zip(self.template.gain_names, starts))
-        return np.concatenate([np.arange(where[n], where[n] + sizes[n]) for n in self.names])
+        columns, variables, var = [], [], 0
+        for name in self.names:
+            tied = self.tie_xy and sizes[name] == 3
+            for i in range(sizes[name]):
+                columns.append(where[name] + i)
+                variables.append(var + ((0, 0, 1)[i] if tied else i))
+            var += len(_kept_components(sizes[name], self.tie_xy))
+        return np.array(columns), np.array(variables)
 
 
 def _chosen_names(template, names, bounds):
@@ -153,5 +173,18 @@ def _bound(name, value, size):
     return b
 
 
-def _labels(names, sizes):
-    return tuple(n if sizes[n] == 1 else f"{n}[{i}]" for n in names for i in range(sizes[n]))
+def _kept_components(size, tie_xy):
+    """Components of a gain that are decision variables (x stands for y when tied)."""
+    return [0, 2] if tie_xy and size == 3 else list(range(size))
+
+
+def _labels(names, sizes, tie_xy):
+    out = []
+    for n in names:
+        if sizes[n] == 1:
+            out.append(n)
+        elif tie_xy and sizes[n] == 3:
+            out += [f"{n}[xy]", f"{n}[z]"]
+        else:
+            out += [f"{n}[{i}]" for i in range(sizes[n])]
+    return tuple(out)
