@@ -5,9 +5,10 @@ past the bounds. Guarantees:
 
 - **Boxes** are exact: a segment collides iff its Euclidean distance to the box is ``<= r``
   (computed exactly from the piecewise-quadratic squared distance along the segment).
-- **Polytopes** use the half-spaces offset by ``r``: exact for ``r = 0`` (Cyrus-Beck clipping),
-  conservative for ``r > 0`` (the offset polytope contains the rounded one, so near an edge or a
-  corner a miss by less than ``r (1/cos - 1)`` may be reported as a hit; a hit is never missed).
+- **Polytopes** use the half-spaces offset by ``r`` (Cyrus-Beck clipping) intersected with the
+  bounding box grown by ``r`` (exact distance): exact for ``r = 0``, conservative for ``r > 0``
+  (both sets contain the polytope grown by the ball, so near an edge or a corner a near miss may
+  be reported as a hit; a hit is never missed).
 - **Bounds** are convex: a segment stays ``r`` inside them iff both endpoints do.
 - **Trajectories** given as a callable are sampled every ``dt = 2 tolerance / max_speed``; each
   sample is checked with radius ``r + tolerance``. If no sample collides, the ``r``-ball is free
@@ -75,7 +76,9 @@ def segments_collide(world, p0, p1, radius: float = 0.0) -> np.ndarray:
     lower, upper = world.box_arrays()
     hit |= _segments_hit_boxes(a, b, lower, upper, r)
     for poly in world.polytopes():
-        hit |= _segments_hit_halfspaces(a, b, poly.A, poly.b + r)
+        lo, hi = poly.aabb()
+        near = _segments_hit_boxes(a, b, lo[None], hi[None], r)
+        hit |= near & _segments_hit_halfspaces(a, b, poly.A, poly.b + r)
     return hit
 
 

@@ -4,8 +4,9 @@ Every shape works in 2-D or 3-D (``dim`` is 2 or 3) and answers, vectorized over
 ``contains(points)`` and ``distance(points)``. Coordinates are in metres.
 
 Convex polytopes are half-space intersections ``A x <= b`` (the faces ``n_f . x <= s_f``).
-Their ``distance`` is the *face distance* ``max_f (a_f . x - b_f) / |a_f|``, clipped at 0: it
-is exact inside and in front of a face, and a lower bound near edges and corners, so tests
+Their ``distance`` is the larger of the *face distance* ``max_f (a_f . x - b_f) / |a_f|`` and the
+distance to their bounding box, clipped at 0: it is exact inside and in front of a face, and a
+lower bound near edges and corners, so tests
 ``distance < r`` built on it are conservative (they may report a collision that is not there,
 never miss one). Box distances are exact Euclidean distances.
 
@@ -190,8 +191,15 @@ class Polytope:
         return self.face_distance(points) <= 0.0
 
     def distance(self, points) -> np.ndarray:
-        """Lower bound of the distance (m) to the polytope (exact in front of faces), 0 inside."""
-        return np.maximum(self.face_distance(points), 0.0)
+        """Lower bound of the distance (m) to the polytope, 0 inside.
+
+        The larger of the face distance and the distance to the bounding box, both distances to
+        supersets: exact in front of a face, a lower bound near edges and corners.
+        """
+        pts = _points(points, self.dim)
+        lo, hi = self.aabb()
+        gap = np.maximum(np.maximum(lo - pts, pts - hi), 0.0)
+        return np.maximum(np.maximum(self.face_distance(pts), 0.0), np.sqrt(np.sum(gap * gap, axis=1)))
 
 
 @dataclass(frozen=True, eq=False)
