@@ -47,6 +47,9 @@ __all__ = [
 ]
 
 
+_TOUCH = 1e-12  # m: rounding slack so that segments lying on a face count as touching it
+
+
 def points_collide(world, points, radius: float = 0.0) -> np.ndarray:
     """Whether a ball of ``radius`` (m) at each point (N, d) collides -> (N,) bool.
 
@@ -78,7 +81,7 @@ def segments_collide(world, p0, p1, radius: float = 0.0) -> np.ndarray:
     for poly in world.polytopes():
         lo, hi = poly.aabb()
         near = _segments_hit_boxes(a, b, lo[None], hi[None], r)
-        hit |= near & _segments_hit_halfspaces(a, b, poly.A, poly.b + r)
+        hit |= near & _segments_hit_halfspaces(a, b, poly.A, poly.b + r + _TOUCH)
     return hit
 
 
