@@ -13,9 +13,11 @@ A failed mission still gets its report, with whatever stages produced.
 from __future__ import annotations
 
 import json
+import os
 import platform
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -144,11 +146,16 @@ def write_report(report, out_dir, scenario_text: str | None = None) -> Path:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; a report is an ordinary folder
     except OSError as exc:
         raise InvalidInput(f"--out: cannot write to {out.parent} ({exc.strerror})") from None
     try:
         report.report_dir = out
+        t0 = time.perf_counter()
         _write_contents(report, tmp, scenario_text)
+        report.timings["report"] = round(time.perf_counter() - t0, 4)
         (tmp / "summary.json").write_text(json.dumps(summary_of(report), indent=2) + "\n")
         if out.exists():
             old = out.with_name(f".{out.name}.old")
