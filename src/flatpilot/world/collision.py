@@ -47,7 +47,7 @@ __all__ = [
 ]
 
 
-_TOUCH = 1e-12  # m: rounding slack so that segments lying on a face count as touching it
+_TOUCH = 1e-12  # m: rounding slack so that a segment lying on a face counts as touching it
 
 
 def points_collide(world, points, radius: float = 0.0) -> np.ndarray:
@@ -77,10 +77,10 @@ def segments_collide(world, p0, p1, radius: float = 0.0) -> np.ndarray:
     a, b, r = _segments(world, p0, p1, radius)
     hit = (world.bounds.margin(a) < r) | (world.bounds.margin(b) < r)
     lower, upper = world.box_arrays()
-    hit |= _segments_hit_boxes(a, b, lower, upper, r)
+    hit |= _segments_hit_boxes(a, b, lower, upper, r + _TOUCH)
     for poly in world.polytopes():
         lo, hi = poly.aabb()
-        near = _segments_hit_boxes(a, b, lo[None], hi[None], r)
+        near = _segments_hit_boxes(a, b, lo[None], hi[None], r + _TOUCH)
         hit |= near & _segments_hit_halfspaces(a, b, poly.A, poly.b + r + _TOUCH)
     return hit
 
