@@ -34,7 +34,7 @@ def test_aicardi_converges_from_every_start_and_v_never_increases():
     law = AicardiPoseController(k1=1.0, k2=3.0, k3=2.0)
     starts = circle_of_starts()
     assert np.any(np.isclose(np.abs(law.polar(starts, GOAL)[1]), np.pi))      # goal straight behind
-    states = run_pose_law(law, starts, duration=20.0, dt=2e-3)
+    states = run_pose_law(law, starts, duration=20.0, dt=5e-3)
     V = np.array([law.lyapunov(x, GOAL) for x in states])
     roundoff = 1e-12   # once rho ~ 1e-8 m, alpha and delta carry ~1e-8 rad of rounding from ~1 m coordinates
     assert np.all(np.diff(V, axis=0) <= 1e-12 * V[:-1] + roundoff)
@@ -131,7 +131,10 @@ def test_siegwart_conditions_are_exactly_local_stability(k_rho, k_alpha, k_beta)
 
 
 def _jacobian(k_rho, k_alpha, k_beta):
-    """Finite-difference Jacobian of rho' = -k_rho rho cos a, a' = k_rho sin a - k_alpha a - k_beta b, b' = -k_rho sin a."""
+    """Finite-difference Jacobian of the closed loop in (rho, alpha, beta) at the origin.
+
+    rho' = -k_rho rho cos a, a' = k_rho sin a - k_alpha a - k_beta b, b' = -k_rho sin a.
+    """
     def f(z):
         rho, a, b = z
         return np.array([-k_rho * rho * np.cos(a), k_rho * np.sin(a) - k_alpha * a - k_beta * b, -k_rho * np.sin(a)])

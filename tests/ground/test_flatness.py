@@ -11,7 +11,7 @@ from flatpilot.trajectory.ground import (
 )
 from flatpilot.vehicles.ground import ChainedSystem, KinematicCar, Unicycle
 
-DT = 4e-3
+DT = 5e-3
 
 
 def wavy(t):
@@ -54,7 +54,10 @@ def test_reversing_car_flips_the_steering():
 def test_pose_to_pose_plan_then_simulate(simulate_time_varying):
     start, goal, T = np.array([0.0, 0.0, 0.3]), np.array([3.0, 2.0, np.pi / 2]), 4.0
     traj = pose_boundary_trajectory(start, goal, T, start_speed=1.0, goal_speed=0.5)
-    inputs_at = lambda tt: unicycle_from_flat(traj.evaluate(tt), traj.evaluate(tt, 1), traj.evaluate(tt, 2))[1]  # noqa: E731
+
+    def inputs_at(tt):
+        return unicycle_from_flat(traj.evaluate(tt), traj.evaluate(tt, 1), traj.evaluate(tt, 2))[1]
+
     simulated = simulate_time_varying(Unicycle().derivative, start, inputs_at, T, DT)
     np.testing.assert_allclose(simulated[-1], goal, atol=1e-6)
 

@@ -193,7 +193,8 @@ def obstacle_distance(grid: OccupancyGrid, points, *, reach: float, border_is_wa
     reach = check_positive("reach", reach)
     cells = grid.world_to_cell(p)
     span = int(math.ceil(reach / grid.resolution)) + 1
-    offsets = np.stack(np.meshgrid(np.arange(-span, span + 1), np.arange(-span, span + 1), indexing="ij"), -1).reshape(-1, 2)
+    steps = np.arange(-span, span + 1)
+    offsets = np.stack(np.meshgrid(steps, steps, indexing="ij"), -1).reshape(-1, 2)
     near = cells[:, None, :] + offsets[None, :, :]
     inside = np.all((near >= 0) & (near < np.array(grid.shape)), axis=2)
     blocked = np.full(inside.shape, border_is_wall)
@@ -279,7 +280,8 @@ def _search(cspace: OccupancyGrid, start, goal) -> np.ndarray:
             raise InfeasibleProblem(f"{name} {point.tolist()} is inside the obstacles inflated by the footprint")
     found = astar(cspace, cells[0], cells[1])
     if not found:
-        raise InfeasibleProblem(f"no path from start to goal on the inflated map: {found.status.value} {found.message}".rstrip())
+        raise InfeasibleProblem(
+            f"no path from start to goal on the inflated map: {found.status.value} {found.message}".rstrip())
     points = np.array(found.points, dtype=float)
     points[0], points[-1] = start, goal
     return _drop_duplicates(points)

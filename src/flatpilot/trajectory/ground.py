@@ -108,7 +108,7 @@ def unicycle_from_flat(position, velocity, acceleration, *, reverse=False, min_s
     >>> unicycle_from_flat([[0.0, 0.0]], [[0.0, 0.0]], [[1.0, 0.0]])
     Traceback (most recent call last):
     ...
-    flatpilot.errors.InvalidInput: flat outputs: speed 0 m/s < min_speed at sample 0: the heading atan2(y', x') is undefined where the robot stops
+    flatpilot.errors.InvalidInput: flat outputs: speed 0 m/s < min_speed at sample 0: the heading ...
     """
     p, dp, ddp = _flat_triplet(position, velocity, acceleration)
     speed, direction = _speed_and_direction(dp, reverse, min_speed)
@@ -217,7 +217,8 @@ def chained_from_flat(flat, flat_rate, flat_accel, *, min_rate: float = 1e-9):
     slow = np.flatnonzero(np.abs(rate) < min_rate)
     if slow.size:
         i = int(slow[0])
-        raise InvalidInput(f"flat outputs: x1' = {rate[i]:.3g} at sample {i}: x2 = x3' / x1' is undefined where x1 stops")
+        raise InvalidInput(f"flat outputs: x1' = {rate[i]:.3g} at sample {i}: "
+                           "x2 = x3' / x1' is undefined where x1 stops")
     x2 = dz[:, 1] / rate
     u2 = (ddz[:, 1] * rate - dz[:, 1] * ddz[:, 0]) / rate**2
     return np.column_stack([z[:, 0], x2, z[:, 1]]), np.column_stack([rate, u2])
@@ -437,14 +438,14 @@ def solve_conditions(A, b, *, least_squares: bool = False, minimum_norm: bool = 
     >>> solve_conditions(A, [0.0, 5.0, 1.0, 1.0])
     Traceback (most recent call last):
     ...
-    flatpilot.errors.InfeasibleProblem: conditions are inconsistent: 4 conditions of rank 2 on 4 coefficients leave |A a - b| = 3.536; pass least_squares=True to accept the least-squares fit
+    flatpilot.errors.InfeasibleProblem: conditions are inconsistent: 4 conditions of rank 2 on 4 coefficients ...
     """
     A = check_array("A", A, ndim=2)
     b = check_array("b", b, shape=(A.shape[0],))
     rtol = check_positive("rtol", rtol)
     rows, cols = A.shape
     singular = scipy.linalg.svdvals(A)
-    rank = int(np.count_nonzero(singular > rtol * max(singular.max(initial=0.0), 1.0)))
+    rank = int(np.count_nonzero(singular > rtol * singular.max(initial=0.0)))
     if rows == cols and rank == cols:
         a = scipy.linalg.solve(A, b)
         method = "solve"

@@ -16,7 +16,8 @@ def plot_ground_mission(result, path=None, *, heading_arrows: int = 20):
 
     Left: the map (black), its inflation by the footprint (grey), A*'s cell path, the pruned
     waypoints, the planned spline, the tracked trajectory with heading arrows, the parking
-    manoeuvre, start and goal poses. Right: distance to the reference while tracking and to the goal while parking (log).
+    manoeuvre, start and goal poses. Right: distance to the reference while tracking and to the
+    goal while parking (log scale).
 
     Parameters
     ----------
