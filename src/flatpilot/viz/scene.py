@@ -1,0 +1,297 @@
+"""The scene: one JSON-serializable dict that every picture of a flight is drawn from.
+
+The report's plots, animation and interactive viewer all read the same *scene*, so a flight is
+described once. World frame z up, metres, seconds; quaternions scalar-last ``[x, y, z, w]``,
+body to world (scipy's order).
+
+Format
+------
+::
+
+    scene = {
+      "title": str,
+      "bounds": [xmin, xmax, ymin, ymax, zmin, zmax],
+      "boxes": [[xmin, xmax, ymin, ymax, zmin, zmax], ...],
+      "polytopes": [{"vertices": [[x, y, z], ...], "faces": [[i, j, k, ...], ...]}, ...],
+      "markers": [{"name": "pad", "position": [x, y, z], "radius": r}, ...],
+      "robots": [{
+          "name": str,
+          "arm_length": float, "frame": "+" or "x",
+          "path": [[x, y, z], ...],
+          "planned": {"t": [...], "p": [[x, y, z], ...]},
+          "flown": {"t": [...], "p": [[x, y, z], ...], "q": [[qx, qy, qz, qw], ...]},
+      }, ...],
+      "status": str,
+    }
+
+Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``boxes``,
+``polytopes``, ``markers`` and ``robots`` (empty), ``status`` (``""``). In a robot, ``name``,
+``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional.
+Polytope faces list vertex indices around the face (at least 3). Time stamps must not decrease.
+Arrays may be given as numpy arrays or nested lists. Unknown keys are rejected.
+
+Examples
+--------
+>>> from flatpilot.viz.scene import validate_scene
+>>> scene = validate_scene({"bounds": [0, 10, 0, 5, 0, 3], "boxes": [[4, 5, 1, 2, 0, 3]]})
+>>> scene["title"], len(scene["boxes"]), scene["robots"]
+('flatpilot', 1, [])
+>>> try:
+...     validate_scene({"bounds": [0, 10, 0, 5, 0, 3], "boxes": [[5, 4, 1, 2, 0, 3]]})
+... except ValueError as err:
+...     print(err)
+scene["boxes"][0]: each minimum must not exceed its maximum, got [5.0, 4.0, 1.0, 2.0, 0.0, 3.0]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_array
+
+__all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_time_range"]
+
+_SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
+_ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
+_FRAMES = ("+", "x")
+
+
+def validate_scene(scene) -> dict:
+    """Check a scene dict and return a normalized copy with defaults filled in.
+
+    Parameters
+    ----------
+    scene : Mapping
+        A scene in the format of this module's docstring.
+
+    Returns
+    -------
+    dict
+        A new scene with every optional key present and every array a numpy float array:
+        ``bounds (6,)``, ``boxes (M, 6)``, polytope ``vertices (V, 3)`` (faces lists of int),
+        marker ``position (3,)``, robot ``path (P, 3)``, ``planned`` ``t (K,)``, ``p (K, 3)``,
+        ``flown`` ``t (K,)``, ``p (K, 3)``, ``q (K, 4)`` (normalized). Absent robot series are
+        ``None``.
+
+    Raises
+    ------
+    InvalidInput
+        Naming the offending key, e.g. ``scene["robots"][0]["flown"]["q"]``.
+    """
+    _check_mapping("scene", scene, _SCENE_KEYS, required=("bounds",))
+    bounds = _check_bounds(scene["bounds"])
+    return {
+        "title": _check_str('scene["title"]', scene.get("title", "flatpilot")),
+        "bounds": bounds,
+        "boxes": _check_boxes(scene.get("boxes", [])),
+        "polytopes": [_check_polytope(f'scene["polytopes"][{i}]', p)
+                      for i, p in enumerate(_check_list('scene["polytopes"]', scene.get("polytopes", [])))],
+        "markers": [_check_marker(f'scene["markers"][{i}]', m)
+                    for i, m in enumerate(_check_list('scene["markers"]', scene.get("markers", [])))],
+        "robots": [_check_robot(f'scene["robots"][{i}]', r)
+                   for i, r in enumerate(_check_list('scene["robots"]', scene.get("robots", [])))],
+        "status": _check_str('scene["status"]', scene.get("status", "")),
+    }
+
+
+def downsample_indices(t, max_samples: int) -> np.ndarray:
+    """Indices of at most ``max_samples`` samples spread evenly in time, first and last kept.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Non-decreasing time stamps (s).
+    max_samples : int
+        At least 2.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (min(K, max_samples),)
+        Strictly increasing indices into ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> downsample_indices(np.linspace(0.0, 1.0, 11), 3).tolist()
+    [0, 5, 10]
+    """
+    t = check_array("t", t, ndim=1)
+    if int(max_samples) < 2:
+        raise InvalidInput(f"max_samples: must be at least 2, got {max_samples!r}")
+    if t.size <= max_samples:
+        return np.arange(t.size)
+    wanted = np.linspace(t[0], t[-1], int(max_samples))
+    idx = np.searchsorted(t, wanted).clip(0, t.size - 1)
+    idx[0], idx[-1] = 0, t.size - 1
+    return np.unique(idx)
+
+
+def downsample_scene(scene, max_samples: int = 4000) -> dict:
+    """Validate ``scene`` and thin every planned and flown time series to ``max_samples``.
+
+    Parameters
+    ----------
+    scene : Mapping
+        A scene (see the module docstring).
+    max_samples : int, optional
+        Largest number of samples kept per series (default 4000).
+
+    Returns
+    -------
+    dict
+        A validated scene (as :func:`validate_scene`) with shorter series.
+    """
+    scene = validate_scene(scene)
+    for robot in scene["robots"]:
+        for key in ("planned", "flown"):
+            series = robot[key]
+            if series is not None:
+                idx = downsample_indices(series["t"], max_samples)
+                robot[key] = {k: v[idx] for k, v in series.items()}
+    return scene
+
+
+def scene_time_range(scene) -> tuple[float, float]:
+    """First and last time stamp (s) over every robot's planned and flown series.
+
+    Parameters
+    ----------
+    scene : dict
+        A validated scene.
+
+    Returns
+    -------
+    tuple of float
+        ``(t0, t1)``; ``(0.0, 0.0)`` when no robot has a time series.
+    """
+    stamps = [s["t"][[0, -1]] for r in scene["robots"] for s in (r["planned"], r["flown"]) if s is not None]
+    if not stamps:
+        return 0.0, 0.0
+    stamps = np.concatenate(stamps)
+    return float(stamps.min()), float(stamps.max())
+
+
+def _check_mapping(name, value, allowed, required=()):
+    if not isinstance(value, Mapping):
+        raise InvalidInput(f"{name}: expected a dict, got {type(value).__name__}")
+    unknown = sorted(str(k) for k in value if k not in allowed)
+    if unknown:
+        raise InvalidInput(f"{name}: unknown key {unknown[0]!r} (expected one of {', '.join(sorted(allowed))})")
+    for key in required:
+        if key not in value:
+            raise InvalidInput(f'{name}["{key}"]: missing')
+
+
+def _check_list(name, value):
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+        raise InvalidInput(f"{name}: expected a list, got {type(value).__name__}")
+    return list(value)
+
+
+def _check_str(name, value):
+    if not isinstance(value, str):
+        raise InvalidInput(f"{name}: expected a string, got {type(value).__name__}")
+    return value
+
+
+def _first_inverted(extents):
+    """Index of the first row of ``extents (M, 6)`` with a minimum above its maximum, or None."""
+    bad = np.flatnonzero(np.any(extents[:, 0::2] > extents[:, 1::2], axis=1))
+    return int(bad[0]) if bad.size else None
+
+
+def _check_bounds(value):
+    name = 'scene["bounds"]'
+    bounds = check_array(name, value, shape=(6,))
+    if _first_inverted(bounds[None]) is not None or np.any(bounds[0::2] == bounds[1::2]):
+        raise InvalidInput(f"{name}: expected a positive extent on every axis, got {bounds.tolist()}")
+    return bounds
+
+
+def _check_boxes(value):
+    name = 'scene["boxes"]'
+    boxes = _check_list(name, value)
+    for i, box in enumerate(boxes):
+        check_array(f"{name}[{i}]", box, shape=(6,))
+    boxes = check_array(name, boxes, shape=(None, 6)) if boxes else np.zeros((0, 6))
+    row = _first_inverted(boxes)
+    if row is not None:
+        raise InvalidInput(f"{name}[{row}]: each minimum must not exceed its maximum, got {boxes[row].tolist()}")
+    return boxes
+
+
+def _check_polytope(name, value):
+    _check_mapping(name, value, {"vertices", "faces"}, required=("vertices", "faces"))
+    vertices = check_array(f'{name}["vertices"]', value["vertices"], shape=(None, 3))
+    faces = []
+    for i, face in enumerate(_check_list(f'{name}["faces"]', value["faces"])):
+        fname = f'{name}["faces"][{i}]'
+        idx = check_array(fname, _check_list(fname, face), shape=(None,), dtype=np.int64)
+        if idx.size < 3 or idx.min() < 0 or idx.max() >= len(vertices):
+            raise InvalidInput(f"{fname}: expected at least 3 vertex indices in [0, {len(vertices) - 1}], got {idx.tolist()}")
+        faces.append(idx.tolist())
+    if not faces:
+        raise InvalidInput(f'{name}["faces"]: must not be empty')
+    return {"vertices": vertices, "faces": faces}
+
+
+def _check_marker(name, value):
+    _check_mapping(name, value, {"name", "position", "radius"}, required=("name", "position"))
+    radius = value.get("radius", 0.1)
+    try:
+        radius = float(radius)
+    except (TypeError, ValueError):
+        raise InvalidInput(f'{name}["radius"]: expected a number, got {radius!r}') from None
+    if not np.isfinite(radius) or radius <= 0:
+        raise InvalidInput(f'{name}["radius"]: must be finite and positive, got {radius!r}')
+    return {
+        "name": _check_str(f'{name}["name"]', value["name"]),
+        "position": check_array(f'{name}["position"]', value["position"], shape=(3,)),
+        "radius": radius,
+    }
+
+
+def _check_robot(name, value):
+    _check_mapping(name, value, _ROBOT_KEYS, required=("name", "arm_length", "frame"))
+    arm = value["arm_length"]
+    if isinstance(arm, bool) or not isinstance(arm, (int, float, np.floating, np.integer)) or not np.isfinite(arm) or arm <= 0:
+        raise InvalidInput(f'{name}["arm_length"]: expected a finite positive number (m), got {arm!r}')
+    if value["frame"] not in _FRAMES:
+        raise InvalidInput(f'{name}["frame"]: expected "+" or "x", got {value["frame"]!r}')
+    path = value.get("path")
+    if path is not None:
+        path = check_array(f'{name}["path"]', path, shape=(None, 3))
+        if len(path) == 0:
+            raise InvalidInput(f'{name}["path"]: must have at least one point')
+    return {
+        "name": _check_str(f'{name}["name"]', value["name"]),
+        "arm_length": float(arm),
+        "frame": value["frame"],
+        "path": path,
+        "planned": _check_series(f'{name}["planned"]', value.get("planned"), {"t": None, "p": 3}),
+        "flown": _check_series(f'{name}["flown"]', value.get("flown"), {"t": None, "p": 3, "q": 4}),
+    }
+
+
+def _check_series(name, value, columns):
+    if value is None:
+        return None
+    _check_mapping(name, value, set(columns), required=tuple(columns))
+    t = check_array(f'{name}["t"]', value["t"], shape=(None,))
+    if t.size == 0:
+        raise InvalidInput(f'{name}["t"]: must have at least one sample')
+    if np.any(np.diff(t) < 0):
+        k = int(np.argmax(np.diff(t) < 0)) + 1
+        raise InvalidInput(f'{name}["t"]: time stamps must not decrease (sample {k}: {t[k]} after {t[k - 1]})')
+    out = {"t": t}
+    for key, width in columns.items():
+        if width is not None:
+            out[key] = check_array(f'{name}["{key}"]', value[key], shape=(t.size, width))
+    if "q" in out:
+        norms = np.linalg.norm(out["q"], axis=1)
+        if np.any(norms < 1e-9):
+            raise InvalidInput(f'{name}["q"]: quaternion {int(np.argmin(norms))} has zero norm')
+        out["q"] = out["q"] / norms[:, None]
+    return out
