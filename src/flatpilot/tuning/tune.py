@@ -220,8 +220,8 @@ class TuningResult:
         Tuned and default controllers.
     best_cost, default_cost : float
         Tuning-set cost of each (m-equivalent, :mod:`flatpilot.tuning.costs`).
-    history, mean_costs : numpy.ndarray, shape (K,)
-        Best-so-far and swarm-mean cost after each iteration.
+    history, median_costs : numpy.ndarray, shape (K,)
+        Best-so-far and swarm-median cost after each iteration.
     best_position : numpy.ndarray, shape (D,)
         The swarm's best in search coordinates (``ln`` of the tuned gains).
     validation : ValidationReport
@@ -233,12 +233,12 @@ class TuningResult:
     best_cost: float
     default_cost: float
     history: np.ndarray
-    mean_costs: np.ndarray
+    median_costs: np.ndarray
     best_position: np.ndarray
     validation: ValidationReport
 
     def write(self, out_dir) -> dict:
-        """Write ``gains.toml`` and ``convergence.csv`` (iteration, best and mean cost) to ``out_dir``.
+        """Write ``gains.toml`` and ``convergence.csv`` (iteration, best and median cost) to ``out_dir``.
 
         Returns
         -------
@@ -255,9 +255,9 @@ class TuningResult:
         convergence = out / "convergence.csv"
         with open(convergence, "w", newline="") as fh:
             writer = csv.writer(fh)
-            writer.writerow(["iteration", "best_cost", "mean_cost"])
-            for k, (best, mean) in enumerate(zip(self.history, self.mean_costs), start=1):
-                writer.writerow([k, repr(float(best)), repr(float(mean))])
+            writer.writerow(["iteration", "best_cost", "median_cost"])
+            for k, (best, median) in enumerate(zip(self.history, self.median_costs), start=1):
+                writer.writerow([k, repr(float(best)), repr(float(median))])
         return {"gains": gains, "convergence": convergence}
 
 
@@ -293,7 +293,7 @@ def tune(problem: TuningProblem | None = None, *, executor="local", workers: int
     if problem is None:
         problem = _problem_from(settings)
     space = problem.space()
-    return _run(problem, space, problem.swarm(space), {"mean_costs": [], "default_cost": None},
+    return _run(problem, space, problem.swarm(space), {"median_costs": [], "default_cost": None},
                 executor, workers, checkpoint, progress)
 
 
@@ -332,7 +332,7 @@ def load_checkpoint(path) -> tuple[TuningProblem, ParticleSwarm, dict]:
     try:
         problem = TuningProblem.from_dict(data["problem"])
         swarm = ParticleSwarm.from_state(data["swarm"])
-        record = {"mean_costs": [float(c) for c in data["mean_costs"]], "default_cost": data["default_cost"]}
+        record = {"median_costs": [float(c) for c in data["median_costs"]], "default_cost": data["default_cost"]}
         _check_consistent(problem, swarm, record)
     except (KeyError, TypeError, ValueError) as exc:
         raise FileFormatError(path, f"corrupt checkpoint ({exc})") from None
@@ -354,7 +354,7 @@ def _check_consistent(problem, swarm, record):
         raise InvalidInput("swarm size or dimensions differ from the problem's")
     if not (np.array_equal(swarm.lower, lower) and np.array_equal(swarm.upper, upper)):
         raise InvalidInput("swarm bounds differ from the problem's")
-    if swarm.iteration > problem.iterations or len(record["mean_costs"]) != swarm.iteration:
+    if swarm.iteration > problem.iterations or len(record["median_costs"]) != swarm.iteration:
         raise InvalidInput("iteration count inconsistent with the problem or the convergence record")
 
 
@@ -366,7 +366,7 @@ def _run(problem, space, swarm, record, executor, workers, checkpoint, progress)
             costs = map_chunks(pool, evaluator, space.to_gains(swarm.ask()))
             if record["default_cost"] is None:
                 record["default_cost"] = float(costs[0])
-            record["mean_costs"].append(float(np.mean(costs)))
+            record["median_costs"].append(float(np.median(costs)))
             swarm.tell(costs)
             if checkpoint is not None:
                 _write_checkpoint(checkpoint, problem, swarm, record)
@@ -374,7 +374,7 @@ def _run(problem, space, swarm, record, executor, workers, checkpoint, progress)
                 progress(swarm.iteration, swarm.best_cost)
     tuned = space.controller(space.to_gains(swarm.best_position[None, :])[0])
     return TuningResult(problem, tuned, space.template, swarm.best_cost, record["default_cost"],
-                        np.array(swarm.history), np.array(record["mean_costs"]), swarm.best_position,
+                        np.array(swarm.history), np.array(record["median_costs"]), swarm.best_position,
                         _validate(problem, space.template, tuned))
 
 
@@ -391,7 +391,7 @@ def _validate(problem, default, tuned):
 def _write_checkpoint(path, problem, swarm, record):
     path = Path(path)
     data = {"format": CHECKPOINT_FORMAT, "problem": problem.to_dict(), "swarm": swarm.state_dict(),
-            "mean_costs": record["mean_costs"], "default_cost": record["default_cost"]}
+            "median_costs": record["median_costs"], "default_cost": record["default_cost"]}
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data), encoding="utf-8")
     tmp.replace(path)

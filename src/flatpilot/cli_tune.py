@@ -1,0 +1,178 @@
+"""``flatpilot tune``: particle-swarm gain tuning from the command line.
+
+::
+
+    flatpilot tune [SCENARIO] --controller {pd,so3,se3} --particles N --iterations K
+                   [--executor local|process|dask|dask://HOST:PORT] [--resume CHECKPOINT]
+                   [--out DIR] [--seed S]
+
+``SCENARIO`` is a tuning set (``mixed``, ``tracking``, ``attitude``) or a trajectory JSON file.
+Writes ``gains.toml`` (read by ``flatpilot fly``; format in :mod:`flatpilot.tuning.gains`),
+``convergence.csv``, ``convergence.png``, ``comparison.png`` (held-out flights, default against
+tuned gains) and ``checkpoint.json`` (rewritten every iteration) to ``DIR``. A progress bar shows
+the best cost. Exit codes: 0 done, 2 bad input (one line on stderr), 130 interrupted (the
+checkpoint is kept; the message says how to resume).
+
+Examples
+--------
+>>> import argparse
+>>> from flatpilot.cli_tune import add_tune_parser
+>>> sub = argparse.ArgumentParser(prog="flatpilot").add_subparsers(dest="command")
+>>> args = add_tune_parser(sub).parse_args(["--controller", "se3", "--particles", "8"])
+>>> args.controller, args.particles, args.scenario
+('se3', 8, 'mixed')
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["add_tune_parser", "run_tune"]
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
+
+#: Problem options and their defaults (None on the parser, so that ``--resume`` can tell them apart).
+_PROBLEM_DEFAULTS = {"controller": "pd", "particles": 32, "iterations": 50, "vehicle": "crazyflie",
+                     "scenarios": 4, "flight_time": 10.0, "dt": 0.002, "gains": None, "seed": 0}
+
+
+def add_tune_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Add the ``tune`` subcommand to an ``argparse`` subparsers object.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``parser.add_subparsers()``.
+    parents : sequence of argparse.ArgumentParser
+        Shared option parsers; ``--seed``, ``--out``, ``--quiet`` and ``--json`` are added here only
+        when no parent defines them.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``tune`` parser; its ``func`` default is :func:`run_tune`.
+    """
+    p = subparsers.add_parser("tune", parents=list(parents), help="tune controller gains by particle swarm",
+                              description="Tune controller gains by particle swarm over batched simulations.")
+    p.add_argument("scenario", nargs="?", default="mixed",
+                   help="tuning set (mixed, tracking, attitude) or a trajectory .json file (default: mixed)")
+    p.add_argument("--controller", choices=("pd", "so3", "se3"), help="controller to tune (default: pd)")
+    p.add_argument("--particles", type=int, metavar="N", help="swarm size (default: 32)")
+    p.add_argument("--iterations", type=int, metavar="K", help="swarm iterations (default: 50)")
+    p.add_argument("--executor", default="local", metavar="WHERE",
+                   help="local (default), process, dask (a local cluster) or dask://HOST:PORT")
+    p.add_argument("--workers", type=int, metavar="N", help="processes of a process pool or local Dask cluster")
+    p.add_argument("--resume", metavar="CHECKPOINT", help="continue the run saved in CHECKPOINT")
+    p.add_argument("--vehicle", help="vehicle preset or parameter .toml (default: crazyflie)")
+    p.add_argument("--scenarios", type=int, metavar="N", help="random flights in the tuning set (default: 4)")
+    p.add_argument("--flight-time", type=float, metavar="S", help="duration of each flight, s (default: 10)")
+    p.add_argument("--dt", type=float, metavar="S", help="control and integration step, s (default: 0.002)")
+    p.add_argument("--gains", metavar="NAMES", help="comma-separated gains to tune (default: all)")
+    _add_shared(p)
+    p.set_defaults(func=run_tune)
+    return p
+
+
+def run_tune(args) -> int:
+    """Run ``flatpilot tune`` from parsed arguments; returns the exit code (see the module docstring)."""
+    from flatpilot.errors import FlatpilotError
+
+    try:
+        return _tune(args)
+    except FlatpilotError as exc:
+        print(f"flatpilot tune: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _add_shared(p):
+    shared = {
+        "--seed": dict(type=int, help="seed of the flights and the swarm (default: 0)"),
+        "--out": dict(metavar="DIR", help="output folder (default: flatpilot-out/tune-<controller>)"),
+        "--quiet": dict(action="store_true", help="print nothing but errors"),
+        "--json": dict(action="store_true", help="print a machine-readable summary on stdout"),
+    }
+    for flag, kwargs in shared.items():
+        try:
+            p.add_argument(flag, default=argparse.SUPPRESS, **kwargs)
+        except argparse.ArgumentError:  # a parent parser already defines it
+            pass
+
+
+def _tune(args):
+    from flatpilot.tuning.executors import check_executor_spec
+    from flatpilot.tuning.tune import TuningProblem, load_checkpoint
+
+    check_executor_spec(args.executor)
+    given = {k: getattr(args, k, None) for k in _PROBLEM_DEFAULTS}
+    if args.resume:
+        extra = [k for k, v in given.items() if v is not None]
+        if extra or args.scenario != "mixed":
+            what = f"--{extra[0].replace('_', '-')}" if extra else "SCENARIO"
+            print(f"flatpilot tune: error: --resume takes the problem from the checkpoint; drop {what}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        problem, swarm, _ = load_checkpoint(args.resume)
+        checkpoint, done = Path(args.resume), swarm.iteration
+    else:
+        settings = {k: (v if v is not None else _PROBLEM_DEFAULTS[k]) for k, v in given.items()}
+        problem = TuningProblem(controller=settings["controller"], vehicle=settings["vehicle"], scenario=args.scenario,
+                                scenario_count=settings["scenarios"], flight_time=settings["flight_time"],
+                                dt=settings["dt"], particles=settings["particles"],
+                                iterations=settings["iterations"], seed=settings["seed"],
+                                gains=None if settings["gains"] is None else _names(settings["gains"]))
+        problem.space(), problem.evaluator()  # every setting checked before any output
+        checkpoint, done = None, 0
+    out = Path(getattr(args, "out", None) or f"flatpilot-out/tune-{problem.controller}")
+    out.mkdir(parents=True, exist_ok=True)
+    checkpoint = checkpoint or out / "checkpoint.json"
+    try:
+        result = _run_with_progress(args, problem, checkpoint, done)
+    except KeyboardInterrupt:
+        print(f"flatpilot tune: interrupted; continue with: flatpilot tune --resume {checkpoint}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    _report(args, result, out, checkpoint)
+    return EXIT_OK
+
+
+def _names(text):
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def _run_with_progress(args, problem, checkpoint, done):
+    from tqdm import tqdm
+
+    from flatpilot.tuning.tune import resume, tune
+
+    quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
+    with tqdm(total=problem.iterations, initial=done, desc=f"tune {problem.controller}", unit="it",
+              disable=True if quiet else None) as bar:
+        def progress(iteration, best):
+            bar.set_postfix_str(f"best cost {best:.4g}")
+            bar.update(iteration - bar.n)
+
+        if args.resume:
+            return resume(checkpoint, executor=args.executor, workers=args.workers, progress=progress)
+        return tune(problem, executor=args.executor, workers=args.workers, checkpoint=checkpoint, progress=progress)
+
+
+def _report(args, result, out, checkpoint):
+    from flatpilot.viz.tuning import plot_comparison, plot_convergence
+
+    paths = result.write(out)
+    paths["convergence_plot"] = out / "convergence.png"
+    paths["comparison_plot"] = out / "comparison.png"
+    paths["checkpoint"] = Path(checkpoint)
+    plot_convergence(result.history, result.median_costs, result.default_cost, paths["convergence_plot"])
+    plot_comparison(result.validation, paths["comparison_plot"])
+    v = result.validation
+    if getattr(args, "json", False):
+        print(json.dumps({"controller": result.problem.controller, "best_cost": result.best_cost,
+                          "default_cost": result.default_cost, "held_out_default_rmse": v.default_rmse.tolist(),
+                          "held_out_tuned_rmse": v.tuned_rmse.tolist(), "held_out_improvement": v.improvement,
+                          "files": {k: str(p) for k, p in paths.items()}}))
+    elif not getattr(args, "quiet", False):
+        print(f"cost {result.best_cost:.4g} (default gains {result.default_cost:.4g}); held-out mean RMSE "
+              f"{v.tuned_rmse.mean():.4g} m (default {v.default_rmse.mean():.4g} m, {-100 * v.improvement:+.0f} %)")
+        print(f"gains: {paths['gains']}  plots: {paths['convergence_plot']}, {paths['comparison_plot']}")
