@@ -15,8 +15,9 @@ Pose stabilization, Aicardi et al. 1995 (:class:`AicardiPoseController`)
     ``rho' = -v cos alpha``, ``alpha' = v sin alpha / rho - w``, ``delta' = v sin alpha / rho``.
     The law ``v = k1 rho cos alpha``, ``w = k2 alpha + k1 (sin alpha cos alpha / alpha)(alpha + k3 delta)``
     makes ``V = 1/2 rho^2 + 1/2 (alpha^2 + k3 delta^2)`` decrease,
-    ``V' = -k1 cos^2(alpha) rho^2 - k2 alpha^2 <= 0``, for ``k1, k2, k3 > 0``. It drives backward by
-    itself when the goal is behind (``cos alpha < 0``).
+    ``V' = -k1 cos^2(alpha) rho^2 - k2 alpha^2 <= 0``, for ``k1, k2, k3 > 0``. With the goal behind
+    (``cos alpha < 0``) it first backs up while it turns to face the goal; ``reverse=True`` runs
+    the same law on the robot turned by pi, so it backs into the goal instead.
 
 Pose stabilization, Siegwart & Nourbakhsh sec. 3.6.2 (:class:`SiegwartPoseController`)
     ``v = k_rho rho``, ``w = k_alpha alpha + k_beta beta`` with ``beta = -theta - alpha``; locally
