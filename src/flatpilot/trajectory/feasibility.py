@@ -29,7 +29,7 @@ from flatpilot.trajectory.flatness import FlatState, flat_state
 from flatpilot.vehicles.layout import FLAT_ACC, FLAT_VEL
 from flatpilot.vehicles.params import QuadrotorParams
 
-__all__ = ["FeasibilityReport", "feasibility", "sample_times", "limit_excess"]
+__all__ = ["FeasibilityReport", "feasibility", "sample_times", "vehicle_limits", "limit_excess"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,7 +98,12 @@ def _quantities(fs: FlatState) -> dict:
     }
 
 
-def _limits(params, max_body_rate, max_tilt, max_speed, max_accel) -> dict:
+def vehicle_limits(params: QuadrotorParams, max_body_rate=None, max_tilt=None, max_speed=None,
+                   max_accel=None) -> dict:
+    """``{quantity: (lower, upper)}``: the rotor thrust range of ``params`` (N) and the optional limits.
+
+    Units: body rate rad/s, tilt rad, speed m/s, acceleration m/s^2 (see :func:`feasibility`).
+    """
     lim = {"rotor_thrust": (params.rotor_thrust_min, params.rotor_thrust_max)}
     for k, v in (("body_rate", max_body_rate), ("tilt", max_tilt), ("speed", max_speed), ("acceleration", max_accel)):
         if v is not None:
@@ -143,7 +148,7 @@ def feasibility(reference, params: QuadrotorParams, *, dt: float = 0.01, max_bod
     """
     t = sample_times(reference, dt)
     fs = flat_state(reference.flat_outputs(t), params)
-    limits = _limits(params, max_body_rate, max_tilt, max_speed, max_accel)
+    limits = vehicle_limits(params, max_body_rate, max_tilt, max_speed, max_accel)
     q = _quantities(fs)
     minima = {k: float(np.min(v)) for k, v in q.items()}
     maxima = {k: float(np.max(v)) for k, v in q.items()}

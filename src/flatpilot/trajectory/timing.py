@@ -30,7 +30,7 @@ import scipy.optimize
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput, check_array, check_positive
 from flatpilot.trajectory.banded import solve_banded
-from flatpilot.trajectory.feasibility import _limits, limit_excess, sample_times
+from flatpilot.trajectory.feasibility import limit_excess, sample_times, vehicle_limits
 from flatpilot.trajectory.flatness import flat_state
 from flatpilot.trajectory.polynomial import PiecewisePolynomial
 from flatpilot.trajectory.problem import WaypointProblem, waypoint_problem
@@ -253,7 +253,7 @@ def scale_to_limits(trajectory, params: QuadrotorParams, *, max_body_rate=None, 
     InfeasibleProblem
         When even ``max_factor`` times slower violates a limit (e.g. hover exceeds the rotors).
     """
-    limits = _limits(params, max_body_rate, max_tilt, max_speed, max_accel)
+    limits = vehicle_limits(params, max_body_rate, max_tilt, max_speed, max_accel)
     t = sample_times(trajectory, dt)
     base = trajectory.flat_outputs(t)
     power = np.concatenate([np.repeat(np.arange(5), 3), [0, 1, 2]])
