@@ -200,27 +200,41 @@ def _check_endpoints(world, mission, radius, planner):
             raise InvalidInput(f"{name}: {p.tolist()} is closer than the vehicle radius {radius:g} m to an obstacle or the bounds")
 
 
-def _search(world, report, mission, planner, radius):
-    """Grid search through the mission's points; returns (raw path, pruned waypoints) or None."""
-    from flatpilot.planning.on_world import plan_path
+def _search(world, report, mission, planner, radius, seed):
+    """Search through the mission's points; returns (raw path, pruned waypoints) or None."""
+    from flatpilot.planning.prune import prune_path
 
     goal = np.array(mission.goal)
     last = goal + [0.0, 0.0, planner.approach_height] if mission.land else goal
     stops = [np.array(mission.start)] + [np.array(p) for p in mission.waypoints] + [last]
     inflate = radius + planner.safety_margin
     raw, pruned = [stops[0]], [stops[0]]
+    rng = np.random.default_rng(seed)
     for a, b in zip(stops[:-1], stops[1:]):
-        result = plan_path(world, a, b, radius=inflate, resolution=planner.resolution,
-                           method=planner.algorithm if planner.algorithm in ("astar", "dijkstra", "jps") else "astar",
-                           prune=False)
+        result = _search_leg(world, a, b, planner, inflate, rng)
         if not result:
-            report.status, report.message = MissionStatus.NO_PATH, f"no path from {a.tolist()} to {b.tolist()}: {result.message}" if getattr(result, "message", "") else f"no path from {a.tolist()} to {b.tolist()}"
+            report.status = MissionStatus.NO_PATH
+            report.message = f"no path from {a.tolist()} to {b.tolist()} ({result.status.name.lower()}: {result.message})"
             return None
         raw.extend(result.points[1:])
-        from flatpilot.planning.prune import prune_path
-
         pruned.extend(prune_path(world, result.points, inflate)[1:])
     return np.array(raw), np.array(pruned)
+
+
+def _search_leg(world, a, b, planner, inflate, rng):
+    """One leg with the scenario's planner: a grid search, or a sampling planner with exact checks."""
+    from flatpilot.planning import plan_path, prm, rrt_star, world_validators
+
+    if planner.algorithm == "jps" and world.dim != 2:
+        raise InvalidInput(f"planner.algorithm: jps searches 2-D grids; this world is {world.dim}-D (use astar)")
+    if planner.algorithm in ("astar", "dijkstra", "jps"):
+        return plan_path(world, a, b, radius=inflate, resolution=planner.resolution, method=planner.algorithm)
+    is_valid, motion_valid = world_validators(world, inflate)
+    lower, upper = world.bounds.lower, world.bounds.upper
+    if planner.algorithm == "prm":
+        return prm(is_valid, lower, upper, a, b, motion_valid=motion_valid, samples=planner.max_iterations, seed=rng)
+    return rrt_star(is_valid, lower, upper, a, b, motion_valid=motion_valid, step=10 * planner.resolution,
+                    max_iterations=planner.max_iterations, seed=rng)
 
 
 def _landing_world(world, radius):
@@ -313,7 +327,7 @@ def _plan_into(report, stages):
         goal = np.array(s.mission.goal)
         report.target = goal + [0.0, 0.0, s.mission.landing_height] if s.mission.land else goal
     with stages.stage("search"):
-        found = _search(report.world, report, s.mission, s.planner, radius)
+        found = _search(report.world, report, s.mission, s.planner, radius, s.seed)
     if found is None:
         return params
     report.search_path, waypoints = found
