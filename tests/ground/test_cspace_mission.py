@@ -5,12 +5,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flatpilot.control.ground import AicardiPoseController
+from flatpilot.control.ground import AicardiPoseController, FlatPDTracker
 from flatpilot.errors import InfeasibleProblem, InvalidInput
-from flatpilot.sim.ground import fly_ground_mission, inflate, obstacle_distance
+from flatpilot.sim.ground import fly_ground_mission, inflate, obstacle_distance, park_at_pose, track_flat_reference
 from flatpilot.sim.integrate import rk4_step
 from flatpilot.sim.result import ExitStatus
-from flatpilot.trajectory.ground import TimedPath, TimeScaling
+from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
 from flatpilot.vehicles.ground import Unicycle
 from flatpilot.world.grid import OccupancyGrid
 
@@ -138,3 +138,29 @@ def test_aicardi_backs_in_when_asked_and_keeps_its_lyapunov_function():
     assert max(speeds) <= 0.0
     assert np.all(np.diff(V) <= 1e-12 * np.array(V[:-1]) + 1e-12)
     np.testing.assert_allclose(x[0], goal, atol=1e-5)
+
+
+@pytest.mark.parametrize("pose, reverse", [([-1.0, 0.2, 0.1], False), ([1.0, -0.2, 0.1], True)])
+def test_parking_picks_its_direction_once(pose, reverse):
+    run = park_at_pose(pose, [0.0, 0.0, 0.0], position_tol=1e-4, heading_tol=1e-4)
+    assert run.reverse is reverse
+    speeds = run.inputs[:, 0]
+    assert np.all(speeds[np.abs(speeds) > 1e-12] < 0) if reverse else np.all(speeds >= -1e-12)
+    assert np.hypot(*run.states[-1, :2]) < 1e-4 and abs(run.states[-1, 2]) < 1e-4
+
+
+def test_parking_rejects_a_goal_on_top_with_another_heading():
+    with pytest.raises(InvalidInput, match="on the goal position"):
+        park_at_pose([1.0, 1.0, 0.0], [1.0, 1.0, 2.0])
+
+
+def test_tracking_from_a_moving_start_with_an_offset():
+    path = SplinePath.through([[0.0, 0.0], [2.0, 1.0], [4.0, 0.0]], start_heading=0.3)
+    timed = TimedPath(path, TimeScaling(path.duration, 10.0, "linear"))       # constant speed from t = 0
+    speed = path.duration / 10.0
+    run = track_flat_reference(timed, [0.0, -0.2, 0.3, speed], tracker=FlatPDTracker(kp=2.0, kd=3.0), dt=0.02)
+    assert run.states.shape == (501, 4) and run.inputs.shape == (500, 2)
+    errors = run.errors()
+    assert errors[0] == pytest.approx(0.2) and errors[-1] < 5e-3
+    with pytest.raises(InvalidInput, match="start: expected shape"):
+        track_flat_reference(timed, [0.0, 0.0])

@@ -13,8 +13,10 @@ on a 2-D occupancy grid:
    mid-way points where it comes too close to an obstacle;
 5. time it with a quintic rest-to-rest profile at the shortest duration that respects the speed,
    acceleration and yaw-rate limits (:func:`flatpilot.trajectory.ground.minimum_duration`);
-6. track it with the flat-output PD law on the dynamically extended unicycle (RK4);
-7. park at the goal pose with the Aicardi Lyapunov law (RK4) until within tolerance.
+6. track it with the flat-output PD law on the dynamically extended unicycle, RK4
+   (:func:`track_flat_reference`);
+7. park at the goal pose with the Aicardi Lyapunov law, RK4, backing in when the goal is behind
+   (:func:`park_at_pose`).
 
 Units: m, s, rad. Poses ``[x, y, theta]``.
 
@@ -48,7 +50,10 @@ from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling, mini
 from flatpilot.vehicles.ground import ExtendedUnicycle, Unicycle
 from flatpilot.world.grid import OccupancyGrid
 
-__all__ = ["GroundMissionResult", "fly_ground_mission", "inflate", "obstacle_distance"]
+__all__ = [
+    "GroundMissionResult", "TrackingRun", "ParkingRun",
+    "fly_ground_mission", "track_flat_reference", "park_at_pose", "inflate", "obstacle_distance",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +127,54 @@ class GroundMissionResult:
         from flatpilot.viz.ground import plot_ground_mission
 
         return plot_ground_mission(self, path=path, **kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingRun:
+    """A tracked timed path (:func:`track_flat_reference`).
+
+    Attributes
+    ----------
+    time : numpy.ndarray, shape (K,)
+        Times (s).
+    states : numpy.ndarray, shape (K, 4)
+        Extended unicycle states ``[x, y, theta, v]``.
+    inputs : numpy.ndarray, shape (K - 1, 2)
+        ``[a, w]`` at the start of each step (the law also acts inside the step).
+    reference : numpy.ndarray, shape (K, 2)
+        Planned positions at ``time``.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    reference: np.ndarray
+
+    def errors(self) -> np.ndarray:
+        """Distance between robot and reference (m), shape (K,)."""
+        return np.linalg.norm(self.states[:, :2] - self.reference, axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class ParkingRun:
+    """A pose-stabilization manoeuvre (:func:`park_at_pose`).
+
+    Attributes
+    ----------
+    time : numpy.ndarray, shape (K,)
+        Times from the manoeuvre's start (s).
+    states : numpy.ndarray, shape (K, 3)
+        Poses ``[x, y, theta]``.
+    inputs : numpy.ndarray, shape (K - 1, 2)
+        ``[v, w]`` at the start of each step.
+    reverse : bool
+        Whether the robot backed in.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    reverse: bool
 
 
 def inflate(grid: OccupancyGrid, radius: float, *, border_is_wall: bool = True) -> OccupancyGrid:
@@ -264,10 +317,10 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
     path, waypoints = _fit_path(waypoints, cell_path, start[2], goal[2], clear, grid.resolution / 4)
     duration = minimum_duration(path, v_max=v_max, a_max=a_max, w_max=w_max, profile="quintic")
     timed = TimedPath(path, TimeScaling(path.duration, duration, "quintic"))
-    track = _track(timed, start, FlatPDTracker(kp=kp, kd=kd), dt)
-    park = _park(track["states"][-1], goal, AicardiPoseController(*pose_gains), dt, park_time,
-                 position_tol, heading_tol)
-    return _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track, park, dt,
+    track = track_flat_reference(timed, start, tracker=FlatPDTracker(kp=kp, kd=kd), dt=dt)
+    park = park_at_pose(track.states[-1, :3], goal, law=AicardiPoseController(*pose_gains), dt=dt,
+                        max_time=park_time, position_tol=position_tol, heading_tol=heading_tol)
+    return _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track, park,
                    position_tol, heading_tol)
 
 
@@ -322,12 +375,41 @@ def _fit_path(waypoints, cell_path, start_heading, goal_heading, clear, step, re
                             "for a spline; lower the footprint or refine the map)")
 
 
-def _track(timed: TimedPath, start, tracker: FlatPDTracker, dt: float) -> dict:
-    """RK4 of the extended unicycle under the PD law.
+def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | None = None,
+                         dt: float = 0.01) -> TrackingRun:
+    """Follow a timed path with the flat-output PD law on the dynamically extended unicycle (RK4).
 
-    Time rides along as the last state; the reference is evaluated once at every half step,
-    where RK4's stages fall.
+    The reference is evaluated once at every half step, where RK4's stages fall, and the law
+    runs at every stage (continuous feedback).
+
+    Parameters
+    ----------
+    timed : TimedPath
+        Reference ``(x_d, y_d)`` and derivatives.
+    start : array_like, shape (3,) or (4,)
+        Initial pose ``[x, y, theta]`` (at rest) or extended state ``[x, y, theta, v]``.
+    tracker : FlatPDTracker, optional
+        Default ``FlatPDTracker(kp=4, kd=4)``.
+    dt : float, optional
+        Step (s).
+
+    Returns
+    -------
+    TrackingRun
+
+    Examples
+    --------
+    >>> from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+    >>> line = SplinePath.through([[0.0, 0.0], [4.0, 0.0]])
+    >>> run = track_flat_reference(TimedPath(line, TimeScaling(4.0, 8.0)), [0.0, 0.3, 0.0])
+    >>> bool(run.errors()[0] > 0.29 and run.errors()[-1] < 1e-2)        # 0.3 m offset removed
+    True
     """
+    tracker = FlatPDTracker(kp=4.0, kd=4.0) if tracker is None else tracker
+    dt = check_positive("dt", dt)
+    start = check_array("start", start)
+    if start.shape not in ((3,), (4,)):
+        raise InvalidInput(f"start: expected shape (3,) or (4,), got {start.shape}")
     model = ExtendedUnicycle()
     steps = int(math.ceil(timed.duration / dt))
     half = 0.5 * dt
@@ -340,50 +422,87 @@ def _track(timed: TimedPath, start, tracker: FlatPDTracker, dt: float) -> dict:
     def closed_loop(state, _):
         return np.append(model.derivative(state[:4], command(state)), 1.0)
 
-    x = np.array([start[0], start[1], start[2], 0.0, 0.0])
+    x = np.concatenate([start, [0.0] * (5 - start.size)])      # time rides along as the last state
     states, inputs = [x], []
     for _ in range(steps):
         inputs.append(command(x))
         x = rk4_step(closed_loop, x, None, dt)
         states.append(x)
     states = np.array(states)
-    return {"time": states[:, 4], "states": states[:, :3], "speed": states[:, 3],
-            "reference": references[0][::2], "inputs": np.array(inputs)}
+    return TrackingRun(time=states[:, 4], states=states[:, :4], inputs=np.array(inputs),
+                       reference=references[0][::2])
 
 
-def _park(pose, goal, law: AicardiPoseController, dt, park_time, position_tol, heading_tol) -> dict:
-    """Aicardi's law from ``pose``, backing in when the goal is behind; stops within tolerance.
+def park_at_pose(pose, goal, *, law: AicardiPoseController | None = None, dt: float = 0.01,
+                 max_time: float = 20.0, position_tol: float = 1e-3, heading_tol: float = 1e-2) -> ParkingRun:
+    """Drive a unicycle to a pose with Aicardi's Lyapunov law (RK4), backing in when the goal is behind.
 
-    Also stops once ``rho`` reaches the rounding floor of the coordinates, where the polar angles
-    lose their meaning.
+    The direction is chosen once, from ``alpha`` at the start (backward when ``|alpha| > pi/2``),
+    and kept, so the law's Lyapunov function decreases over the whole manoeuvre. The run stops
+    within the tolerances, after ``max_time``, or once ``rho`` reaches the rounding level of the
+    coordinates (``~1e-9`` m for metre-sized maps), where the polar angles lose their meaning.
+
+    Parameters
+    ----------
+    pose, goal : array_like, shape (3,)
+        Start and goal poses ``[x, y, theta]``; not the same position with different headings.
+    law : AicardiPoseController, optional
+        Default gains (1, 6, 8): near the goal ``rho`` decays at the rate ``k1`` and the angles at the
+        roots of ``s^2 + k2 s + k1^2 k3`` (-2 and -4), so the heading settles first.
+    dt : float, optional
+        Step (s).
+    max_time : float, optional
+        Longest manoeuvre (s).
+    position_tol, heading_tol : float, optional
+        Stop within these (m, rad).
+
+    Returns
+    -------
+    ParkingRun
+
+    Raises
+    ------
+    InvalidInput
+        The pose on the goal position with another heading (the law cannot turn in place).
+
+    Examples
+    --------
+    >>> run = park_at_pose([1.0, 0.0, 0.0], [0.0, 0.0, 0.0])      # goal 1 m behind: back in
+    >>> run.reverse, bool(run.states[-1, 0] < 1e-3), bool(np.all(run.inputs[:, 0] <= 0.0))
+    (True, True, True)
     """
-    x = np.array(pose)
-    states, inputs = [x], []
-    if _errors(x, goal)[0] == 0.0:
-        return {"states": np.array(states), "inputs": np.zeros((0, 2))}
+    law = AicardiPoseController(1.0, 6.0, 8.0) if law is None else law
+    x = check_array("pose", pose, shape=(3,))
+    goal = check_array("goal", goal, shape=(3,))
+    dt = check_positive("dt", dt)
+    max_time = check_positive("max_time", max_time)
     reverse = bool(abs(law.polar(x[None], goal)[1][0]) > np.pi / 2)
+    law.command(x[None], goal, reverse=reverse)             # rejects a goal on top with another heading
     f = lambda x, _: Unicycle().derivative(x, law.command(x[None], goal, reverse=reverse)[0])  # noqa: E731
     floor = 1e6 * np.finfo(float).eps * (1.0 + np.abs(goal[:2]).max())
-    for _ in range(int(math.ceil(park_time / dt))):
+    states, inputs = [x], []
+    for _ in range(int(math.ceil(max_time / dt))):
         position_error, heading_error = _errors(x, goal)
         if (position_error < position_tol and heading_error < heading_tol) or position_error < floor:
             break
         inputs.append(law.command(x[None], goal, reverse=reverse)[0])
         x = rk4_step(f, x, None, dt)
         states.append(x)
-    return {"states": np.array(states), "inputs": np.array(inputs).reshape(-1, 2)}
+    states = np.array(states)
+    return ParkingRun(time=dt * np.arange(len(states)), states=states, inputs=np.array(inputs).reshape(-1, 2),
+                      reverse=reverse)
 
 
-def _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track, park, dt,
-            position_tol, heading_tol) -> GroundMissionResult:
-    track_inputs = np.column_stack([track["speed"][:-1], track["inputs"][:, 1]])
-    inputs = np.vstack([track_inputs, park["inputs"]])
+def _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track: TrackingRun,
+            park: ParkingRun, position_tol, heading_tol) -> GroundMissionResult:
+    track_inputs = np.column_stack([track.states[:-1, 3], track.inputs[:, 1]])
+    inputs = np.vstack([track_inputs, park.inputs])
     inputs = np.vstack([inputs, inputs[-1:]])
-    states = np.vstack([track["states"], park["states"][1:]])
-    n_park = len(park["states"]) - 1
-    time = np.concatenate([track["time"], track["time"][-1] + dt * (1 + np.arange(n_park))])
-    parking = np.concatenate([np.zeros(len(track["states"]), bool), np.ones(n_park, bool)])
-    reference = np.vstack([track["reference"], np.tile(goal[:2], (n_park, 1))])
+    states = np.vstack([track.states[:, :3], park.states[1:]])
+    time = np.concatenate([track.time, track.time[-1] + park.time[1:]])
+    n_park = len(park.states) - 1
+    parking = np.concatenate([np.zeros(len(track.states), bool), np.ones(n_park, bool)])
+    reference = np.vstack([track.reference, np.tile(goal[:2], (n_park, 1))])
     finite = bool(np.all(np.isfinite(states)))
     distance = obstacle_distance(grid, states[:, :2], reach=radius + 3 * grid.resolution) if finite else np.zeros(1)
     status = ExitStatus.DIVERGED if not finite else (
@@ -393,8 +512,7 @@ def _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, tr
         status=status, time=time, states=states, inputs=inputs, parking=parking, reference=reference,
         grid=grid, cspace=cspace, cell_path=cell_path, waypoints=waypoints, path=path, duration=duration,
         goal=goal, footprint_radius=radius, position_error=position_error, heading_error=heading_error,
-        max_tracking_error=float(np.linalg.norm(track["states"][:, :2] - track["reference"], axis=1).max()),
-        min_clearance=float(distance.min() - radius),
+        max_tracking_error=float(track.errors().max()), min_clearance=float(distance.min() - radius),
         reached_goal=bool(position_error <= position_tol and heading_error <= heading_tol))
 
 
