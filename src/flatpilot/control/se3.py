@@ -170,11 +170,11 @@ def _lin3(a, x, b, y, c, z):
 @nb.njit(cache=True, error_model="numpy")
 def _unit(q, q1, q2):
     """``u = q / |q|`` and its first two time derivatives from ``q, q', q''``."""
-    n2 = _dot(q, q)
-    n = np.sqrt(n2)
-    i1, i3 = 1.0 / n, 1.0 / (n * n2)
+    i1 = 1.0 / np.sqrt(_dot(q, q))
+    i2 = i1 * i1
+    i3 = i2 * i1
     s = _dot(q, q1)
-    c = (_dot(q1, q1) + _dot(q, q2)) * i3 - 3.0 * s * s * i3 / n2
+    c = (_dot(q1, q1) + _dot(q, q2) - 3.0 * s * s * i2) * i3
     u = _lin(i1, q, 0.0, q)
     u1 = _lin(i1, q1, -s * i3, q)
     u2 = _lin3(i1, q2, -2.0 * s * i3, q1, -c, q)
@@ -211,7 +211,7 @@ def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
         Columns of ``R_d``, desired body rates (rad/s) and their derivative (rad/s^2), body frame.
     """
     z = (0.0, 0.0, 0.0)
-    if np.sqrt(_dot(A, A)) > _FORCE_TINY * weight:
+    if _dot(A, A) > (_FORCE_TINY * weight) ** 2:
         b3, b31, b32 = _unit(A, A1, A2)
     else:
         b3, b31, b32 = (R[2], R[5], R[8]), z, z
@@ -220,7 +220,7 @@ def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
     b11 = (-s * psi1, c * psi1, 0.0)
     b12 = (-s * psi2 - c * psi1 * psi1, c * psi2 - s * psi1 * psi1, 0.0)
     C, C1, C2 = _cross_d(b3, b31, b32, b1, b11, b12)
-    if np.sqrt(_dot(C, C)) < _CROSS_TINY:
+    if _dot(C, C) < _CROSS_TINY * _CROSS_TINY:
         ex, ey = (R[0], R[3], R[6]), (R[1], R[4], R[7])
         cx, cy = _cross(b3, ex), _cross(b3, ey)
         alt = ex if _dot(cx, cx) >= _dot(cy, cy) else ey
@@ -283,11 +283,12 @@ def _se3_targets(x, ref, gains, m, g):
     f = _dot(A, b3)
     # b3' = R hat(w) e3 = w_y R e1 - w_x R e2
     b3dot = (w[1] * R[0] - w[0] * R[1], w[1] * R[3] - w[0] * R[4], w[1] * R[6] - w[0] * R[7])
-    ea = (f / m * b3[0] - ad[0], f / m * b3[1] - ad[1], f / m * b3[2] - g - ad[2])
+    fm = f / m
+    ea = (fm * b3[0] - ad[0], fm * b3[1] - ad[1], fm * b3[2] - g - ad[2])
     A1 = (-kx * ev[0] - kv * ea[0] + m * ref[9], -kx * ev[1] - kv * ea[1] + m * ref[10],
           -kx * ev[2] - kv * ea[2] + m * ref[11])
     fdot = _dot(A1, b3) + _dot(A, b3dot)
-    jerk = _lin(fdot / m, b3, f / m, b3dot)
+    jerk = _lin(fdot / m, b3, fm, b3dot)
     A2 = (-kx * ea[0] - kv * (jerk[0] - ref[9]) + m * ref[12], -kx * ea[1] - kv * (jerk[1] - ref[10]) + m * ref[13],
           -kx * ea[2] - kv * (jerk[2] - ref[11]) + m * ref[14])
     d1, d2, d3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)
