@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 from flatpilot.sim.integrate import integrate
@@ -146,3 +148,31 @@ def test_car_steering_limit_is_reported():
 def test_flat_outputs_shapes_are_checked():
     with pytest.raises(InvalidInput, match="velocity: expected shape"):
         unicycle_from_flat(np.zeros((3, 2)), np.ones((4, 2)), np.zeros((3, 2)))
+
+
+vectors = st.tuples(st.floats(-5, 5), st.floats(-5, 5))
+
+
+@settings(max_examples=200, deadline=None)
+@given(vectors, vectors, vectors, st.booleans(), st.floats(0.1, 3.0))
+def test_models_reproduce_the_flat_velocity(position, velocity, acceleration, reverse, wheelbase):
+    """For any flat output with non-zero speed, f(x(z), u(z)) = z' for unicycle and car."""
+    if np.hypot(*velocity) < 1e-3:
+        return
+    p, dp, ddp = (np.array([v]) for v in (position, velocity, acceleration))
+    states, inputs = unicycle_from_flat(p, dp, ddp, reverse=reverse)
+    np.testing.assert_allclose(Unicycle().derivative(states, inputs)[:, :2], dp, atol=1e-9)
+    car_states, car_inputs = car_from_flat(p, dp, ddp, wheelbase=wheelbase, reverse=reverse)
+    car = KinematicCar(wheelbase=wheelbase, max_steer=np.pi / 2 - 1e-9)
+    np.testing.assert_allclose(car.derivative(car_states, car_inputs), Unicycle().derivative(states, inputs),
+                               rtol=1e-7, atol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(vectors, vectors, vectors)
+def test_chained_model_reproduces_the_flat_rates(flat, rate, accel):
+    if abs(rate[0]) < 1e-3:
+        return
+    states, inputs = chained_from_flat(np.array([flat]), np.array([rate]), np.array([accel]))
+    x_dot = ChainedSystem().derivative(states, inputs)
+    np.testing.assert_allclose(x_dot[:, [0, 2]], [rate], atol=1e-9)       # x1' = z1', x3' = z2'
