@@ -141,15 +141,16 @@ def _assemble(T, fixed, values, K0, idx, count, band):
             ga = idx[ka, ja]
             if ga < 0:
                 continue
+            ha = pre * pw[ja]
             for c in range(m):
                 kc, jc = i + c // n, c % n
-                h = K0[a, c] * pre * pw[ja] * pw[jc]
                 gc = idx[kc, jc]
                 if gc < 0:
+                    h = K0[a, c] * ha * pw[jc]
                     for d in range(dim):
                         b[ga, d] -= h * values[kc, jc, d]
                 elif gc <= ga:
-                    L[ga - gc, gc] += h
+                    L[ga - gc, gc] += K0[a, c] * ha * pw[jc]
     return L, b
 
 
@@ -177,17 +178,21 @@ def _cholesky_banded(L, band):
 def _substitute(L, band, b):
     count, dim = b.shape
     for j in range(count):                      # L y = b
+        for k in range(max(0, j - band), j):
+            l = L[j - k, k]
+            for d in range(dim):
+                b[j, d] -= l * b[k, d]
+        inv = 1.0 / L[0, j]
         for d in range(dim):
-            s = b[j, d]
-            for k in range(max(0, j - band), j):
-                s -= L[j - k, k] * b[k, d]
-            b[j, d] = s / L[0, j]
+            b[j, d] *= inv
     for j in range(count - 1, -1, -1):          # L' x = y
+        for k in range(j + 1, min(count, j + band + 1)):
+            l = L[k - j, j]
+            for d in range(dim):
+                b[j, d] -= l * b[k, d]
+        inv = 1.0 / L[0, j]
         for d in range(dim):
-            s = b[j, d]
-            for k in range(j + 1, min(count, j + band + 1)):
-                s -= L[k - j, j] * b[k, d]
-            b[j, d] = s / L[0, j]
+            b[j, d] *= inv
 
 
 @nb.njit(cache=True)
@@ -208,7 +213,9 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
         for d in range(dim):
             for a in range(m):
                 u[a] = pw[a % n] * knots[i + a // n, a % n, d]
-            for r in range(m):
+            for r in range(n):                  # the first n rows of A0^-1 are diag(1 / r!)
+                coeffs[i, r, d] = Ainv[r, r] * u[r]
+            for r in range(n, m):
                 s = 0.0
                 for a in range(m):
                     s += Ainv[r, a] * u[a]
@@ -217,12 +224,16 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
             cross = 0.0   # (G u) . (G (j u)) for the duration gradient
             for r in range(n):
                 gu = 0.0
-                gju = 0.0
                 for a in range(m):
                     gu += G[r, a] * u[a]
-                    gju += G[r, a] * (a % n) * u[a]
                 sq += gu * gu
-                cross += gu * gju
+                if want_grad:
+                    gju = 0.0
+                    for a in range(n, m):
+                        gju += G[r, a] * (a - n) * u[a]
+                    for a in range(1, n):
+                        gju += G[r, a] * a * u[a]
+                    cross += gu * gju
             costs[d] += pre * sq
             gsum += pre * ((1 - m) * sq + 2.0 * cross)
         if want_grad:
