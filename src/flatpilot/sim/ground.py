@@ -295,8 +295,7 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
     Raises
     ------
     InvalidInput
-        Bad arguments; a goal on top of the start (nothing to plan, and the pose law cannot turn
-        in place).
+        Bad arguments; a goal within one cell of the start (no path to plan).
     InfeasibleProblem
         Start or goal inside the inflated obstacles or off the map, no path, or no smooth
         collision-free fit through the path.
@@ -308,8 +307,9 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
     dt = check_positive("dt", dt)
     if np.hypot(*(goal[:2] - start[:2])) < grid.resolution:
         raise InvalidInput(
-            f"goal: {goal.tolist()} lies on top of the start {start.tolist()} (closer than one cell); there is "
-            "nothing to plan, and the pose law is undefined at rho = 0 with a different heading")
+            f"goal: {goal.tolist()} lies on top of the start {start.tolist()} (closer than one cell): there is no "
+            "path to plan; for a small move with a different heading use park_at_pose (which cannot turn in "
+            "place: it needs the positions to differ)")
     cspace = inflate(grid, radius + grid.resolution * math.sqrt(0.5))
     cell_path = _search(cspace, start[:2], goal[:2])
     clear = _clearance_test(grid, radius)
@@ -335,9 +335,7 @@ def _search(cspace: OccupancyGrid, start, goal) -> np.ndarray:
     if not found:
         raise InfeasibleProblem(
             f"no path from start to goal on the inflated map: {found.status.value} {found.message}".rstrip())
-    points = np.array(found.points, dtype=float)
-    points[0], points[-1] = start, goal
-    return _drop_duplicates(points)
+    return _drop_duplicates(np.vstack([start, found.points[1:-1], goal]))
 
 
 def _clearance_test(grid, radius):
