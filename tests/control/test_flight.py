@@ -11,7 +11,7 @@ from flatpilot.sim import Disturbances, simulate
 from flatpilot.trajectory import min_snap_trajectory
 from flatpilot.vehicles import Quadrotor, preset
 
-from support import Circle
+from control_support import Circle
 
 CF = preset("crazyflie")
 WAYPOINTS = np.array([[0, 0, 1], [1, 0, 1.2], [1, 1, 1.0], [0, 1, 0.8], [0, 0, 1]], dtype=float)

@@ -10,7 +10,7 @@ from flatpilot.geometry import rotmat_to_quat, euler_zxy_to_rotmat
 from flatpilot.sim.integrate import integrate
 from flatpilot.vehicles import Quadrotor, preset, wrench_to_rotor_thrusts
 
-from support import Circle
+from control_support import Circle
 
 MODEL = PlanarQuadrotor.from_params(preset("hummingbird"))
 

@@ -10,7 +10,7 @@ from flatpilot.geometry import rotmat_to_quat, quat_to_rotmat
 from flatpilot.sim import Hover
 from flatpilot.vehicles import Quadrotor, preset, wrench_to_rotor_thrusts
 
-from support import LeeHelix, S_DOWN_TO_UP, fly_wrench
+from control_support import LeeHelix, S_DOWN_TO_UP, fly_wrench
 
 LEE = dict(k_x=16.0, k_v=5.6, k_R=8.81, k_Omega=2.54)
 
