@@ -1,9 +1,11 @@
-"""Where the MovingAI benchmark files live: the ``shared`` folder beside the checkout."""
+"""Grid-search test fixtures: the MovingAI files (the ``shared`` folder beside the checkout),
+deterministic samples and an independent move checker."""
 
 import itertools
 from pathlib import Path
 
 import numpy as np
+
 import pytest
 
 MOVINGAI = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "movingai"
@@ -33,3 +35,13 @@ def legal_moves_cost(occupied: np.ndarray, cells: np.ndarray, corner_cutting: bo
             inside = cells[:-1] + steps * np.array(corner)
             assert not occupied[tuple(inside.T)].any(), f"a move cuts a corner (box offset {corner})"
     return float(np.sum(np.sqrt(np.sum(steps != 0, axis=1))))
+
+
+@pytest.fixture(scope="session")
+def sample():
+    return even_sample
+
+
+@pytest.fixture(scope="session")
+def path_cost():
+    return legal_moves_cost

@@ -1,0 +1,191 @@
+"""Grid search speed, side by side with peers in one process: flatpilot A* / JPS / Dijkstra,
+pyastar2d (C++), python-motion-planning's A* and scipy.sparse.csgraph.dijkstra.
+
+2-D: every 512 x 512 MovingAI map in ../shared/data/movingai/2d, its 10 longest scenarios.
+3-D: the Warframe maps Simple and Complex (10 longest scenarios each), and a synthetic
+100 x 100 x 100 random map (10^6 voxels, 20 % blocked) corner to corner.
+
+pyastar2d uses other movement rules (diagonal moves of cost 1 through any corner); its time is
+reported with whether its path is legal under MovingAI's rules (no corner cutting) and its length
+under MovingAI costs. Times are the median over the queries, after one warm-up query
+(numba compilation is cached and excluded).
+
+Run: ``/work/venv/bin/python benchmarks/bench_search.py [--pmp-queries N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from flatpilot.planning import GridGraph, astar, dijkstra, jps
+from flatpilot.world import read_3dmap, read_3dscen, read_map, read_scen
+
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "movingai"
+SQRT2 = np.sqrt(2.0)
+
+
+def machine() -> str:
+    try:
+        info = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+        model = next(line.split(":", 1)[1].strip() for line in info.splitlines() if line.startswith("Model name"))
+    except (OSError, subprocess.CalledProcessError, StopIteration):
+        model = "unknown CPU"
+    import os
+
+    return f"{model}, {os.cpu_count()} cores"
+
+
+def timed(fn, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return time.perf_counter() - t0, out
+
+
+def movingai_length(occupied: np.ndarray, cells: np.ndarray) -> tuple[float, bool]:
+    """Length under MovingAI costs and whether every move is legal without corner cutting."""
+    steps = np.diff(cells, axis=0)
+    diagonal = np.all(steps != 0, axis=1)
+    legal = bool(np.all(np.abs(steps) <= 1)) and not occupied[tuple(cells.T)].any()
+    if legal and diagonal.any():
+        a = cells[:-1][diagonal]
+        s = steps[diagonal]
+        legal = not (occupied[a[:, 0] + s[:, 0], a[:, 1]].any() or occupied[a[:, 0], a[:, 1] + s[:, 1]].any())
+    return float(np.sum(np.where(diagonal, SQRT2, 1.0))), legal
+
+
+def csgraph_of(occupied: np.ndarray):
+    """The 8-connected no-corner-cutting graph as a sparse matrix (built once per map)."""
+    from scipy.sparse import coo_matrix
+
+    nx, ny = occupied.shape
+    index = np.arange(nx * ny).reshape(nx, ny)
+    padded = np.pad(~occupied, 1)
+
+    def free_at(dx, dy):
+        return padded[1 + dx : 1 + dx + nx, 1 + dy : 1 + dy + ny]
+
+    rows, cols, vals = [], [], []
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            if dx == dy == 0:
+                continue
+            ok = free_at(0, 0) & free_at(dx, dy) & free_at(dx, 0) & free_at(0, dy)
+            src = index[ok]
+            rows.append(src)
+            cols.append(src + dx * ny + dy)
+            vals.append(np.full(src.size, SQRT2 if dx and dy else 1.0))
+    n = nx * ny
+    return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+
+
+def bench_2d(pmp_queries: int) -> None:
+    import pyastar2d
+    from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
+
+    try:
+        from python_motion_planning.common import TYPES, Grid
+        from python_motion_planning.path_planner import AStar as PmpAStar
+    except ImportError:
+        PmpAStar = None
+    print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query)")
+    print(f"{'map':16s} {'A*':>7s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s} {'pyastar2d':>9s} {'pmp A*':>9s}"
+          f"  {'A*/pya':>6s} {'A*/JPS':>6s} {'pmp/A*':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
+    totals = {"astar": [], "jps": [], "pya": [], "pmp_ratio": []}
+    for path in sorted((DATA / "2d").glob("*.map")):
+        grid = read_map(path)
+        if grid.shape != (512, 512):
+            continue
+        scen = read_scen(f"{path}.scen")
+        longest = np.argsort(scen.optimal)[-10:]
+        graph = GridGraph(grid)
+        astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
+        jps(graph, scen.start[longest[0]], scen.goal[longest[0]])
+        weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
+        sparse = csgraph_of(grid.occupied)
+        t_a, t_j, t_d, t_c, t_p, legal, ratio = [], [], [], [], [], [], []
+        for i in longest:
+            s, g, opt = scen.start[i], scen.goal[i], scen.optimal[i]
+            dt, res = timed(astar, graph, s, g)
+            assert abs(res.cost - opt) <= scen.tolerance[i]
+            t_a.append(dt)
+            dt, res = timed(jps, graph, s, g)
+            assert abs(res.cost - opt) <= scen.tolerance[i]
+            t_j.append(dt)
+            dt, res = timed(dijkstra, graph, s, g)
+            t_d.append(dt)
+            dt, dist = timed(csgraph_dijkstra, sparse, indices=int(s[0] * 512 + s[1]), min_only=True)
+            assert abs(dist[g[0] * 512 + g[1]] - opt) <= scen.tolerance[i]
+            t_c.append(dt)
+            dt, p = timed(pyastar2d.astar_path, weights, tuple(map(int, s)), tuple(map(int, g)), allow_diagonal=True)
+            t_p.append(dt)
+            length, ok = movingai_length(grid.occupied, np.asarray(p))
+            legal.append(ok)
+            ratio.append(length / opt)
+        t_pmp = []
+        if PmpAStar is not None:
+            type_map = np.where(grid.occupied, TYPES.OBSTACLE, TYPES.FREE).astype(np.int8)
+            pmp_grid = Grid(bounds=[[0, 512], [0, 512]], resolution=1.0, type_map=type_map)
+            for i in longest[::-1][:pmp_queries]:
+                dt, _ = timed(PmpAStar(map_=pmp_grid, start=tuple(map(int, scen.start[i])), goal=tuple(map(int, scen.goal[i]))).plan)
+                t_pmp.append(dt)
+        med = {k: float(np.median(v)) * 1e3 for k, v in (("a", t_a), ("j", t_j), ("d", t_d), ("c", t_c), ("p", t_p))}
+        pmp_ms = float(np.median(t_pmp)) * 1e3 if t_pmp else float("nan")
+        # pmp ran on the longest queries only: compare with our A* on the same ones.
+        ours_same = float(np.median(np.array(t_a)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
+        print(f"{path.stem:16s} {med['a']:7.2f} {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
+              f"  {med['a'] / med['p']:6.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f} "
+              f"{sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
+        totals["astar"] += t_a
+        totals["jps"] += t_j
+        totals["pya"] += t_p
+        if t_pmp:
+            totals["pmp_ratio"].append(pmp_ms / ours_same)
+    a, j, p = (float(np.sum(totals[k])) for k in ("astar", "jps", "pya"))
+    print(f"all 512 maps: sum A* {a * 1e3:.1f} ms, JPS {j * 1e3:.1f} ms, pyastar2d {p * 1e3:.1f} ms; "
+          f"A*/pyastar2d {a / p:.2f}, A*/JPS {a / j:.1f}, pmp/A* min {min(totals['pmp_ratio'], default=float('nan')):.0f}")
+
+
+def bench_3d() -> None:
+    print("\n## 3-D, 26-connected, bounding-box corner rule (median / max ms per query)")
+    for name in ("Simple", "Complex"):
+        path = DATA / "3d" / f"{name}.3dmap"
+        grid, scen = read_3dmap(path), read_3dscen(f"{path}.3dscen")
+        build, graph = timed(GridGraph, grid, 26)
+        longest = np.argsort(scen.optimal)[-10:]
+        astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
+        times, expansions = [], []
+        for i in longest:
+            dt, res = timed(astar, graph, scen.start[i], scen.goal[i])
+            assert abs(res.cost - scen.optimal[i]) <= scen.tolerance[i]
+            times.append(dt)
+            expansions.append(res.expansions)
+        print(f"{name:8s} {grid.shape} ({grid.occupied.size / 1e6:.1f} M voxels): graph {build * 1e3:.0f} ms, "
+              f"A* median {np.median(times) * 1e3:.1f} ms, max {np.max(times) * 1e3:.1f} ms, "
+              f"median expansions {int(np.median(expansions))}")
+    rng = np.random.default_rng(0)
+    occupied = rng.random((100, 100, 100)) < 0.2
+    occupied[0, 0, 0] = occupied[-1, -1, -1] = False
+    build, graph = timed(GridGraph, occupied, 26)
+    astar(graph, (0, 0, 0), (1, 1, 1))
+    dt, res = timed(astar, graph, (0, 0, 0), (99, 99, 99))
+    dd, resd = timed(dijkstra, graph, (0, 0, 0), (99, 99, 99))
+    print(f"random 100^3 (20 % blocked): graph {build * 1e3:.0f} ms, corner-to-corner A* {dt * 1e3:.1f} ms "
+          f"({res.expansions} expansions, cost {res.cost:.2f}), Dijkstra {dd * 1e3:.0f} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pmp-queries", type=int, default=1, help="python-motion-planning queries per map (slow)")
+    args = parser.parse_args()
+    print(f"# bench_search on {machine()}")
+    bench_2d(args.pmp_queries)
+    bench_3d()
+
+
+if __name__ == "__main__":
+    main()
