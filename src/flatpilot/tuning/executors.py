@@ -34,9 +34,12 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, MissingDependency
 
-__all__ = ["InProcessExecutor", "open_executor", "check_executor_spec", "executor_workers", "map_chunks"]
+__all__ = ["CONNECT_TIMEOUT", "InProcessExecutor", "open_executor", "check_executor_spec", "executor_workers", "map_chunks"]
 
 _DASK_PREFIX = "dask://"
+
+#: Seconds :func:`open_executor` waits for a ``dask://`` scheduler unless told otherwise.
+CONNECT_TIMEOUT = 5.0
 
 
 class InProcessExecutor(Executor):
@@ -82,7 +85,7 @@ def check_executor_spec(spec) -> str | Executor:
 
 
 @contextmanager
-def open_executor(spec="local", workers: int | None = None, connect_timeout: float = 5.0):
+def open_executor(spec="local", workers: int | None = None, connect_timeout: float | None = None):
     """Open the executor of a specification (see the module docstring) and close it afterwards.
 
     Parameters
@@ -90,8 +93,8 @@ def open_executor(spec="local", workers: int | None = None, connect_timeout: flo
     spec : str, Executor or distributed.Client
     workers : int, optional
         Worker processes of ``"process"`` and ``"dask"`` (default: the CPU count).
-    connect_timeout : float
-        Seconds to wait for a ``dask://`` scheduler.
+    connect_timeout : float, optional
+        Seconds to wait for a ``dask://`` scheduler (default :data:`CONNECT_TIMEOUT`).
 
     Yields
     ------
@@ -193,7 +196,7 @@ def _dask_client(spec, workers, connect_timeout):
         return
     address = _dask_address(spec)
     try:
-        client = distributed.Client(address, timeout=connect_timeout)
+        client = distributed.Client(address, timeout=connect_timeout or CONNECT_TIMEOUT)
     except (OSError, TimeoutError) as exc:
         raise InvalidInput(f"executor: cannot reach the Dask scheduler at {address} ({exc})") from None
     with client:

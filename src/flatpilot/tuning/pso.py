@@ -291,7 +291,7 @@ def _check_bounds(lower, upper):
     if inverted.size:
         i = int(inverted[0])
         raise InvalidInput(f"bounds: lower must be below upper in every dimension; dimension {i} has "
-                           f"lower {lo[i]!r} >= upper {hi[i]!r}")
+                           f"lower {float(lo[i])!r} >= upper {float(hi[i])!r}")
     return lo, hi
 
 

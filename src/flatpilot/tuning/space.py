@@ -98,7 +98,7 @@ class GainSpace:
         bad = np.flatnonzero(~(lower < upper))
         if bad.size:
             label = _labels(chosen, sizes, tie_xy)[bad[0]]
-            raise InvalidInput(f"bounds: {label} has low {lower[bad[0]]!r} >= high {upper[bad[0]]!r}")
+            raise InvalidInput(f"bounds: {label} has low {float(lower[bad[0]])!r} >= high {float(upper[bad[0]])!r}")
         return cls(template, chosen, lower, upper, bool(tie_xy))
 
     @property
