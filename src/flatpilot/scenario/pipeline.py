@@ -307,7 +307,9 @@ def _feasible(report, traj, params, spec):
 
 
 def plan(scenario, *, progress: bool = False) -> FlightReport:
-    """Every stage of :func:`fly` up to the trajectory, without flying."""
+    """Every stage of :func:`fly` up to the trajectory, without flying (quadrotor scenarios)."""
+    if scenario.robot != "quadrotor":
+        raise InvalidInput(f"robot: planning without flying is for quadrotors; fly the {scenario.robot} scenario instead")
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
@@ -366,6 +368,12 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
+        if scenario.robot == "unicycle":
+            from flatpilot.scenario.ground import fly_ground
+
+            with stages.stage("ground mission"):
+                fly_ground(report)
+            return report
         params = _plan_into(report, stages)
         if report.trajectory is not None:
             _fly_into(report, stages, params)

@@ -64,6 +64,8 @@ def summary_of(report) -> dict:
 
 def scene_of(report, max_samples: int = 4000) -> dict:
     """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report."""
+    if report.scenario.robot == "unicycle":
+        return _jsonable(_ground_scene(report, max_samples))
     world = report.world
     b = world.bounds
     scene = {
@@ -94,6 +96,55 @@ def scene_of(report, max_samples: int = 4000) -> dict:
     return _jsonable(scene)
 
 
+_GROUND_HEIGHT = 0.4  # m, how tall the viewer draws a 2-D map's obstacles
+
+
+def _rectangles(occupied):
+    """Cover the True cells of a 2-D array with rectangles ``(i0, i1, j0, j1)`` (half-open).
+
+    Runs along the second axis are merged with identical runs of the following rows, so walls
+    and shelves come out as one rectangle each.
+    """
+    done, open_ = [], {}
+    for i, row in enumerate(np.vstack([occupied, np.zeros((1, occupied.shape[1]), bool)])):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])))
+        runs = set(zip(edges[::2].tolist(), edges[1::2].tolist()))
+        for run in list(open_):
+            if run not in runs:
+                done.append((open_.pop(run), i, *run))
+        for run in runs - set(open_):
+            open_[run] = i
+    return done
+
+
+def _ground_scene(report, max_samples):
+    grid, s = report.world, report.scenario
+    res = grid.resolution
+    lo = grid.origin
+    hi = lo + np.array(grid.shape) * res
+    boxes = [[lo[0] + i0 * res, lo[0] + i1 * res, lo[1] + j0 * res, lo[1] + j1 * res, 0.0, _GROUND_HEIGHT]
+             for i0, i1, j0, j1 in _rectangles(grid.occupied)]
+    lift = lambda xy: np.column_stack([xy, np.full(len(xy), 0.1)])  # noqa: E731
+    scene = {
+        "title": f"flatpilot - {s.name}", "bounds": [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0], "boxes": boxes,
+        "markers": [{"name": "start", "position": [*s.mission.start[:2], 0.0], "radius": 0.15},
+                    {"name": "goal", "position": [*s.mission.goal[:2], 0.0], "radius": 0.15}],
+        "status": report.message,
+    }
+    robot = {"name": s.robot, "arm_length": report.radius, "frame": "+"}
+    if report.waypoints is not None:
+        robot["path"] = lift(report.waypoints)
+    if report.result is not None:
+        r = report.result
+        keep = np.unique(np.linspace(0, len(r.time) - 1, min(max_samples, len(r.time))).astype(int))
+        theta = r.states[keep, 2]
+        quat = np.column_stack([np.zeros((len(keep), 2)), np.sin(theta / 2), np.cos(theta / 2)])
+        robot["planned"] = {"t": r.time[keep], "p": lift(r.reference[keep])}
+        robot["flown"] = {"t": r.time[keep], "p": lift(r.states[keep, :2]), "q": quat}
+    scene["robots"] = [robot]
+    return scene
+
+
 def _polytope_mesh(poly) -> dict:
     from scipy.spatial import ConvexHull
 
@@ -107,6 +158,12 @@ def _flight_csv(result, path):
             "x_ref", "y_ref", "z_ref", "yaw_ref", "f1", "f2", "f3", "f4", "psi"]
     ref = result.references
     data = np.column_stack([result.time, result.states[:, :13], ref[:, 0:3], ref[:, 15], result.rotor_thrusts, result.psi])
+    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+
+
+def _ground_csv(result, path):
+    cols = ["t", "x", "y", "theta", "v", "w", "x_ref", "y_ref", "parking"]
+    data = np.column_stack([result.time, result.states, result.inputs, result.reference, result.parking])
     np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
 
 
@@ -124,8 +181,11 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
     scene = scene_of(report)
     plot_scene(scene, folder / "world.png")
     if report.result is not None:
-        report.result.save(folder / "flight.npz")
-        _flight_csv(report.result, folder / "flight.csv")
+        if report.scenario.robot == "unicycle":
+            _ground_csv(report.result, folder / "flight.csv")
+        else:
+            report.result.save(folder / "flight.npz")
+            _flight_csv(report.result, folder / "flight.csv")
         report.result.plot(folder / "tracking.png")
         animate_scene(scene, folder / "flight.gif")
     write_viewer(scene, folder / "index.html")

@@ -42,6 +42,7 @@ PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
 TIME_ALLOCATIONS = ("trapezoidal", "optimize")
 YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
+ROBOTS = ("quadrotor", "unicycle")
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,8 @@ class WorldSpec:
 
     builtin: str | None = "rubble"
     file: str | None = None
+    map: str | None = None               # a MovingAI .map file (2-D, for ground robots)
+    map_resolution: float = 1.0          # m per cell of the map file
     bounds: tuple | None = None          # (xmin, xmax, ymin, ymax, zmin, zmax), with inline boxes
     boxes: tuple = ()                    # ((xmin, xmax, ymin, ymax, zmin, zmax), ...)
     seed: int = 0                        # layout seed of the random built-in worlds
@@ -142,6 +145,7 @@ class Scenario:
     name: str = "scenario"
     description: str = ""
     seed: int = 0
+    robot: str = "quadrotor"             # quadrotor | unicycle
     world: WorldSpec = field(default_factory=WorldSpec)
     vehicle: VehicleSpec = field(default_factory=VehicleSpec)
     mission: MissionSpec = field(default_factory=MissionSpec)
@@ -162,7 +166,7 @@ _TABLES = {
     "trajectory": TrajectorySpec, "controller": ControllerSpec, "disturbances": DisturbanceSpec,
     "simulation": SimulationSpec,
 }
-_TOP = {"name", "description", "seed"}
+_TOP = {"name", "description", "seed", "robot"}
 
 
 class _Where:
@@ -225,8 +229,10 @@ def _check_keys(w, data, cls):
 def _world(w, d):
     out = {}
     for key, value in d.items():
-        if key in ("builtin", "file"):
+        if key in ("builtin", "file", "map"):
             out[key] = _string(w, key, value)
+        elif key == "map_resolution":
+            out[key] = float(_number(w, key, value, positive=True))
         elif key == "bounds":
             out[key] = _vector(w, key, value, 6)
         elif key == "boxes":
@@ -235,9 +241,9 @@ def _world(w, d):
             out[key] = tuple(_vector(w, f"boxes[{i}]", b, 6) for i, b in enumerate(value))
         elif key == "seed":
             out[key] = int(_number(w, key, value, non_negative=True, integer=True))
-    given = [k for k in ("builtin", "file") if k in out] + (["boxes"] if "bounds" in out else [])
+    given = [k for k in ("builtin", "file", "map") if k in out] + (["boxes"] if "bounds" in out else [])
     if len(given) > 1:
-        w.fail(None, f"give one of builtin, file or bounds + boxes, not {' and '.join(given)}")
+        w.fail(None, f"give one of builtin, file, map or bounds + boxes, not {' and '.join(given)}")
     if given and given[0] != "builtin":
         out.setdefault("builtin", None)
     if "boxes" in out and "bounds" not in out:
@@ -359,6 +365,8 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
             kwargs[key] = _TABLES[key](**fields)
         elif key in ("name", "description"):
             kwargs[key] = _string(top, key, value)
+        elif key == "robot":
+            kwargs[key] = _choice(top, key, value, ROBOTS)
         elif key == "seed":
             kwargs[key] = int(_number(top, key, value, non_negative=True, integer=True))
         else:
@@ -373,8 +381,10 @@ def _resolve_paths(s: Scenario, base: Path | None) -> Scenario:
     if base is None:
         return s
     world, ctrl = s.world, s.controller
-    if world.file and not Path(world.file).is_absolute():
-        world = dataclasses.replace(world, file=str(base / world.file))
+    for key in ("file", "map"):
+        value = getattr(world, key)
+        if value and not Path(value).is_absolute():
+            world = dataclasses.replace(world, **{key: str(base / value)})
     if ctrl.gains_file and not Path(ctrl.gains_file).is_absolute():
         ctrl = dataclasses.replace(ctrl, gains_file=str(base / ctrl.gains_file))
     return dataclasses.replace(s, world=world, controller=ctrl)
