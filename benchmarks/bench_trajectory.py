@@ -16,7 +16,10 @@ Peers (whichever are installed; each skipped with a printed reason otherwise):
 A peer is not run at an N where its time extrapolated quadratically from the previous N (a lower
 bound for these dense solvers) exceeds the budget (``--budget`` seconds); the skip is printed.
 
-Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 60]``.
+Then time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
+gradient, from trapezoidal durations at 2 m/s and 2 m/s^2, ``c_tau = 10``) at N = 20 and 1000.
+
+Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120]``.
 """
 
 from __future__ import annotations
@@ -31,7 +34,13 @@ import warnings
 
 import numpy as np
 
-from flatpilot.trajectory import PiecewisePolynomial, min_derivative, waypoint_problem
+from flatpilot.trajectory import (
+    PiecewisePolynomial,
+    min_derivative,
+    optimize_durations,
+    trapezoidal_durations,
+    waypoint_problem,
+)
 from flatpilot.trajectory.banded import solve_banded
 
 PEER_N = (5, 20, 100, 1000)
@@ -216,6 +225,18 @@ def main():
     times = {N: t for name, N, t, _ in rows if name == "flatpilot"}
     if 10_000 in times and 100_000 in times:
         print(f"\nscaling: time(100,000) / time(10,000) = {times[100_000] / times[10_000]:.2f} (target < 12)")
+    time_allocation(20 if args.quick else 1000)
+
+
+def time_allocation(largest):
+    print("\ntime allocation (optimize_durations, c_tau = 10):")
+    for N in (20, largest):
+        W, _ = problem(N, seed=1)
+        T0 = trapezoidal_durations(W, v_max=2.0, a_max=2.0)
+        res = optimize_durations(W, T0, time_weight=10.0)
+        t = median_time(lambda: optimize_durations(W, T0, time_weight=10.0), 5 if N <= 100 else 3, 0.0)
+        print(f"  N = {N}: {t * 1e3:.1f} ms, {res.iterations} iterations, converged {res.converged}, "
+              f"objective {res.objective:.6g}, total time {T0.sum():.1f} s -> {res.durations.sum():.1f} s")
 
 
 if __name__ == "__main__":

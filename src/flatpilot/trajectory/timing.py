@@ -3,8 +3,8 @@
 - :func:`trapezoidal_durations`: rest-to-rest trapezoidal (or triangular) velocity profile per
   segment from ``v_max`` and ``a_max``.
 - :func:`optimize_durations`: minimize ``J(T) + c_tau sum(T)`` (seed 003) by L-BFGS over
-  ``tau = log T`` (durations stay positive; bounded so the line search cannot run away), with the
-  exact gradient ``dJ*/dT`` of :func:`cost_and_gradient`.
+  ``tau = log T`` (durations stay positive; bounded, and each step capped, so the line search
+  cannot run away), with the exact gradient ``dJ*/dT`` of :func:`cost_and_gradient`.
 - :func:`redistribute_durations`: minimize ``J(T)`` with ``sum(T)`` fixed (Mellinger & Kumar),
   ``T = T_total softmax(tau)``.
 - :func:`scale_to_limits`: the smallest uniform time scaling that meets rotor-thrust and other limits.
@@ -26,7 +26,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput, check_array, check_positive
 from flatpilot.trajectory.banded import solve_banded
@@ -141,7 +140,7 @@ def optimize_durations(waypoints, durations, *, time_weight: float, order: int =
     max_ratio : float, optional
         Each duration stays within ``[T0 / max_ratio, T0 * max_ratio]`` of its initial value.
     tol : float, optional
-        Relative tolerance on the objective (L-BFGS ``ftol``).
+        Stop when an iteration lowers the objective by less than this fraction.
     max_iterations : int, optional
 
     Returns
@@ -210,14 +209,66 @@ def _minimize(prob, fun, tau0, half_width, tol, max_iterations, to_durations):
         f, g = fun(tau)
         return f * scale, g * scale
 
-    bounds = list(zip(tau0 - half_width, tau0 + half_width))
-    res = scipy.optimize.minimize(scaled, tau0, jac=True, method="L-BFGS-B", bounds=bounds,
-                                  options={"ftol": tol, "gtol": 1e-10, "maxiter": int(max_iterations)})
-    T = to_durations(res.x)
+    tau, f, iterations, converged = _lbfgs(scaled, tau0, tau0 - half_width, tau0 + half_width, tol,
+                                           int(max_iterations))
+    T = to_durations(tau)
     prob = dataclasses.replace(prob, durations=T)
     sol = solve_banded(prob)
     pp = PiecewisePolynomial(T, sol.coefficients, prob.t0, sol.cost, prob.order)
-    return TimeAllocation(T, pp, float(res.fun / scale), int(res.nit), bool(res.success))
+    return TimeAllocation(T, pp, float(f / scale), iterations, converged)
+
+
+def _lbfgs(fun, x0, lower, upper, tol, max_iterations, memory=10, max_step=1.0):
+    """Limited-memory BFGS with a backtracking (Armijo) line search, kept inside ``[lower, upper]``.
+
+    Every step moves each variable by at most ``max_step`` (a log-duration: a factor e), so the
+    line search cannot run away. Stops when the relative decrease of ``f`` falls below ``tol`` or
+    the gradient vanishes. Returns ``(x, f, iterations, converged)``.
+    """
+    x = np.clip(x0, lower, upper)
+    f, g = fun(x)
+    S, Y = [], []
+    for it in range(1, max_iterations + 1):
+        d = -_two_loop(g, S, Y)
+        if not g @ d < 0:
+            S, Y = [], []
+            d = -g
+        alpha = min(1.0, max_step / max(float(np.abs(d).max()), 1e-300))
+        for _ in range(60):
+            x_new = np.clip(x + alpha * d, lower, upper)
+            f_new, g_new = fun(x_new)
+            if f_new <= f + 1e-4 * (g @ (x_new - x)):
+                break
+            alpha *= 0.5
+        else:
+            return x, f, it, bool(np.abs(g).max() <= 1e-8)
+        s, y = x_new - x, g_new - g
+        if s @ y > 1e-12 * np.linalg.norm(s) * np.linalg.norm(y):
+            S.append(s)
+            Y.append(y)
+            if len(S) > memory:
+                S.pop(0)
+                Y.pop(0)
+        done = f - f_new <= tol * max(abs(f), abs(f_new), 1.0) or np.abs(g_new).max() <= 1e-12
+        x, f, g = x_new, f_new, g_new
+        if done:
+            return x, f, it, True
+    return x, f, max_iterations, False
+
+
+def _two_loop(g, S, Y):
+    """The L-BFGS product ``H g`` from the stored pairs (identity scaled by the last pair)."""
+    q = g.copy()
+    rho = [1.0 / (y @ s) for s, y in zip(S, Y)]
+    a = []
+    for s, y, r in zip(reversed(S), reversed(Y), reversed(rho)):
+        a.append(r * (s @ q))
+        q -= a[-1] * y
+    if S:
+        q *= (S[-1] @ Y[-1]) / (Y[-1] @ Y[-1])
+    for (s, y, r), ai in zip(zip(S, Y, rho), reversed(a)):
+        q += (ai - r * (y @ q)) * s
+    return q
 
 
 def scale_to_limits(trajectory, params: QuadrotorParams, *, max_body_rate=None, max_tilt=None, max_speed=None,
