@@ -110,7 +110,7 @@ def viewer_html(scene, *, max_samples: int = 4000) -> str:
         "@TITLE@": html.escape(scene["title"]),
         "@STATUS@": html.escape(scene["status"]),
         "@CSS@": _asset("viewer.css"),
-        "@SCENE@": _script_safe(json.dumps(_jsonable(scene), separators=(",", ":"))),
+        "@SCENE@": _json_in_html(_jsonable(scene)),
         "@JS@": _asset("viewer.js"),
     }
     page = _PAGE
@@ -150,13 +150,15 @@ def write_viewer(scene, path, *, max_samples: int = 4000) -> Path:
 
 
 def _asset(name: str) -> str:
+    """A packaged asset, with ``</`` written ``<\\/`` (the same string in JavaScript) so it cannot end its block."""
     text = resources.files("flatpilot.viz").joinpath("assets", name).read_text(encoding="utf-8")
-    return _script_safe(text)
+    return text.replace("</", "<\\/")
 
 
-def _script_safe(text: str) -> str:
-    """Escape what would end an inline ``<script>`` or ``<style>`` block early."""
-    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+def _json_in_html(data) -> str:
+    """Compact JSON with ``<``, ``>`` and ``&`` escaped, safe inside a ``<script>`` element."""
+    text = json.dumps(data, separators=(",", ":"))
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def _jsonable(scene: dict) -> dict:

@@ -98,7 +98,8 @@ def plot_tracking(scene, path=None, *, figsize=(9.0, 8.0), dpi=110):
     for ax, axes, name in ((top, (0, 1), "top view"), (side, (0, 2), "side view")):
         _draw_plane_view(ax, scene, axes)
         ax.set_title(f"{name} ({'xyz'[axes[0]]}-{'xyz'[axes[1]]})", fontsize=10)
-    top.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    if scene["robots"]:
+        top.legend(loc="upper left", fontsize=8, framealpha=0.9)
     fig.suptitle(_title(scene), fontsize=11)
     return _finish(fig, path)
 

@@ -1,6 +1,6 @@
 /* flatpilot viewer: a small self-contained 3-D renderer for a flight scene on an HTML canvas.
  *
- * Reads the scene JSON embedded in <script id="flatpilot-scene" type="application/json">.
+ * Reads the scene JSON embedded in the page's element with id "flatpilot-scene".
  * World frame z up, metres; quaternions scalar-last [x, y, z, w], body to world.
  * Painter's algorithm: back faces culled, visible faces and polyline chunks sorted far to near.
  * Test and scripting hooks: window.flatpilotViewer.

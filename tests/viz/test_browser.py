@@ -1,0 +1,157 @@
+"""The viewer in a real headless Chromium: no script error, the scene drawn, the controls move the vehicle.
+
+Chromium (Debian's ``chromium`` package) is driven over the DevTools protocol on a pipe
+(``viz_browser.py``). Without it the tests skip, except under CI (``CI`` set), where they fail.
+"""
+
+import os
+
+import numpy as np
+import pytest
+from PIL import ImageChops
+from viz_browser import Chromium, find_chromium
+
+from flatpilot.viz.viewer import write_viewer
+
+WIDTH, HEIGHT = 1280, 800
+
+
+@pytest.fixture(scope="module")
+def browser():
+    executable = find_chromium()
+    if executable is None:
+        if os.environ.get("CI"):
+            pytest.fail("headless Chromium is required under CI (apt-get install -y chromium)")
+        pytest.skip("headless Chromium is not installed (Debian: apt-get install chromium)")
+    with Chromium(executable, width=WIDTH, height=HEIGHT) as chromium:
+        yield chromium
+
+
+@pytest.fixture
+def page(browser, big_scene, tmp_path):
+    browser.open(write_viewer(big_scene, tmp_path))
+    assert browser.evaluate("window.flatpilotViewer && window.flatpilotViewer.ready") is True
+    return browser
+
+
+def _settle(browser):
+    """Wait for two animation frames, so what the page scheduled is drawn, and collect its messages."""
+    browser.evaluate("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(() => r(true))))")
+
+
+def _assert_no_script_error(browser):
+    _settle(browser)
+    assert browser.errors == []
+    assert browser.evaluate("document.getElementById('fp-error').hidden") is True
+
+
+def _obstacle_pixels(image, base):
+    rgb = np.asarray(image).astype(float)
+    base = np.asarray(base, dtype=float)
+    k = rgb @ base / (base @ base)
+    close = np.linalg.norm(rgb - k[..., None] * base, axis=-1) < 6
+    return int(np.count_nonzero(close & (k > 0.45) & (k < 1.05)))
+
+
+def _rect(browser, element_id):
+    return browser.evaluate(f"(() => {{ const r = document.getElementById('{element_id}').getBoundingClientRect();"
+                            " return [r.left, r.top, r.width, r.height]; })()")
+
+
+def test_the_harness_sees_script_errors(browser, tmp_path):
+    bad = tmp_path / "bad.html"
+    bad.write_text("<script>console.error('bad value'); null.x;</script><p>page</p>", encoding="utf-8")
+    browser.open(bad)
+    _settle(browser)
+    assert any("bad value" in e for e in browser.errors)
+    assert any("TypeError" in e for e in browser.errors)
+
+
+def test_the_scene_is_drawn_without_script_errors(page, big_scene):
+    _settle(page)
+    shot = page.screenshot()
+    assert shot.size == (WIDTH, HEIGHT)
+    colours = shot.getcolors(1 << 22)
+    assert len(colours) > 1000
+    assert max(n for n, _ in colours) < 0.6 * WIDTH * HEIGHT
+    base = page.evaluate("window.flatpilotViewer.obstacleColor")
+    assert _obstacle_pixels(shot, base) > 0.05 * WIDTH * HEIGHT
+    stats = page.evaluate("window.flatpilotViewer.stats()")
+    assert stats["faces"] >= 6 * len(big_scene["boxes"]) and stats["renders"] >= 1
+    legend = page.evaluate("document.getElementById('fp-legend').innerText")
+    for entry in ("obstacles", "search path", "planned", "flown", "pad"):
+        assert entry in legend
+    assert page.evaluate("document.getElementById('fp-status').textContent") == big_scene["status"]
+    _assert_no_script_error(page)
+
+
+def test_dragging_the_slider_moves_the_vehicle(page):
+    before = page.screenshot()
+    start = page.evaluate("window.flatpilotViewer.vehiclePosition()")
+    hud_before = page.evaluate("document.getElementById('fp-hud').innerText")
+    left, top, width, height = _rect(page, "fp-slider")
+    y = top + height / 2
+    page.drag((left + 2, y), (left + 0.75 * width, y))
+    _settle(page)
+    t0, t1 = page.evaluate("window.flatpilotViewer.timeRange")
+    t = page.evaluate("window.flatpilotViewer.time()")
+    assert t0 + 0.6 * (t1 - t0) < t < t0 + 0.9 * (t1 - t0)
+    assert float(page.evaluate("document.getElementById('fp-slider').value")) == pytest.approx(t)
+    end = page.evaluate("window.flatpilotViewer.vehiclePosition()")
+    assert np.linalg.norm(np.subtract(end, start)) > 5.0
+    assert page.evaluate("document.getElementById('fp-hud').innerText") != hud_before
+    assert f"{t:.2f} / {t1:.2f} s" == page.evaluate("document.getElementById('fp-time').textContent")
+    changed = np.asarray(ImageChops.difference(before, page.screenshot())).any(axis=-1)
+    assert changed[: int(0.9 * HEIGHT)].sum() > 500
+    _assert_no_script_error(page)
+
+
+def test_set_time_hook_matches_the_flown_samples(page, big_scene):
+    flown = big_scene["robots"][0]["flown"]
+    for k in (0, 1234, len(flown["t"]) - 1):
+        assert page.evaluate(f"window.flatpilotViewer.setTime({float(flown['t'][k])!r})") == pytest.approx(flown["t"][k])
+        np.testing.assert_allclose(page.evaluate("window.flatpilotViewer.vehiclePosition()"), flown["p"][k], atol=1e-3)
+    _assert_no_script_error(page)
+
+
+def test_play_button_advances_time_and_pauses(page):
+    left, top, width, height = _rect(page, "fp-play")
+    centre = (left + width / 2, top + height / 2)
+    page.drag(centre, centre, steps=1)
+    assert page.evaluate("window.flatpilotViewer.isPlaying()") is True
+    assert page.evaluate("document.getElementById('fp-play').textContent") == "Pause"
+    moved = page.evaluate("new Promise(r => { const t0 = window.flatpilotViewer.time(), until = performance.now() + 5000;"
+                          " (function poll() { const t = window.flatpilotViewer.time();"
+                          " if (t > t0 || performance.now() > until) { r(t - t0); } else { requestAnimationFrame(poll); } })(); })")
+    assert moved > 0
+    page.drag(centre, centre, steps=1)
+    assert page.evaluate("window.flatpilotViewer.isPlaying()") is False
+    _assert_no_script_error(page)
+
+
+def test_dragging_the_canvas_orbits_the_camera(page):
+    before_camera = page.evaluate("window.flatpilotViewer.camera()")
+    before = page.screenshot()
+    page.drag((640, 400), (760, 340))
+    _settle(page)
+    after_camera = page.evaluate("window.flatpilotViewer.camera()")
+    assert after_camera["azimuth"] < before_camera["azimuth"]
+    assert after_camera["elevation"] < before_camera["elevation"]
+    assert np.asarray(ImageChops.difference(before, page.screenshot())).any(axis=-1).sum() > 10000
+    _assert_no_script_error(page)
+
+
+@pytest.mark.parametrize("scene", [
+    {"bounds": [-1, 1, -1, 1, 0, 1]},
+    {"bounds": [0, 5, 0, 5, 0, 2], "markers": [{"name": "goal", "position": [4, 4, 0], "radius": 0.3}],
+     "robots": [{"name": "waiting", "arm_length": 0.1, "frame": "+", "path": [[1, 1, 1], [4, 4, 1]]}]},
+    {"bounds": [0, 5, 0, 5, 0, 2],
+     "robots": [{"name": "a", "arm_length": 0.1, "frame": "+", "planned": {"t": [0, 1], "p": [[1, 1, 1], [2, 2, 1]]}},
+                {"name": "b", "arm_length": 0.1, "frame": "x", "flown": {"t": [0], "p": [[3, 3, 1]], "q": [[0, 0, 0, 1]]}}]},
+], ids=["empty world", "path only", "two robots, short series"])
+def test_sparse_scenes_render_without_errors(browser, scene, tmp_path):
+    browser.open(write_viewer(scene, tmp_path))
+    assert browser.evaluate("window.flatpilotViewer.ready") is True
+    browser.evaluate("window.flatpilotViewer.setTime(0.5)")
+    assert len(browser.screenshot().getcolors(1 << 22)) > 50
+    _assert_no_script_error(browser)

@@ -1,0 +1,118 @@
+"""Scene validation names the bad key; downsampling keeps the ends and spreads samples evenly in time."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from flatpilot.errors import InvalidInput
+from flatpilot.viz.scene import downsample_indices, downsample_scene, scene_time_range, validate_scene
+
+
+def _set(scene, keys, value):
+    target = scene
+    for key in keys[:-1]:
+        target = target[key]
+    target[keys[-1]] = value
+    return scene
+
+
+def _drop(scene, keys):
+    target = scene
+    for key in keys[:-1]:
+        target = target[key]
+    del target[keys[-1]]
+    return scene
+
+
+def test_defaults_are_filled_and_arrays_normalized(scene):
+    minimal = validate_scene({"bounds": [0, 1, 0, 1, 0, 1]})
+    assert minimal["title"] == "flatpilot" and minimal["status"] == ""
+    assert minimal["boxes"].shape == (0, 6) and minimal["robots"] == [] and minimal["markers"] == []
+    full = validate_scene(scene)
+    flown = full["robots"][0]["flown"]
+    assert flown["p"].shape == (600, 3) and flown["q"].shape == (600, 4)
+    np.testing.assert_allclose(np.linalg.norm(flown["q"], axis=1), 1.0)
+    assert full["robots"][0]["planned"]["t"].shape == (120,)
+
+
+def test_validation_copies_and_normalizes_quaternions(scene):
+    scene["robots"][0]["flown"]["q"] = 3.0 * np.asarray(scene["robots"][0]["flown"]["q"])
+    before = copy.deepcopy(scene)
+    out = validate_scene(scene)
+    np.testing.assert_allclose(np.linalg.norm(out["robots"][0]["flown"]["q"], axis=1), 1.0)
+    np.testing.assert_array_equal(scene["robots"][0]["flown"]["q"], before["robots"][0]["flown"]["q"])
+
+
+@pytest.mark.parametrize("keys, value, named", [
+    (("bounds",), [0, 1, 0, 1, 0], 'scene["bounds"]'),
+    (("bounds",), [0, 1, 2, 1, 0, 1], 'scene["bounds"]'),
+    (("bounds",), [0, 1, 0, 1, 0, float("nan")], 'scene["bounds"]'),
+    (("title",), 3, 'scene["title"]'),
+    (("status",), None, 'scene["status"]'),
+    (("boxes",), "boxes", 'scene["boxes"]'),
+    (("boxes", 2), [0, 1, 0, 1, 0], 'scene["boxes"][2]'),
+    (("boxes", 3), [1, 0, 0, 1, 0, 1], 'scene["boxes"][3]'),
+    (("polytopes", 0, "faces", 1), [0, 1], 'scene["polytopes"][0]["faces"][1]'),
+    (("polytopes", 0, "faces", 2), [0, 1, 9], 'scene["polytopes"][0]["faces"][2]'),
+    (("polytopes", 0, "vertices"), [[0, 0], [1, 1]], 'scene["polytopes"][0]["vertices"]'),
+    (("markers", 1, "radius"), -0.5, 'scene["markers"][1]["radius"]'),
+    (("markers", 1, "position"), [1, 2], 'scene["markers"][1]["position"]'),
+    (("robots",), {"name": "r"}, 'scene["robots"]'),
+    (("robots", 0, "arm_length"), 0.0, 'scene["robots"][0]["arm_length"]'),
+    (("robots", 0, "arm_length"), True, 'scene["robots"][0]["arm_length"]'),
+    (("robots", 0, "frame"), "h", 'scene["robots"][0]["frame"]'),
+    (("robots", 0, "path"), [], 'scene["robots"][0]["path"]'),
+    (("robots", 0, "planned", "p"), [[0, 0, 0]], 'scene["robots"][0]["planned"]["p"]'),
+    (("robots", 0, "flown", "t"), list(range(600))[::-1], 'scene["robots"][0]["flown"]["t"]'),
+    (("robots", 0, "flown", "q"), np.zeros((600, 4)), 'scene["robots"][0]["flown"]["q"]'),
+    (("robots", 0, "flown", "q"), np.ones((600, 3)), 'scene["robots"][0]["flown"]["q"]'),
+    (("robots", 0, "flown", "wind"), [0], 'scene["robots"][0]["flown"]'),
+    (("robots", 0, "colour"), "red", 'scene["robots"][0]'),
+    (("camera",), {}, "scene: unknown key 'camera'"),
+])
+def test_bad_values_name_their_key(scene, keys, value, named):
+    with pytest.raises(InvalidInput) as err:
+        validate_scene(_set(scene, keys, value))
+    assert str(err.value).startswith(named), str(err.value)
+
+
+@pytest.mark.parametrize("keys, named", [
+    (("bounds",), 'scene["bounds"]: missing'),
+    (("robots", 0, "frame"), 'scene["robots"][0]["frame"]: missing'),
+    (("robots", 0, "flown", "q"), 'scene["robots"][0]["flown"]["q"]: missing'),
+    (("markers", 0, "position"), 'scene["markers"][0]["position"]: missing'),
+])
+def test_missing_keys_are_named(scene, keys, named):
+    with pytest.raises(InvalidInput, match=named.replace("[", r"\[")):
+        validate_scene(_drop(scene, keys))
+
+
+def test_not_a_dict():
+    with pytest.raises(InvalidInput, match="scene: expected a dict"):
+        validate_scene([0, 1, 0, 1, 0, 1])
+
+
+def test_downsample_indices_keep_ends_and_are_even_in_time():
+    t = np.sort(np.random.default_rng(0).uniform(0, 10, 5000))
+    idx = downsample_indices(t, 101)
+    assert idx[0] == 0 and idx[-1] == t.size - 1
+    assert np.all(np.diff(idx) > 0) and 90 <= idx.size <= 101
+    assert np.max(np.abs(t[idx] - np.linspace(t[0], t[-1], idx.size))) < 0.1
+    np.testing.assert_array_equal(downsample_indices(t[:50], 101), np.arange(50))
+    with pytest.raises(InvalidInput, match="max_samples"):
+        downsample_indices(t, 1)
+
+
+def test_downsample_scene_thins_every_series(big_scene):
+    out = downsample_scene(big_scene, 500)
+    robot = out["robots"][0]
+    assert len(robot["flown"]["t"]) <= 500 and len(robot["flown"]["q"]) == len(robot["flown"]["t"])
+    assert robot["flown"]["t"][-1] == big_scene["robots"][0]["flown"]["t"][-1]
+    assert len(robot["planned"]["t"]) <= 500 and len(robot["planned"]["p"]) == len(robot["planned"]["t"])
+    assert scene_time_range(out) == (0.0, 12.0)
+
+
+def test_time_range_without_series():
+    scene = validate_scene({"bounds": [0, 1, 0, 1, 0, 1], "robots": [{"name": "r", "arm_length": 0.1, "frame": "+"}]})
+    assert scene_time_range(scene) == (0.0, 0.0)

@@ -1,0 +1,98 @@
+"""The world pictures: non-blank PNGs with the obstacle and trajectory colours, a moving animation."""
+
+import numpy as np
+import pytest
+from PIL import Image, ImageChops
+
+from flatpilot.errors import InvalidInput, MissingDependency
+from flatpilot.viz import world_plot
+from flatpilot.viz.world_plot import animate_scene, plot_scene, plot_tracking
+
+
+def _load(path):
+    """The picture at ``path`` as an RGB image, file closed."""
+    with Image.open(path) as image:
+        return image.convert("RGB")
+
+
+def _near(image, hex_color, tol=40):
+    """Number of pixels within ``tol`` (per channel) of a colour."""
+    rgb = np.asarray(image.convert("RGB")).astype(int)
+    target = np.array([int(hex_color[i:i + 2], 16) for i in (1, 3, 5)])
+    return int(np.count_nonzero(np.all(np.abs(rgb - target) <= tol, axis=-1)))
+
+
+def _obstacle_pixels(image):
+    """Pixels that are a shade of the obstacle colour (a multiple 0.4..1.1 of it, channel by channel)."""
+    rgb = np.asarray(image.convert("RGB")).astype(float)
+    base = world_plot.OBSTACLE_RGB * 255
+    k = rgb @ base / (base @ base)
+    close = np.linalg.norm(rgb - k[..., None] * base, axis=-1) < 8
+    return int(np.count_nonzero(close & (k > 0.4) & (k < 1.1)))
+
+
+def test_plot_scene_writes_a_png_with_obstacles_and_both_trajectories(scene, tmp_path):
+    out = plot_scene(scene, tmp_path / "world.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = _load(out)
+    assert min(image.size) > 300
+    assert len(image.convert("RGB").getcolors(1 << 20)) > 200
+    assert _obstacle_pixels(image) > 5000
+    assert _near(image, world_plot.ROBOT_COLORS[0][1]) > 200  # flown, orange
+    assert _near(image, world_plot.ROBOT_COLORS[0][0]) > 100  # planned, blue
+
+
+def test_plot_scene_without_path_returns_the_figure(scene):
+    fig = plot_scene(scene)
+    assert fig.axes and fig.axes[0].name == "3d"
+
+
+def test_world_without_robots_or_obstacles_still_draws(tmp_path):
+    out = plot_scene({"bounds": [-1, 1, -1, 1, 0, 1]}, tmp_path / "empty.png")
+    assert _load(out).size[0] > 100
+    assert plot_tracking({"bounds": [-1, 1, -1, 1, 0, 1]}, tmp_path / "empty_views.png").exists()
+
+
+def test_plot_tracking_has_top_and_side_views(scene, tmp_path):
+    fig = plot_tracking(scene)
+    assert [ax.get_title() for ax in fig.axes] == ["top view (x-y)", "side view (x-z)"]
+    image = _load(plot_tracking(scene, tmp_path / "views.png"))
+    assert _near(image, world_plot.ROBOT_COLORS[0][1]) > 200
+
+
+def test_animation_moves_the_vehicle(scene, tmp_path):
+    out = animate_scene(scene, tmp_path / "flight.gif", fps=10, max_frames=12)
+    with Image.open(out) as gif:
+        assert gif.n_frames == 12 and gif.info["duration"] == 100
+        first = gif.convert("RGB")
+        gif.seek(11)
+        last = gif.convert("RGB")
+    diff = np.asarray(ImageChops.difference(first, last)).any(axis=-1)
+    assert diff.sum() > 500
+    assert _near(last, world_plot.ROBOT_COLORS[0][1]) > _near(first, world_plot.ROBOT_COLORS[0][1])  # trail grows
+
+
+def test_animation_formats(scene, tmp_path, monkeypatch):
+    with pytest.raises(InvalidInput, match="gif or .mp4"):
+        animate_scene(scene, tmp_path / "flight.avi")
+    with pytest.raises(InvalidInput, match="max_frames"):
+        animate_scene(scene, tmp_path / "flight.gif", max_frames=0)
+    monkeypatch.setattr(world_plot.shutil, "which", lambda name: None)
+    with pytest.raises(MissingDependency, match="ffmpeg"):
+        animate_scene(scene, tmp_path / "flight.mp4")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_pose_interpolates_position_and_attitude(scene):
+    from flatpilot.viz.scene import validate_scene
+
+    robot = validate_scene(scene)["robots"][0]
+    t, p, q = robot["flown"]["t"], robot["flown"]["p"], robot["flown"]["q"]
+    mid = 0.5 * (t[10] + t[11])
+    position, R = world_plot._pose_at(robot, mid)
+    np.testing.assert_allclose(position, 0.5 * (p[10] + p[11]))
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(world_plot._pose_at(robot, t[-1] + 5)[0], p[-1])
+    arms, rotors = world_plot._vehicle_geometry(robot, position, R, 1.0)
+    np.testing.assert_allclose(np.linalg.norm(arms[:, 1] - arms[:, 0], axis=1), robot["arm_length"])
+    assert np.all(arms[:2, 1] @ R[:, 0] > arms[:2, 0] @ R[:, 0])  # front rotors first (x frame: two)
