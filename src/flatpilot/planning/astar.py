@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from flatpilot.errors import InvalidInput, check_positive
-from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, quantize
+from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
 from flatpilot.planning.grid_graph import GridGraph
 from flatpilot.planning.result import GridPath, PlanStatus
 
@@ -116,9 +116,10 @@ def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, m
     flat, failure = validate_endpoints(graph, start, goal)
     if failure is not None:
         return failure
-    g, parent, seen, closed = graph.buffers()
+    g, parent, state = graph.buffers()
     code, expansions, cost, path = _astar_kernel(
-        graph.move_mask, graph.strides, graph.offsets, graph.costs, heuristic_kind, weight, flat[0], flat[1], budget, g, parent, seen, closed, graph.next_query(),
+        graph.move_mask, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind, weight,
+        flat[0], flat[1], budget, g, parent, state, graph.next_query(),
     )
     return finish(graph, code, expansions, cost, path, "dijkstra" if heuristic_kind == 0 else "A*")
 
@@ -162,27 +163,24 @@ def trace_back(parent, start, goal):
 
 
 @njit(cache=True)
-def _astar_kernel(move_mask, strides, offsets, costs, kind, weight,
-                  start, goal, budget, g, parent, seen, closed, query):
+def _astar_kernel(move_mask, strides, offsets, deltas, costs, kind, weight, start, goal, budget, g, parent, state, query):
     s0, s1 = strides[0], strides[1]
     gx = goal // s0
     gy = (goal - gx * s0) // s1
     gz = goal - gx * s0 - gy * s1
+    reached, expanded = 2 * query, 2 * query + 1
     heap = heap_new(4096)
     g[start] = 0.0
     parent[start] = start
-    seen[start] = query
-    sx = start // s0
-    sy = (start - sx * s0) // s1
-    h0 = weight * free_distance(kind, abs(sx - gx), abs(sy - gy), abs(start - sx * s0 - sy * s1 - gz))
-    size = heap_push(heap, 0, quantize(h0), h0, start)
+    state[start] = reached
+    size = heap_push(heap, 0, 0, start)
     expansions = 0
     n_moves = offsets.size
     while size > 0:
         node, size = heap_pop(heap, size)
-        if closed[node] == query:
+        if state[node] == expanded:
             continue
-        closed[node] = query
+        state[node] = expanded
         if node == goal:
             return _FOUND, expansions, g[goal], trace_back(parent, start, goal)
         if expansions == budget:
@@ -190,23 +188,25 @@ def _astar_kernel(move_mask, strides, offsets, costs, kind, weight,
         expansions += 1
         g_node = g[node]
         bits = move_mask[node]
+        x0 = node // s0
+        y0 = (node - x0 * s0) // s1
+        z0 = node - x0 * s0 - y0 * s1
         for m in range(n_moves):
             if not (bits >> m) & 1:
                 continue
             nb = node + offsets[m]
-            if closed[nb] == query:
+            nb_state = state[nb]
+            if nb_state == expanded:
                 continue
             g_new = g_node + costs[m]
-            if seen[nb] == query and g_new >= g[nb]:
+            if nb_state == reached and g_new >= g[nb]:
                 continue
-            seen[nb] = query
+            state[nb] = reached
             g[nb] = g_new
             parent[nb] = node
-            x = nb // s0
-            y = (nb - x * s0) // s1
-            z = nb - x * s0 - y * s1
-            h = weight * free_distance(kind, abs(x - gx), abs(y - gy), abs(z - gz))
+            h = weight * free_distance(kind, abs(x0 + deltas[m, 0] - gx), abs(y0 + deltas[m, 1] - gy),
+                                       abs(z0 + deltas[m, 2] - gz))
             if size == heap.shape[0]:
                 heap = heap_grow(heap)
-            size = heap_push(heap, size, quantize(g_new + h), h, nb)
+            size = heap_push(heap, size, priority(g_new + h, h), nb)
     return _NO_PATH, expansions, np.inf, np.empty(0, np.int64)

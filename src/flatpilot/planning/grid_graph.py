@@ -76,8 +76,7 @@ class GridGraph:
         self.move_mask = _legal_move_masks(self.free, self.offsets, self.required, self.required_count)
         self._g = np.empty(self.free.size)
         self._parent = np.empty(self.free.size, np.int64)
-        self._seen = np.zeros(self.free.size, np.int32)
-        self._closed = np.zeros(self.free.size, np.int32)
+        self._state = np.zeros(self.free.size, np.int32)
         self._query = 0
 
     @property
@@ -87,8 +86,10 @@ class GridGraph:
     def _build_moves(self, max_axes: int) -> None:
         steps = [d for d in itertools.product((-1, 0, 1), repeat=self.dim) if 0 < np.count_nonzero(d) <= max_axes]
         offsets, costs, required = [], [], []
-        for d in steps:
+        self.deltas = np.zeros((len(steps), 3), np.int64)
+        for m, d in enumerate(steps):
             d3 = np.array(d + (0,) * (3 - self.dim))
+            self.deltas[m] = d3
             offsets.append(int(d3 @ self.strides))
             costs.append(float(np.sqrt(np.count_nonzero(d3))))
             box = [] if self.corner_cutting else [
@@ -125,16 +126,18 @@ class GridGraph:
         return coords[:, : self.dim] - 1
 
     def next_query(self) -> int:
-        """A fresh stamp for the search buffers (resets them when the counter wraps)."""
+        """A fresh stamp for the search buffers: during query ``q`` a cell's state is ``2 q`` once
+        reached (its ``g`` and parent valid) and ``2 q + 1`` once expanded; older values mean
+        untouched. Resets the states when the counter would overflow."""
         self._query += 1
-        if self._query >= np.iinfo(np.int32).max:
-            self._seen[:] = 0
-            self._closed[:] = 0
+        if 2 * self._query + 1 >= np.iinfo(np.int32).max:
+            self._state[:] = 0
             self._query = 1
         return self._query
 
     def buffers(self):
-        return self._g, self._parent, self._seen, self._closed
+        """Reusable ``g`` (cells), ``parent`` (flat index) and ``state`` arrays, one entry per padded cell."""
+        return self._g, self._parent, self._state
 
 
 @njit(cache=True)

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from flatpilot.errors import InvalidInput
-from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, quantize
+from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
 from flatpilot.planning.astar import astar, finish, max_expansions_value, validate_endpoints
 from flatpilot.planning.grid_graph import GridGraph
 
@@ -61,9 +61,9 @@ def jps(grid, start, goal, *, max_expansions=None):
     flat, failure = validate_endpoints(graph, start, goal)
     if failure is not None:
         return failure
-    g, parent, seen, closed = graph.buffers()
+    g, parent, state = graph.buffers()
     code, expansions, cost, path = _jps_kernel(graph.free, graph.strides[0], flat[0], flat[1], budget,
-                                               g, parent, seen, closed, graph.next_query())
+                                               g, parent, state, graph.next_query())
     return finish(graph, code, expansions, cost, path, "JPS")
 
 
@@ -144,20 +144,20 @@ def _successor_directions(free, node, px, py, sx, out):
 
 
 @njit(cache=True)
-def _jps_kernel(free, sx, start, goal, budget, g, parent, seen, closed, query):
+def _jps_kernel(free, sx, start, goal, budget, g, parent, state, query):
+    reached, expanded = 2 * query, 2 * query + 1
     heap = heap_new(1024)
     directions = np.empty((8, 2), np.int64)
     g[start] = 0.0
     parent[start] = start
-    seen[start] = query
-    h0 = _octile(start, goal, sx)
-    size = heap_push(heap, 0, quantize(h0), h0, start)
+    state[start] = reached
+    size = heap_push(heap, 0, 0, start)
     expansions = 0
     while size > 0:
         node, size = heap_pop(heap, size)
-        if closed[node] == query:
+        if state[node] == expanded:
             continue
-        closed[node] = query
+        state[node] = expanded
         if node == goal:
             return _FOUND, expansions, g[goal], _expand_path(parent, start, goal, sx)
         if expansions == budget:
@@ -171,18 +171,18 @@ def _jps_kernel(free, sx, start, goal, budget, g, parent, seen, closed, query):
         count = _successor_directions(free, node, px, py, sx, directions)
         for k in range(count):
             jp = _jump(free, node, directions[k, 0], directions[k, 1], sx, goal)
-            if jp == _NONE or closed[jp] == query:
+            if jp == _NONE or state[jp] == expanded:
                 continue
             g_new = g[node] + _octile(node, jp, sx)
-            if seen[jp] == query and g_new >= g[jp]:
+            if state[jp] == reached and g_new >= g[jp]:
                 continue
-            seen[jp] = query
+            state[jp] = reached
             g[jp] = g_new
             parent[jp] = node
             h = _octile(jp, goal, sx)
             if size == heap.shape[0]:
                 heap = heap_grow(heap)
-            size = heap_push(heap, size, quantize(g_new + h), h, jp)
+            size = heap_push(heap, size, priority(g_new + h, h), jp)
     return _NO_PATH, expansions, np.inf, np.empty(0, np.int64)
 
 
