@@ -121,3 +121,22 @@ def test_scaled_polynomial_is_the_same_path():
     np.testing.assert_allclose(slow.evaluate(2.5 * t), pp.evaluate(t), atol=1e-12)
     np.testing.assert_allclose(slow.evaluate(2.5 * t, 2), pp.evaluate(t, 2) / 2.5**2, atol=1e-12)
     assert slow.cost == pytest.approx(pp.cost * 2.5**-7, rel=1e-12)
+
+
+def test_own_lbfgs_matches_scipy_on_the_same_objective():
+    import scipy.optimize
+
+    rng = np.random.default_rng(9)
+    W, T0 = random_problem(rng, 12)
+    c = 20.0
+    prob = waypoint_problem(W, T0)
+
+    def fun(tau):
+        T = np.exp(tau)
+        J, g = cost_and_gradient(prob, T)
+        return J + c * T.sum(), (g + c) * T
+
+    ref = scipy.optimize.minimize(fun, np.log(T0), jac=True, method="BFGS", options={"gtol": 1e-9})
+    res = optimize_durations(W, T0, time_weight=c)
+    np.testing.assert_allclose(res.durations, np.exp(ref.x), rtol=1e-4)
+    assert res.objective == pytest.approx(ref.fun, rel=1e-9)

@@ -98,7 +98,17 @@ def _taylor(pp: PiecewisePolynomial, starts, mid, k):
 
 
 def from_crazyflie_csv(source) -> Trajectory:
-    """Read Crazyswarm CSV (text with a header row, or a path) into a :class:`Trajectory`.
+    """Read Crazyswarm CSV into a :class:`Trajectory`.
+
+    Parameters
+    ----------
+    source : str or path-like
+        CSV text (header row first) or the path of a CSV file.
+
+    Returns
+    -------
+    Trajectory
+        Position and yaw on the file's pieces (degree 7).
 
     Raises
     ------

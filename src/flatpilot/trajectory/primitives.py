@@ -65,7 +65,17 @@ def _duration(value):
 
 
 class Hover(_Analytic):
-    """Stay at ``position`` (m) with heading ``yaw`` (rad) for ``duration`` (s, default forever)."""
+    """Stay at a point.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Where (m).
+    yaw : float, optional
+        Heading (rad).
+    duration : float, optional
+        How long (s), default forever.
+    """
 
     def __init__(self, position, yaw: float = 0.0, duration=None):
         self.position = _vector3("position", position)
@@ -86,6 +96,15 @@ class Line(_Analytic):
 
     The progress ``sigma(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7`` (``s = t / duration``) is the
     minimum-snap rest-to-rest profile: velocity through jerk vanish at both ends.
+
+    Parameters
+    ----------
+    start, end : array_like, shape (3,)
+        End points (m).
+    duration : float
+        Flight time (s).
+    yaw : float, optional
+        Constant heading (rad).
     """
 
     def __init__(self, start, end, duration: float, yaw: float = 0.0):
