@@ -1,0 +1,190 @@
+"""Plan a team: solve the mixed-integer program, check between the samples, refine, repeat.
+
+:func:`plan_team` solves the program of :mod:`flatpilot.teams.formulation` with avoidance at the
+interior knots, then checks the continuous trajectories (:func:`~flatpilot.teams.checking.find_violations`,
+tolerance half the clearance). Where a box cuts a corner it adds an avoidance sample at the
+worst time of that step, for that robot and obstacle (or pair, or the bounds), and solves again,
+until the trajectories are clear or ``max_refinements`` rounds were added. Added samples only
+remove colliding trajectories, so an infeasible refined program proves the problem infeasible.
+
+Examples
+--------
+>>> from flatpilot.world import Bounds, Box
+>>> from flatpilot.teams import TeamRobot, TeamProblem, plan_team
+>>> problem = TeamProblem(Bounds([0, 0, 0], [4, 2, 2]), [Box([1.8, 0.5, 0], [2.2, 1.5, 2])],
+...                       [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1])], horizon=4.0, time_step=0.5)
+>>> plan = plan_team(problem, solver="highs", time_limit=20)
+>>> plan.status.name, bool(plan), plan.trajectories[0].flat_outputs([2.0]).shape
+('OPTIMAL', True, (1, 18))
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.teams.checking import find_violations
+from flatpilot.teams.formulation import Samples, build_program, default_samples, split_solution
+from flatpilot.teams.solvers import OPTIMAL_GAP, TeamStatus, solve_program
+
+__all__ = ["TeamPlan", "plan_team", "COST_OF_SOLVER"]
+
+#: The cost each back end minimizes: SCIP the squared snap (MIQP), HiGHS its L1 norm (MILP).
+COST_OF_SOLVER = {"scip": "snap_squared", "highs": "snap_l1"}
+
+
+@dataclass(frozen=True, eq=False)
+class TeamPlan:
+    """Outcome of :func:`plan_team`; truthy when it has trajectories and they are clear.
+
+    Attributes
+    ----------
+    problem : TeamProblem
+    status : TeamStatus
+        How the last solve ended.
+    trajectories : tuple of Trajectory or None
+        One per robot (reference protocol: ``duration``, ``flat_outputs(t) -> (K, 18)``); the
+        incumbent on a time-out; None when no solution was found.
+    states : numpy.ndarray, shape (R, K + 1, 12) or None
+        Knot states ``[p, v, a, j]`` (m, m/s, m/s^2, m/s^3).
+    snaps : numpy.ndarray, shape (R, K, 3) or None
+        Snap on each step (m/s^4).
+    cost : float
+        The solver's objective: ``integral |snap|^2 dt`` (m^2/s^7, SCIP) or
+        ``integral |snap|_1 dt`` (m/s^3, HiGHS), summed over robots.
+    snap_cost : float
+        ``integral |snap|^2 dt`` summed over robots whatever the solver (m^2/s^7).
+    gap : float
+        Relative MIP gap of the last solve.
+    solver : str
+    seconds : float
+        Total wall-clock time of all solves (s).
+    rounds : int
+        Number of solves (1 + refinement rounds).
+    n_binaries : int
+        Binaries in the last program.
+    violations : tuple of Violation
+        Places the last trajectories still come within the tolerance (empty when clear).
+    """
+
+    problem: object
+    status: TeamStatus
+    trajectories: tuple | None
+    states: np.ndarray | None
+    snaps: np.ndarray | None
+    cost: float
+    snap_cost: float
+    gap: float
+    solver: str
+    seconds: float
+    rounds: int
+    n_binaries: int
+    violations: tuple = ()
+
+    def __bool__(self) -> bool:
+        return self.trajectories is not None and not self.violations
+
+    @property
+    def clear(self) -> bool:
+        """Whether the continuous check found no violation (False without trajectories)."""
+        return bool(self)
+
+    def positions(self, t) -> np.ndarray:
+        """Every robot's planned position at times ``t`` (K,) (s): shape (R, K, 3) (m)."""
+        if self.trajectories is None:
+            raise InvalidInput(f"plan has no trajectories (status {self.status.name})")
+        return np.stack([traj.evaluate(np.atleast_1d(np.asarray(t, dtype=float))) for traj in self.trajectories])
+
+    def summary(self) -> dict:
+        """JSON-friendly numbers: status, cost, snap_cost, gap, seconds, rounds, n_binaries, violations."""
+        return {"status": self.status.value, "solver": self.solver, "cost": self.cost, "snap_cost": self.snap_cost,
+                "gap": self.gap, "seconds": self.seconds, "rounds": self.rounds, "n_binaries": self.n_binaries,
+                "violations": len(self.violations), "clear": self.clear}
+
+
+def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
+              max_refinements: int = 6, verbose: bool = False) -> TeamPlan:
+    """Mixed-integer trajectories for every robot of ``problem``, checked between the samples.
+
+    Parameters
+    ----------
+    problem : TeamProblem
+    solver : {"scip", "highs"}
+        ``"scip"``: MIQP, integral of the squared snap (Mellinger et al.'s cost);
+        ``"highs"``: MILP, integral of the snap's L1 norm.
+    time_limit : float
+        Total seconds for all solves; the last one stops at what is left and returns its
+        incumbent (status ``TIMED_OUT``).
+    mip_gap : float
+        Relative gap at which each solve stops.
+    max_refinements : int
+        Rounds of added samples before giving up on a corner that is still cut.
+    verbose : bool
+        Print the solver's log.
+
+    Returns
+    -------
+    TeamPlan
+        Truthy when it has trajectories and they are clear at every time.
+    """
+    if solver not in COST_OF_SOLVER:
+        raise InvalidInput(f"solver: expected one of {sorted(COST_OF_SOLVER)}, got {solver!r}")
+    time_limit = check_positive("time_limit", time_limit)
+    if not isinstance(max_refinements, (int, np.integer)) or max_refinements < 0:
+        raise InvalidInput(f"max_refinements: expected a non-negative integer, got {max_refinements!r}")
+    deadline = time.perf_counter() + time_limit
+    samples, spent, round_ = default_samples(problem), 0.0, 1
+    while True:
+        program = build_program(problem, samples, COST_OF_SOLVER[solver])
+        left = max(deadline - time.perf_counter(), 1e-3)
+        outcome = solve_program(program, solver, left, mip_gap, verbose)
+        spent += outcome.seconds
+        plan = _plan_from(problem, outcome, program, spent, round_)
+        out_of_time = outcome.status is TeamStatus.TIMED_OUT or time.perf_counter() >= deadline
+        if plan.trajectories is None or not plan.violations or round_ > max_refinements or out_of_time:
+            return plan
+        _add_samples(samples, plan.violations)
+        round_ += 1
+
+
+def _plan_from(problem, outcome, program, seconds, rounds) -> TeamPlan:
+    n_binaries = program.n_binaries
+    if outcome.x is None:
+        return TeamPlan(problem, outcome.status, None, None, None, np.inf, np.inf, outcome.gap, outcome.solver,
+                        seconds, rounds, n_binaries)
+    states, snaps = split_solution(problem, outcome.x)
+    trajectories = tuple(_trajectory(problem, s, u) for s, u in zip(states, snaps))
+    violations = find_violations(problem, trajectories, states, snaps, tolerance=_tolerance(problem))
+    snap_cost = float(problem.time_step * np.sum(snaps ** 2))
+    return TeamPlan(problem, outcome.status, trajectories, states, snaps, outcome.objective, snap_cost,
+                    outcome.gap, outcome.solver, seconds, rounds, n_binaries, tuple(violations))
+
+
+def _tolerance(problem) -> float:
+    return problem.clearance / 2 if problem.clearance > 0 else 1e-3
+
+
+def _trajectory(problem, states, snaps):
+    """The piecewise quartic of one robot: ``p_k + h v_k s + h^2 a_k/2 s^2 + h^3 j_k/6 s^3 + h^4 u_k/24 s^4``."""
+    from flatpilot.trajectory import PiecewisePolynomial, Trajectory
+
+    h, K = problem.time_step, problem.n_steps
+    scale = (h ** np.arange(4) / np.array([1.0, 1.0, 2.0, 6.0]))[None, :, None]
+    coefficients = np.empty((K, 5, 3))
+    coefficients[:, :4] = states[:-1].reshape(K, 4, 3) * scale
+    coefficients[:, 4] = snaps * h ** 4 / 24.0
+    cost = float(h * np.sum(snaps ** 2))
+    return Trajectory(PiecewisePolynomial(np.full(K, h), coefficients, cost=cost, order=4))
+
+
+def _add_samples(samples: Samples, violations) -> None:
+    for v in violations:
+        if v.kind == "obstacle":
+            samples.refine("obstacle", (v.robots[0], v.obstacle), v.time)
+        elif v.kind == "robots":
+            samples.refine("pair", v.robots, v.time)
+        else:
+            samples.refine("bounds", v.robots[0], v.time)

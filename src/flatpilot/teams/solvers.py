@@ -1,0 +1,210 @@
+"""Mixed-integer back ends: SCIP through PySCIPOpt (MIQP) and HiGHS through ``scipy.optimize.milp`` (MILP).
+
+Both take a :class:`~flatpilot.teams.formulation.MixedIntegerProgram`, a time limit (s) and a
+relative MIP gap, and return a :class:`SolverOutcome` whose :class:`TeamStatus` says how the
+search ended. On a time limit the best solution found so far (the incumbent) is returned when
+there is one.
+
+SCIP handles the quadratic cost through epigraph variables ``z_i >= x_i^2`` (its objective must
+be linear); HiGHS's MIP solver is linear only, so it takes programs without quadratic terms.
+
+Examples
+--------
+>>> import numpy as np, scipy.sparse as sp
+>>> from flatpilot.teams.formulation import MixedIntegerProgram
+>>> one_of_two = MixedIntegerProgram(c=np.array([1.0, 2.0]), q=np.zeros(2),
+...     A=sp.csr_matrix([[1.0, 1.0]]), row_lower=np.array([1.0]), row_upper=np.array([np.inf]),
+...     lower=np.zeros(2), upper=np.ones(2), integrality=np.array([1, 1]), n_states=0)
+>>> outcome = solve_program(one_of_two, "highs")
+>>> outcome.status.name, outcome.x.round().tolist(), outcome.objective
+('OPTIMAL', [1.0, 0.0], 1.0)
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, MissingDependency, SolverError, check_positive
+
+__all__ = ["TeamStatus", "SolverOutcome", "solve_program", "SOLVERS", "OPTIMAL_GAP"]
+
+#: The back ends by name.
+SOLVERS = ("scip", "highs")
+#: A relative gap at or below this counts as proven optimal.
+OPTIMAL_GAP = 1e-4
+
+
+class TeamStatus(enum.Enum):
+    """How a mixed-integer search ended; truthy for OPTIMAL and FEASIBLE_WITH_GAP."""
+
+    OPTIMAL = "optimal"
+    FEASIBLE_WITH_GAP = "feasible_with_gap"
+    INFEASIBLE = "infeasible"
+    TIMED_OUT = "timed_out"
+
+    def __bool__(self) -> bool:
+        return self in (TeamStatus.OPTIMAL, TeamStatus.FEASIBLE_WITH_GAP)
+
+
+@dataclass(frozen=True, eq=False)
+class SolverOutcome:
+    """Result of one mixed-integer solve.
+
+    Attributes
+    ----------
+    status : TeamStatus
+    x : numpy.ndarray, shape (n,) or None
+        Best solution found (the incumbent), None when there is none.
+    objective : float
+        Its cost (``inf`` without a solution).
+    bound : float
+        Best proven lower bound of the cost.
+    gap : float
+        Relative gap ``(objective - bound) / |objective|`` (``inf`` without a solution).
+    seconds : float
+        Wall-clock time of the solve (s), model building included.
+    solver : str
+    """
+
+    status: TeamStatus
+    x: np.ndarray | None
+    objective: float
+    bound: float
+    gap: float
+    seconds: float
+    solver: str
+
+
+def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
+                  verbose: bool = False) -> SolverOutcome:
+    """Solve a mixed-integer program with SCIP or HiGHS.
+
+    Parameters
+    ----------
+    program : MixedIntegerProgram
+    solver : {"scip", "highs"}
+        SCIP accepts quadratic costs (MIQP); HiGHS only linear ones (MILP).
+    time_limit : float
+        Seconds before the search stops and returns its incumbent.
+    mip_gap : float
+        Relative gap at which the search stops (``OPTIMAL`` when at most :data:`OPTIMAL_GAP`,
+        otherwise ``FEASIBLE_WITH_GAP``).
+    verbose : bool
+        Print the solver's log.
+
+    Returns
+    -------
+    SolverOutcome
+
+    Raises
+    ------
+    InvalidInput
+        Unknown solver, non-positive limits, or a quadratic cost given to HiGHS.
+    MissingDependency
+        When PySCIPOpt is not installed.
+    SolverError
+        When the solver stops for another reason (unbounded, numerical trouble).
+    """
+    if solver not in SOLVERS:
+        raise InvalidInput(f"solver: expected one of {SOLVERS}, got {solver!r}")
+    time_limit = check_positive("time_limit", time_limit)
+    mip_gap = check_positive("mip_gap", mip_gap, allow_zero=True)
+    if solver == "highs" and np.any(program.q):
+        raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
+    run = _solve_scip if solver == "scip" else _solve_highs
+    return run(program, time_limit, mip_gap, verbose)
+
+
+def _status_with_solution(gap: float) -> TeamStatus:
+    return TeamStatus.OPTIMAL if gap <= OPTIMAL_GAP else TeamStatus.FEASIBLE_WITH_GAP
+
+
+def _relative_gap(objective: float, bound: float) -> float:
+    return max(0.0, objective - bound) / max(abs(objective), 1e-9)
+
+
+def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    start = time.perf_counter()
+    res = milp(program.c, integrality=program.integrality, bounds=Bounds(program.lower, program.upper),
+               constraints=LinearConstraint(program.A, program.row_lower, program.row_upper),
+               options={"time_limit": time_limit, "mip_rel_gap": mip_gap, "disp": verbose})
+    seconds = time.perf_counter() - start
+    if res.status == 2:
+        return SolverOutcome(TeamStatus.INFEASIBLE, None, np.inf, np.inf, np.inf, seconds, "highs")
+    if res.status not in (0, 1):
+        raise SolverError(f"HiGHS stopped without an answer: {res.message}")
+    if res.x is None:
+        return SolverOutcome(TeamStatus.TIMED_OUT, None, np.inf, -np.inf, np.inf, seconds, "highs")
+    objective = float(res.fun)
+    bound = float(getattr(res, "mip_dual_bound", objective))
+    gap = _relative_gap(objective, bound)
+    status = _status_with_solution(gap) if res.status == 0 else TeamStatus.TIMED_OUT
+    return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
+
+
+def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
+    try:
+        import pyscipopt
+    except ImportError:
+        raise MissingDependency("solver 'scip' needs PySCIPOpt: pip install pyscipopt") from None
+    start = time.perf_counter()
+    model = pyscipopt.Model()
+    model.hideOutput(not verbose)
+    x = _scip_variables(model, program)
+    _scip_rows(model, program, x, pyscipopt.quicksum)
+    _scip_objective(model, program, x, pyscipopt.quicksum)
+    model.setParam("limits/time", max(time_limit - (time.perf_counter() - start), 1e-3))
+    model.setParam("limits/gap", mip_gap)
+    model.optimize()
+    seconds = time.perf_counter() - start
+    status = model.getStatus()
+    if status == "infeasible":
+        return SolverOutcome(TeamStatus.INFEASIBLE, None, np.inf, np.inf, np.inf, seconds, "scip")
+    if status in ("unbounded", "inforunbd"):
+        raise SolverError(f"SCIP stopped with status {status!r}")
+    if model.getNSols() == 0:
+        return SolverOutcome(TeamStatus.TIMED_OUT, None, np.inf, float(model.getDualbound()), np.inf, seconds, "scip")
+    best = model.getBestSol()
+    values = np.array([model.getSolVal(best, v) for v in x])
+    objective, bound = float(model.getSolObjVal(best)), float(model.getDualbound())
+    gap = _relative_gap(objective, bound)
+    finished = status in ("optimal", "gaplimit")
+    return SolverOutcome(_status_with_solution(gap) if finished else TeamStatus.TIMED_OUT,
+                         values, objective, bound, gap, seconds, "scip")
+
+
+def _scip_variables(model, program) -> list:
+    def finite(v):
+        return None if not np.isfinite(v) else float(v)
+
+    return [model.addVar(vtype="B" if kind else "C", lb=finite(lo), ub=finite(hi))
+            for lo, hi, kind in zip(program.lower, program.upper, program.integrality)]
+
+
+def _scip_rows(model, program, x, quicksum) -> None:
+    A = program.A
+    for r in range(A.shape[0]):
+        lo, hi = program.row_lower[r], program.row_upper[r]
+        s, e = A.indptr[r], A.indptr[r + 1]
+        expr = quicksum(float(a) * x[i] for a, i in zip(A.data[s:e], A.indices[s:e]))
+        if lo == hi:
+            model.addCons(expr == float(lo))
+        elif np.isfinite(lo):
+            model.addCons(expr >= float(lo))
+        else:
+            model.addCons(expr <= float(hi))
+
+
+def _scip_objective(model, program, x, quicksum) -> None:
+    terms = [float(c) * x[i] for i, c in enumerate(program.c) if c]
+    for i in np.flatnonzero(program.q):
+        epigraph = model.addVar(vtype="C", lb=0.0)
+        model.addCons(x[i] * x[i] <= epigraph)
+        terms.append(float(program.q[i]) * epigraph)
+    model.setObjective(quicksum(terms), "minimize")
