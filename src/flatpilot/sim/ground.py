@@ -43,7 +43,8 @@ import scipy.ndimage
 
 from flatpilot.control.ground import AicardiPoseController, FlatPDTracker, wrap_angle
 from flatpilot.errors import InfeasibleProblem, InvalidInput, check_array, check_positive
-from flatpilot.planning import astar, shortcut
+from flatpilot.planning.astar import astar
+from flatpilot.planning.prune import shortcut
 from flatpilot.sim.integrate import rk4_step
 from flatpilot.sim.result import ExitStatus
 from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling, minimum_duration
@@ -242,20 +243,49 @@ def obstacle_distance(grid: OccupancyGrid, points, *, reach: float, border_is_wa
     array([1.5, 0. ])
     """
     _check_2d(grid)
-    p = check_array("points", points, shape=(None, 2))
-    reach = check_positive("reach", reach)
-    cells = grid.world_to_cell(p)
-    span = int(math.ceil(reach / grid.resolution)) + 1
-    steps = np.arange(-span, span + 1)
-    offsets = np.stack(np.meshgrid(steps, steps, indexing="ij"), -1).reshape(-1, 2)
-    near = cells[:, None, :] + offsets[None, :, :]
-    inside = np.all((near >= 0) & (near < np.array(grid.shape)), axis=2)
-    blocked = np.full(inside.shape, border_is_wall)
-    blocked[inside] = grid.occupied[near[inside][:, 0], near[inside][:, 1]]
-    lower = grid.origin + near * grid.resolution
-    gap = np.maximum(np.maximum(lower - p[:, None, :], p[:, None, :] - lower - grid.resolution), 0.0)
-    dist = np.where(blocked, np.hypot(gap[..., 0], gap[..., 1]), np.inf).min(axis=1)
-    return np.minimum(dist, reach)
+    return _DistanceField(grid, border_is_wall).query(check_array("points", points, shape=(None, 2)),
+                                                      check_positive("reach", reach))
+
+
+class _DistanceField:
+    """Exact point-to-cell distances, with a Euclidean distance transform to skip far points.
+
+    For a point in a cell whose centre is ``d`` from the nearest occupied centre, every obstacle
+    square is at least ``d - sqrt(2) resolution`` away; only points where that bound is below
+    ``reach`` need the exact search over the cells around them.
+    """
+
+    def __init__(self, grid: OccupancyGrid, border_is_wall: bool):
+        self.grid, self.border_is_wall = grid, border_is_wall
+        occupied = np.pad(grid.occupied, 1, constant_values=border_is_wall)
+        if occupied.any():
+            centre_distance = scipy.ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * grid.resolution
+            self.lower_bound = centre_distance - math.sqrt(2.0) * grid.resolution
+        else:
+            self.lower_bound = np.full(grid.shape, np.inf)
+
+    def query(self, points: np.ndarray, reach: float) -> np.ndarray:
+        cells = self.grid.world_to_cell(points)
+        inside = self.grid.in_bounds(cells)
+        near = ~inside
+        near[inside] = self.lower_bound[cells[inside, 0], cells[inside, 1]] < reach
+        out = np.full(len(points), reach)
+        out[near] = self._search(points[near], cells[near], reach)
+        return out
+
+    def _search(self, points, cells, reach):
+        grid = self.grid
+        span = int(math.ceil(reach / grid.resolution)) + 1
+        steps = np.arange(-span, span + 1)
+        offsets = np.stack(np.meshgrid(steps, steps, indexing="ij"), -1).reshape(-1, 2)
+        near = cells[:, None, :] + offsets[None, :, :]
+        inside = np.all((near >= 0) & (near < np.array(grid.shape)), axis=2)
+        blocked = np.full(inside.shape, self.border_is_wall)
+        blocked[inside] = grid.occupied[near[inside][:, 0], near[inside][:, 1]]
+        lower = grid.origin + near * grid.resolution
+        gap = np.maximum(np.maximum(lower - points[:, None, :], points[:, None, :] - lower - grid.resolution), 0.0)
+        dist = np.where(blocked, np.hypot(gap[..., 0], gap[..., 1]), np.inf).min(axis=1, initial=np.inf)
+        return np.minimum(dist, reach)
 
 
 def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: float, v_max: float = 0.5,
@@ -339,8 +369,8 @@ def _search(cspace: OccupancyGrid, start, goal) -> np.ndarray:
 
 
 def _clearance_test(grid, radius):
-    reach = radius + grid.resolution
-    return lambda points: obstacle_distance(grid, points, reach=reach) >= radius
+    field, reach = _DistanceField(grid, border_is_wall=True), radius + grid.resolution
+    return lambda points: field.query(points, reach) >= radius
 
 
 def _segments_clear(a, b, clear, step):
