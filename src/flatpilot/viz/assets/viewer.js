@@ -374,14 +374,15 @@
     var digits = function (s) { return s >= 1 ? 0 : Math.ceil(-Math.log10(s)); };
     for (var x = Math.ceil(b[0] / sx) * sx; x <= b[1] + 1e-9; x += sx) { label(fmt(x, digits(sx)), [x, yLab, b[4]]); }
     for (var y = Math.ceil(b[2] / sy) * sy; y <= b[3] + 1e-9; y += sy) { label(fmt(y, digits(sy)), [xLab, y, b[4]]); }
-    var corner = leftmostCorner();
+    var bold = "600 13px system-ui, -apple-system, 'Segoe UI', Roboto, Arial, sans-serif";
+    label("x (m)", [center[0], ex[0] + ex[1] * 2.6 * off, b[4]], "center", "#343a40", bold);
+    label("y (m)", [ey[0] + ey[1] * 2.6 * off, center[1], b[4]], "center", "#343a40", bold);
+    var corner = leftmostCorner(), foot = project(corner), head = project([corner[0], corner[1], b[5]]);
+    if (!foot || !head || Math.hypot(head[0] - foot[0], head[1] - foot[1]) < 60) { return; }
     for (var z = Math.ceil(b[4] / sz) * sz; z <= b[5] + 1e-9; z += sz) {
       var s = project([corner[0], corner[1], z]);
       if (s && z > b[4] + 1e-9) { screenLabel(fmt(z, digits(sz)), s[0] - 8, s[1], "right"); }
     }
-    var bold = "600 13px system-ui, -apple-system, 'Segoe UI', Roboto, Arial, sans-serif";
-    label("x (m)", [center[0], ex[0] + ex[1] * 2.6 * off, b[4]], "center", "#343a40", bold);
-    label("y (m)", [ey[0] + ey[1] * 2.6 * off, center[1], b[4]], "center", "#343a40", bold);
     label("z (m)", [corner[0], corner[1], b[5] + 0.08 * extent[2]], "center", "#343a40", bold);
   }
 
