@@ -50,6 +50,7 @@ def _draw_map(ax, result, heading_arrows):
     lo = grid.origin
     hi = grid.origin + np.array(grid.shape) * grid.resolution
     extent = (lo[0], hi[0], lo[1], hi[1])
+    arrow = 0.04 * float(np.max(hi - lo))                     # heading arrow length (m)
     layers = np.where(grid.occupied, 2, np.where(result.cspace.occupied, 1, 0)).T
     ax.imshow(layers, origin="lower", extent=extent, cmap="Greys", vmin=0, vmax=2, interpolation="nearest")
     ax.plot(*result.cell_path.T, ".", color="tab:orange", ms=3, label="A* cells")
@@ -62,10 +63,10 @@ def _draw_map(ax, result, heading_arrows):
         ax.plot(*result.states[result.parking, :2].T, color="tab:red", lw=1.5, label="parking")
     pose = tracked[np.linspace(0, len(tracked) - 1, max(heading_arrows, 2)).astype(int)]
     ax.quiver(pose[:, 0], pose[:, 1], np.cos(pose[:, 2]), np.sin(pose[:, 2]), color="tab:green",
-              angles="xy", scale_units="xy", scale=1.0 / (4 * grid.resolution), width=0.004)
+              angles="xy", scale_units="xy", scale=1.0 / arrow, width=0.004)
     for label, p, color in (("start", result.states[0], "tab:red"), ("goal", result.goal, "black")):
         ax.quiver(p[0], p[1], np.cos(p[2]), np.sin(p[2]), color=color, angles="xy", scale_units="xy",
-                  scale=1.0 / (8 * grid.resolution), width=0.008, label=label)
+                  scale=1.0 / (1.5 * arrow), width=0.008, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
