@@ -151,3 +151,17 @@ def test_primitive_closed_forms():
     lem = Lemniscate([0, 0, 0], 1.0, 4.0).flat_outputs(np.array([0.0, 1.0]))
     np.testing.assert_allclose(lem[:, :3], [[0, 0, 0], [1, 0, 0]], atol=1e-12)
     assert Hover([0, 0, 1]).duration == np.inf
+
+
+def test_ppoly_and_constant_yaw_round_trip(tmp_path):
+    pp = min_derivative([[0.0, 1, 2], [1, 0, 2], [3, 2, 1]], [0.5, 1.5])
+    t = np.linspace(0, 2, 29)
+    ppoly = pp.to_ppoly()
+    for j in range(4):
+        np.testing.assert_allclose(ppoly(t, j), pp.evaluate(t, j), atol=1e-9 * 10**j)
+    traj = Trajectory(pp, yaw=0.7)
+    traj.save(tmp_path / "c.json")
+    back = Trajectory.load(tmp_path / "c.json")
+    assert back.yaw == 0.7
+    np.testing.assert_array_equal(back.flat_outputs(t), traj.flat_outputs(t))
+    assert np.all(traj.flat_outputs(t)[:, 15] == 0.7) and np.all(traj.flat_outputs(t)[:, 16:] == 0)
