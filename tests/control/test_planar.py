@@ -98,3 +98,21 @@ def test_bad_gains(name):
     for value in (0.0, -1.0, np.inf):
         with pytest.raises(InvalidInput, match=name):
             PlanarPD(MODEL, **{name: value})
+
+
+def test_with_a_side_force_and_sensor_noise_the_planar_loop_stays_finite_and_bounded():
+    """Constant 0.2 m g side force (a steady crosswind) and seeded noise on the measured state."""
+    rng = np.random.default_rng(5)
+    steps, dt = 5000, 1e-3
+    noise = rng.normal(size=(steps, 6)) * [2e-3, 2e-3, 5e-3, 1e-2, 1e-2, 2e-2]
+    push = np.array([0, 0, 0, 0.2 * MODEL.gravity, 0, 0])
+    ref = np.array([0.0, 1.0, 0, 0, 0, 0, 0, 0])
+    ctrl = PlanarPD(MODEL)
+    xs = integrate(lambda x, u: MODEL.derivative(x, u) + push, np.array([0.0, 1.0, 0, 0, 0, 0]),
+                   (lambda k, t, x: ctrl.control(x + noise[k], ref), steps), dt)
+    assert np.all(np.isfinite(xs))
+    # steady state: K_py e_y balances 0.2 g, so |y| settles near 0.2 g / K_py
+    assert np.abs(xs[-1000:, 0]).max() < 1.2 * 0.2 * MODEL.gravity / ctrl.kp_y
+    # and the height sags by what the tilt (about atan 0.2) costs: g (1 / cos - 1) / K_pz = 1.2 cm
+    sag = MODEL.gravity * (np.sqrt(1 + 0.2**2) - 1) / ctrl.kp_z
+    assert np.abs(xs[-1000:, 1] - 1.0).max() < 1.3 * sag
