@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 from flatpilot.sim.integrate import integrate
 from flatpilot.trajectory.ground import (
-    SplinePath, TimedPath, TimeScaling, car_from_flat, chained_boundary_trajectory, chained_from_flat,
+    BezierBasis, BSplineBasis, SplinePath, TimedPath, TimeScaling, car_from_flat, chained_boundary_trajectory, chained_from_flat,
     pose_boundary_trajectory, unicycle_from_flat,
 )
 from flatpilot.vehicles.ground import ChainedSystem, KinematicCar, Unicycle
@@ -176,3 +176,25 @@ def test_chained_model_reproduces_the_flat_rates(flat, rate, accel):
     states, inputs = chained_from_flat(np.array([flat]), np.array([rate]), np.array([accel]))
     x_dot = ChainedSystem().derivative(states, inputs)
     np.testing.assert_allclose(x_dot[:, [0, 2]], [rate], atol=1e-9)       # x1' = z1', x3' = z2'
+
+
+def test_chained_example_is_the_same_cubic_in_the_bezier_basis():
+    """Monomials and Bernstein polynomials of degree 3 span the same space: one trajectory."""
+    start, goal, T = np.array([0.0, 0.5, -1.0]), np.array([4.0, -0.5, 2.0]), 3.0
+    monomial = chained_boundary_trajectory(start, goal, T)
+    bezier = chained_boundary_trajectory(start, goal, T, basis=BezierBasis(3, T))
+    t = np.linspace(0.0, T, 31)
+    for order in range(3):
+        np.testing.assert_allclose(bezier.evaluate(t, order), monomial.evaluate(t, order), atol=1e-10)
+
+
+def test_chained_example_in_a_larger_b_spline_basis_needs_consent():
+    start, goal, T = np.array([0.0, 0.5, -1.0]), np.array([4.0, -0.5, 2.0]), 3.0
+    basis = BSplineBasis(size=6, duration=T)
+    with pytest.raises(InvalidInput, match="rank deficient: rank 8 < 12"):
+        chained_boundary_trajectory(start, goal, T, basis=basis)
+    traj = chained_boundary_trajectory(start, goal, T, basis=basis, minimum_norm=True)
+    ends = np.array([0.0, T])
+    states, inputs = chained_from_flat(traj.evaluate(ends), traj.evaluate(ends, 1), traj.evaluate(ends, 2))
+    np.testing.assert_allclose(states, [start, goal], atol=1e-10)
+    np.testing.assert_allclose(inputs[:, 0], [1.0, 1.0], atol=1e-10)

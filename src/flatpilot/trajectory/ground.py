@@ -548,7 +548,7 @@ def fit_basis_trajectory(basis, conditions, duration: float, *, n_outputs: int |
 
 
 def chained_boundary_trajectory(start, goal, duration: float, *, rate_start: float = 1.0,
-                                rate_end: float = 1.0) -> BasisTrajectory:
+                                rate_end: float = 1.0, basis=None, minimum_norm: bool = False) -> BasisTrajectory:
     """Seed 002's feasible trajectory of the chained system: cubic flat outputs, eight conditions.
 
     With ``z = (x1, x3)`` and ``x2 = z2' / z1'``, the states at both ends fix
@@ -563,6 +563,11 @@ def chained_boundary_trajectory(start, goal, duration: float, *, rate_start: flo
         ``T`` (s).
     rate_start, rate_end : float, optional
         ``u1 = x1'`` at the ends, non-zero.
+    basis : PolynomialBasis, BezierBasis or BSplineBasis, optional
+        Basis of both outputs; cubic monomials (the notes' choice) by default. A larger basis
+        leaves freedom that ``minimum_norm=True`` must accept (pseudo-inverse solution).
+    minimum_norm : bool, optional
+        Passed to :func:`solve_conditions`.
 
     Returns
     -------
@@ -588,11 +593,12 @@ def chained_boundary_trajectory(start, goal, duration: float, *, rate_start: flo
     for time, state, rate in ((0.0, start, rate_start), (duration, goal, rate_end)):
         conditions += [Condition(0, 0, time, state[0]), Condition(0, 1, time, rate),
                        Condition(1, 0, time, state[2]), Condition(1, 1, time, state[1] * rate)]
-    return fit_basis_trajectory(PolynomialBasis(3), conditions, duration)
+    basis = PolynomialBasis(3) if basis is None else basis
+    return fit_basis_trajectory(basis, conditions, duration, minimum_norm=minimum_norm)
 
 
 def pose_boundary_trajectory(start, goal, duration: float, *, start_speed: float = 1.0,
-                             goal_speed: float = 1.0) -> BasisTrajectory:
+                             goal_speed: float = 1.0, basis=None, minimum_norm: bool = False) -> BasisTrajectory:
     """Cubic flat outputs ``(x, y)`` from one pose to another, driving forward at given end speeds.
 
     ``z(0) = p0``, ``z'(0) = v0 [cos theta0, sin theta0]``, likewise at ``T``: eight conditions,
@@ -608,6 +614,10 @@ def pose_boundary_trajectory(start, goal, duration: float, *, start_speed: float
         ``T`` (s).
     start_speed, goal_speed : float, optional
         Forward speed at the ends (m/s), positive.
+    basis : PolynomialBasis, BezierBasis or BSplineBasis, optional
+        Basis of ``x`` and ``y``; cubic monomials by default.
+    minimum_norm : bool, optional
+        Passed to :func:`solve_conditions` (needed for a basis of more than four functions).
 
     Returns
     -------
@@ -628,7 +638,8 @@ def pose_boundary_trajectory(start, goal, duration: float, *, start_speed: float
         direction = (math.cos(pose[2]), math.sin(pose[2]))
         for axis in (0, 1):
             conditions += [Condition(axis, 0, time, pose[axis]), Condition(axis, 1, time, speed * direction[axis])]
-    return fit_basis_trajectory(PolynomialBasis(3), conditions, duration)
+    basis = PolynomialBasis(3) if basis is None else basis
+    return fit_basis_trajectory(basis, conditions, duration, minimum_norm=minimum_norm)
 
 
 # ----------------------------------------------------------------------------- paths and timing
