@@ -11,8 +11,9 @@ from scipy.spatial.transform import Rotation
 sys.path.insert(0, str(Path(__file__).parent))
 
 
-def make_scene(n_boxes=200, n_samples=5000, seed=3):
-    """A 30 m x 20 m x 8 m world, ``n_boxes`` random boxes off the flight corridor, one flight."""
+def make_scene(n_boxes=280, n_samples=5000, seed=3):
+    """A 30 m x 20 m x 8 m world, the boxes of ``n_boxes`` random ones that are off the flight corridor
+    (209 of the default 280), one flight of ``n_samples`` samples."""
     rng = np.random.default_rng(seed)
     lo = rng.uniform([0, 0, 0], [28, 18, 0], size=(n_boxes, 3))
     size = rng.uniform([0.4, 0.4, 0.5], [2.0, 2.0, 6.0], size=(n_boxes, 3))
@@ -45,7 +46,7 @@ def make_scene(n_boxes=200, n_samples=5000, seed=3):
 
 @pytest.fixture
 def scene():
-    return make_scene(n_boxes=40, n_samples=600)
+    return make_scene(n_boxes=60, n_samples=600)
 
 
 @pytest.fixture(scope="session")

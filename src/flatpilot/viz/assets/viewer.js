@@ -266,7 +266,7 @@
     var speed = dt > 0 ? Math.hypot(line.xyz[3 * k1] - line.xyz[3 * k], line.xyz[3 * k1 + 1] - line.xyz[3 * k + 1],
       line.xyz[3 * k1 + 2] - line.xyz[3 * k + 2]) / dt : 0;
     var q = robot.quat ? quatAt(robot.quat, k, at.w) : [0, 0, 0, 1];
-    return { p: p, R: rotmat(q), k: k, w: at.w, speed: speed };
+    return { p: p, R: rotmat(q), k: k, speed: speed };
   }
 
   function rotorDirections(frame) {
@@ -405,7 +405,6 @@
         if (!s) { return; }
         face.sx[i] = s[0]; face.sy[i] = s[1];
       }
-      face.sx.length = face.sy.length = face.points.length;
       items.push({ depth: dot(sub(c, e), view.f), draw: drawFace, face: face });
     });
   }
@@ -556,8 +555,7 @@
   function flownSplit(robot) {
     var ps = robot.current;
     if (!robot.flown || !ps || robot.motion !== "flown") { return null; }
-    var tip = project(ps.p);
-    return { k: ps.k, tip: tip };
+    return { k: ps.k, tip: project(ps.p) };
   }
 
   function robotLineItems(items) {
@@ -692,7 +690,7 @@
       if (r.path) { rows.push(legendRow(lineSwatch(PATH_COLOR, true, 2), who + "search path")); }
       if (r.planned) { rows.push(legendRow(lineSwatch(c.planned, true, 2), who + "planned")); }
       if (r.flown) { rows.push(legendRow(lineSwatch(c.flown, false, 3), who + "flown")); }
-      if (robots[i].current || robots[i].rest || r.planned || r.flown) {
+      if (robots[i].current) {
         var scale = robots[i].scale > 1 ? " (drawn \u00d7" + robots[i].scale + ")" : "";
         rows.push(legendRow("<span class=\"fp-swatch fp-quad\"></span>", r.name + scale));
       }
@@ -762,7 +760,8 @@
     ui.reset.addEventListener("click", function () { fitCamera(); requestRender(); });
     window.addEventListener("resize", function () { resize(); requestRender(); });
     window.addEventListener("keydown", function (ev) {
-      if (ev.target && ev.target.tagName === "SELECT") { return; }
+      var tag = ev.target && ev.target.tagName;
+      if (tag === "INPUT" || tag === "SELECT" || (tag === "BUTTON" && ev.key === " ")) { return; }
       var step = (timeRange[1] - timeRange[0]) / 100;
       if (ev.key === " ") { ev.preventDefault(); if (state.playing) { pause(); } else { play(); } }
       if (ev.key === "ArrowRight" || ev.key === "ArrowLeft") {
