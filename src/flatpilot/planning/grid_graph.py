@@ -78,6 +78,7 @@ class GridGraph:
         self._parent = np.empty(self.free.size, np.int64)
         self._state = np.zeros(self.free.size, np.int32)
         self._query = 0
+        self.jump_tables = None  # built by the first Jump Point Search on this graph
 
     @property
     def move_count(self) -> int:

@@ -7,6 +7,10 @@ neighbours, and a straight scan stops at a cell whose side neighbour is free whi
 that neighbour is blocked. Between jump points the path is one straight or diagonal run, so its
 cost is the octile distance.
 
+Straight scans are answered in O(1) from a table built once per graph (:func:`straight_tables`,
+O(cells)): for each cell and direction, the distance to the next cell with a forced neighbour or
+the length of the free run; the goal is checked against the run at query time.
+
 Examples
 --------
 >>> import numpy as np
@@ -61,9 +65,11 @@ def jps(grid, start, goal, *, max_expansions=None):
     flat, failure = validate_endpoints(graph, start, goal)
     if failure is not None:
         return failure
+    if graph.jump_tables is None:
+        graph.jump_tables = straight_tables(graph.free, graph.strides[0])
     g, parent, state = graph.buffers()
-    code, expansions, cost, path = _jps_kernel(graph.free, graph.strides[0], flat[0], flat[1], budget,
-                                               g, parent, state, graph.next_query())
+    code, expansions, cost, path = _jps_kernel(graph.free, *graph.jump_tables, graph.strides[0], flat[0], flat[1],
+                                               budget, g, parent, state, graph.next_query())
     return finish(graph, code, expansions, cost, path, "JPS")
 
 
@@ -76,40 +82,79 @@ def _octile(a, b, sx):
 
 
 @njit(cache=True)
-def _jump_straight(free, node, step, side, goal):
-    """Scan from ``node`` along ``step``; the first jump point, or -1."""
-    while True:
-        node += step
-        if free[node] == 0:
-            return _NONE
-        if node == goal:
-            return node
-        if (free[node + side] and not free[node - step + side]) or (free[node - side] and not free[node - step - side]):
-            return node
+def straight_tables(free, sx):
+    """Where straight scans stop, per cell and direction ``k`` (+x, -x, +y, -y), shape (cells, 4).
+
+    ``table[c, k] = f > 0`` when the first cell ahead with a forced neighbour is ``f`` steps away;
+    otherwise ``-r``, with ``r`` the number of free cells ahead before a blocked one. Built by one
+    reverse sweep per direction, O(cells); one row holds a cell's four directions.
+    """
+    n = free.size
+    table = np.zeros((n, 4), np.int32)
+    steps = np.array([sx, -sx, 1, -1])
+    sides = np.array([1, 1, sx, sx])
+    for k in range(4):
+        step, side = steps[k], sides[k]
+        first, last, inc = (n - 1, -1, -1) if step > 0 else (0, n, 1)
+        for c in range(first, last, inc):
+            ahead = c + step
+            if ahead < 0 or ahead >= n or free[ahead] == 0:
+                continue
+            if (free[ahead + side] and not free[c + side]) or (free[ahead - side] and not free[c - side]):
+                table[c, k] = 1
+            elif table[ahead, k] > 0:
+                table[c, k] = table[ahead, k] + 1
+            else:
+                table[c, k] = table[ahead, k] - 1
+    return (table,)
 
 
 @njit(cache=True)
-def _jump_diagonal(free, node, step_x, step_y, goal):
+def _jump_straight(table, node, x, y, dx, dy, gx, gy, sx):
+    """First jump point scanning from ``node`` (cell ``x, y``) along ``(dx, dy)``, one of them 0,
+    or -1: the goal ``(gx, gy)`` if it lies on the free run before any forced cell, else the
+    first forced cell."""
+    if dy == 0:
+        value = table[node, 0 if dx > 0 else 1]
+        ahead = (gx - x) * dx if y == gy else 0
+        step = dx * sx
+    else:
+        value = table[node, 2 if dy > 0 else 3]
+        ahead = (gy - y) * dy if x == gx else 0
+        step = dy
+    reach = value if value > 0 else -value
+    if 1 <= ahead <= reach:
+        return node + ahead * step
+    if value > 0:
+        return node + value * step
+    return _NONE
+
+
+@njit(cache=True)
+def _jump_diagonal(free, table, node, dx, dy, gx, gy, sx):
     """Scan diagonally; stops where a straight scan finds a jump point. The first jump point, or -1."""
+    step_x, step_y = dx * sx, dy
+    x, y = node // sx, node % sx
     while True:
         if free[node + step_x] == 0 or free[node + step_y] == 0:
             return _NONE
         node += step_x + step_y
+        x += dx
+        y += dy
         if free[node] == 0:
             return _NONE
-        if node == goal:
+        if x == gx and y == gy:
             return node
-        if _jump_straight(free, node, step_x, step_y, goal) != _NONE or _jump_straight(free, node, step_y, step_x, goal) != _NONE:
+        if (_jump_straight(table, node, x, y, dx, 0, gx, gy, sx) != _NONE
+                or _jump_straight(table, node, x, y, 0, dy, gx, gy, sx) != _NONE):
             return node
 
 
 @njit(cache=True)
-def _jump(free, node, dx, dy, sx, goal):
+def _jump(free, table, node, dx, dy, gx, gy, sx):
     if dx != 0 and dy != 0:
-        return _jump_diagonal(free, node, dx * sx, dy, goal)
-    if dx != 0:
-        return _jump_straight(free, node, dx * sx, 1, goal)
-    return _jump_straight(free, node, dy, sx, goal)
+        return _jump_diagonal(free, table, node, dx, dy, gx, gy, sx)
+    return _jump_straight(table, node, node // sx, node % sx, dx, dy, gx, gy, sx)
 
 
 @njit(cache=True)
@@ -144,8 +189,9 @@ def _successor_directions(free, node, px, py, sx, out):
 
 
 @njit(cache=True)
-def _jps_kernel(free, sx, start, goal, budget, g, parent, state, query):
+def _jps_kernel(free, table, sx, start, goal, budget, g, parent, state, query):
     reached, expanded = 2 * query, 2 * query + 1
+    gx, gy = goal // sx, goal % sx
     heap = heap_new(1024)
     directions = np.empty((8, 2), np.int64)
     g[start] = 0.0
@@ -170,7 +216,7 @@ def _jps_kernel(free, sx, start, goal, budget, g, parent, state, query):
             px, py = np.sign(delta_x), np.sign(delta_y)
         count = _successor_directions(free, node, px, py, sx, directions)
         for k in range(count):
-            jp = _jump(free, node, directions[k, 0], directions[k, 1], sx, goal)
+            jp = _jump(free, table, node, directions[k, 0], directions[k, 1], gx, gy, sx)
             if jp == _NONE or state[jp] == expanded:
                 continue
             g_new = g[node] + _octile(node, jp, sx)
