@@ -9,6 +9,9 @@ derivatives up to snap) from a 0.1 m offset, crazyflie parameters, 500 Hz.
 - Batches of 1,000 and 10,000: flatpilot against RotorPy's ``BatchedMultirotor`` (RK4) +
   ``BatchedSE3Control`` on the CPU (torch), flat outputs precomputed as tensors.
 
+The hover PD on the same reference is timed in the same run as a yardstick: on a shared machine
+the absolute rates move with the load, the SE(3)/hover ratio much less.
+
 Run: ``python benchmarks/bench_control.py`` (needs the ``bench`` extra; torch for the batched peer).
 Ratios are printed; the numbers go to ``benchmarks/RESULTS.md`` (section Controllers).
 """
@@ -21,7 +24,7 @@ import time
 
 import numpy as np
 
-from flatpilot.control import SE3Controller
+from flatpilot.control import HoverPD, SE3Controller
 from flatpilot.sim import simulate
 from flatpilot.vehicles import Quadrotor, preset
 
@@ -55,11 +58,11 @@ def best_of(fn, repeats=3):
     return min(times)
 
 
-def flatpilot_rate(n_vehicles: int, steps: int) -> float:
+def flatpilot_rate(n_vehicles: int, steps: int, controller=SE3Controller) -> float:
     p = preset("crazyflie")
     quad = Quadrotor(p)
     x0 = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
-    ctrl = SE3Controller(p)
+    ctrl = controller(p)
     stride = 1 if n_vehicles == 1 else steps  # a batch keeps the first and last state only
     run = lambda: simulate(quad, ctrl, Circle(), duration=steps * DT, dt=DT,  # noqa: E731
                            initial_state=x0[0] if n_vehicles == 1 else x0, record_every=stride)
@@ -131,15 +134,17 @@ def main():
           f"python {platform.python_version()}")
     print("SE(3) tracking, one vehicle, closed loop, 500 Hz")
     ours = flatpilot_rate(1, 20_000)
+    hover = flatpilot_rate(1, 20_000, HoverPD)
     peer = rotorpy_single_rate(500)
-    print(f"  flatpilot  {ours:12,.0f} steps/s")
+    print(f"  flatpilot  {ours:12,.0f} steps/s   (hover PD in this run: {hover:,.0f})")
     if peer:
         print(f"  RotorPy    {peer:12,.0f} steps/s   ratio {ours / peer:,.0f}x  (target >= 100x)")
     for n in (1_000, 10_000):
         print(f"SE(3) tracking, batch of {n:,} vehicles")
         ours = flatpilot_rate(n, 1_000 if n == 1_000 else 200)
+        hover = flatpilot_rate(n, 1_000 if n == 1_000 else 200, HoverPD)
         peer = rotorpy_batch_rate(n, 20 if n == 1_000 else 5)
-        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000)")
+        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000; hover PD in this run: {hover:,.0f})")
         if peer:
             print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x")
 

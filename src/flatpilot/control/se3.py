@@ -175,7 +175,7 @@ def _unit(q, q1, q2):
     i3 = i2 * i1
     s = _dot(q, q1)
     c = (_dot(q1, q1) + _dot(q, q2) - 3.0 * s * s * i2) * i3
-    u = _lin(i1, q, 0.0, q)
+    u = (i1 * q[0], i1 * q[1], i1 * q[2])
     u1 = _lin(i1, q1, -s * i3, q)
     u2 = _lin3(i1, q2, -2.0 * s * i3, q1, -c, q)
     return u, u1, u2
