@@ -52,6 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", parents=[common], help="open a report's interactive viewer")
     view.add_argument("report_dir")
     view.add_argument("--no-browser", action="store_true", help="only print the viewer's path")
+    from flatpilot.cli_tune import add_tune_parser
+
+    add_tune_parser(sub)
     return parser
 
 
@@ -191,7 +194,7 @@ def main(argv=None) -> int:
         return EXIT_OK
     from flatpilot.errors import FlatpilotError, InfeasibleProblem
 
-    handler = _COMMANDS.get(args.command) or getattr(args, "handler", None)
+    handler = _COMMANDS.get(args.command) or args.func
     try:
         return handler(args)
     except InfeasibleProblem as exc:
