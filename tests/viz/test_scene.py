@@ -116,3 +116,27 @@ def test_downsample_scene_thins_every_series(big_scene):
 def test_time_range_without_series():
     scene = validate_scene({"bounds": [0, 1, 0, 1, 0, 1], "robots": [{"name": "r", "arm_length": 0.1, "frame": "+"}]})
     assert scene_time_range(scene) == (0.0, 0.0)
+
+
+def test_triangulated_hull_faces_merge_into_outward_polygons():
+    from scipy.spatial import ConvexHull
+
+    corners = np.array([[x, y, z] for x in (0, 2) for y in (0, 1) for z in (0, 3)], dtype=float)
+    hull = ConvexHull(corners)
+    assert len(hull.simplices) == 12
+    poly = validate_scene({"bounds": [0, 2, 0, 1, 0, 3],
+                           "polytopes": [{"vertices": corners, "faces": hull.simplices}]})["polytopes"][0]
+    assert sorted(len(f) for f in poly["faces"]) == [4] * 6
+    centre = corners.mean(axis=0)
+    for face in poly["faces"]:
+        p = corners[face]
+        turn = np.cross(p[1] - p[0], p[2] - p[1])
+        assert turn @ (p.mean(axis=0) - centre) > 0  # counter-clockwise seen from outside
+        assert all(np.cross(p[(k + 1) % 4] - p[k], p[(k + 2) % 4] - p[(k + 1) % 4]) @ turn > 0 for k in range(4))
+
+
+def test_degenerate_polytope_faces_are_dropped():
+    vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [2, 0, 0]]
+    faces = [[0, 1, 2], [0, 1, 3], [1, 2, 3], [2, 0, 3], [0, 1, 4]]
+    poly = validate_scene({"bounds": [0, 2, 0, 1, 0, 1], "polytopes": [{"vertices": vertices, "faces": faces}]})
+    assert len(poly["polytopes"][0]["faces"]) == 4

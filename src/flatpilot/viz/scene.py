@@ -234,7 +234,54 @@ def _check_polytope(name, value):
         faces.append(idx.tolist())
     if not faces:
         raise InvalidInput(f'{name}["faces"]: must not be empty')
-    return {"vertices": vertices, "faces": faces}
+    return {"vertices": vertices, "faces": _merge_coplanar(vertices, faces)}
+
+
+def _merge_coplanar(vertices, faces):
+    """Faces of a convex polytope with coplanar ones (e.g. a triangulated hull's) merged into one polygon each.
+
+    Each returned face lists its vertices counter-clockwise seen from outside; degenerate faces
+    (no area) are dropped.
+    """
+    centre = vertices.mean(axis=0)
+    tol = 1e-9 * max(1.0, float(np.ptp(vertices, axis=0).max()))
+    planes = []  # [normal (3,), offset, vertex indices]
+    for face in faces:
+        normal = _newell_normal(vertices[face])
+        if normal is None:
+            continue
+        if normal @ (vertices[face].mean(axis=0) - centre) < 0:
+            normal = -normal
+        offset = float(normal @ vertices[face[0]])
+        for plane in planes:
+            if np.allclose(plane[0], normal, atol=1e-9) and abs(plane[1] - offset) <= tol:
+                plane[2].update(face)
+                break
+        else:
+            planes.append([normal, offset, set(face)])
+    return [_ordered_polygon(vertices, sorted(idx), normal) for normal, _, idx in planes]
+
+
+def _newell_normal(points):
+    """Unit normal of a planar polygon ``(n, 3)`` by Newell's method, or None when it has no area."""
+    nxt = np.roll(points, -1, axis=0)
+    normal = np.array([
+        np.sum((points[:, 1] - nxt[:, 1]) * (points[:, 2] + nxt[:, 2])),
+        np.sum((points[:, 2] - nxt[:, 2]) * (points[:, 0] + nxt[:, 0])),
+        np.sum((points[:, 0] - nxt[:, 0]) * (points[:, 1] + nxt[:, 1])),
+    ])
+    norm = np.linalg.norm(normal)
+    return None if norm <= 1e-12 * max(1.0, float(np.abs(points).max()) ** 2) else normal / norm
+
+
+def _ordered_polygon(vertices, idx, normal):
+    """Indices ``idx`` of points on one plane, counter-clockwise about ``normal`` around their centroid."""
+    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    rel = vertices[idx] - vertices[idx].mean(axis=0)
+    order = np.argsort(np.arctan2(rel @ v, rel @ u))
+    return [int(idx[k]) for k in order]
 
 
 def _check_marker(name, value):
