@@ -86,3 +86,23 @@ def test_collision_repair_inserts_midpoints_until_the_trajectory_is_clear():
     assert world.distance(traj.flat_outputs(t)[:, 0:3]).min() > 0.1
     first = _repair(FlightReport(None), world, waypoints, dataclasses.replace(spec, max_repair_rounds=0), 0.0, 0.1, False)
     assert first[0] is None  # without repair it does collide
+
+
+def test_gains_inline_and_from_a_tuned_gains_file(tmp_path):
+    from flatpilot.control import SE3Controller
+    from flatpilot.scenario.pipeline import build_controller
+    from flatpilot.scenario.schema import ControllerSpec
+    from flatpilot.tuning.gains import save_gains
+    from flatpilot.vehicles import preset
+
+    params = preset("crazyflie")
+    inline = build_controller(ControllerSpec(kind="se3", gains={"k_x": 3.0}), params)
+    assert isinstance(inline, SE3Controller) and inline.k_x == 3.0
+    tuned = SE3Controller(params).with_gains_vector(1.1 * SE3Controller(params).gains_vector())
+    path = save_gains(tmp_path / "gains.toml", tuned)
+    loaded = build_controller(ControllerSpec(kind="se3", gains_file=str(path)), params)
+    assert np.allclose(loaded.gains_vector(), tuned.gains_vector())
+    with pytest.raises(InvalidInput, match="holds se3 gains, but controller.kind is 'pd'"):
+        build_controller(ControllerSpec(kind="pd", gains_file=str(path)), params)
+    with pytest.raises(InvalidInput, match="unknown gain 'kq'"):
+        build_controller(ControllerSpec(kind="se3", gains={"kq": 1.0}), params)

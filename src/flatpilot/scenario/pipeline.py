@@ -144,20 +144,21 @@ def build_vehicle(spec):
     return params, radius
 
 
-_CONTROLLER_CLASSES = {"pd": "HoverPD", "so3": "SO3Controller", "se3": "SE3Controller"}
-
-
 def build_controller(spec, params):
-    """The controller a :class:`ControllerSpec` names, for the vehicle ``params``."""
-    import flatpilot.control as control
+    """The controller a :class:`ControllerSpec` names, for the vehicle ``params``.
 
-    cls = getattr(control, _CONTROLLER_CLASSES[spec.kind], None)
-    if cls is None:
-        raise InvalidInput(f"controller.kind: {spec.kind!r} is not available in this installation")
+    Gains come from ``gains_file`` (written by ``flatpilot tune``; its controller must be
+    ``spec.kind``), else from the inline ``gains`` table, else the controller's defaults.
+    """
+    from flatpilot.tuning.gains import controller_class, controller_name, load_gains
+
     if spec.gains_file:
-        from flatpilot.tuning import load_gains
-
-        return load_gains(spec.gains_file, params)
+        controller = load_gains(spec.gains_file, params)
+        if controller_name(controller) != spec.kind:
+            raise InvalidInput(f"controller.gains_file: {spec.gains_file} holds {controller_name(controller)} gains, "
+                               f"but controller.kind is {spec.kind!r}")
+        return controller
+    cls = controller_class(spec.kind)
     gains = {k: (np.array(v, dtype=float) if isinstance(v, list) else v) for k, v in spec.gains.items()}
     unknown = sorted(set(gains) - set(cls.gain_names))
     if unknown:
