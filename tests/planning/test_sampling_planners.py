@@ -102,3 +102,13 @@ def test_bad_arguments():
         rrt(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, goal_bias=2.0)
     with pytest.raises(InvalidInput, match="upper"):
         prm(VALID, [0, 0], [0, 10], START, GOAL, motion_valid=MOTION)
+
+
+def test_ompl_adapter_agrees_with_the_contract(grid_optimum):
+    pytest.importorskip("ompl", reason="OMPL's Python bindings are not installed (pip install ompl)")
+    from flatpilot.planning import plan_with_ompl
+
+    result = plan_with_ompl(VALID, [0, 0], [10, 10], START, GOAL, resolution=0.02, planner="RRTConnect", time_limit=2.0, seed=1)
+    assert_valid_path(result)
+    assert grid_optimum / 1.09 <= result.cost < 2.0 * grid_optimum
+    assert plan_with_ompl(VALID, [0, 0], [10, 10], [2.5, 1.0], GOAL, resolution=0.02).status is PlanStatus.INVALID_START

@@ -2,13 +2,15 @@
 
 See :mod:`flatpilot.planning.grid_graph` (moves, corner rule, heuristics),
 :mod:`flatpilot.planning.astar`, :mod:`flatpilot.planning.jps`, :mod:`flatpilot.planning.sampling`,
-:mod:`flatpilot.planning.prune` and :mod:`flatpilot.planning.on_world`. Every planner returns a
+:mod:`flatpilot.planning.prune`, :mod:`flatpilot.planning.on_world` and
+:mod:`flatpilot.planning.ompl_adapter` (OMPL, when installed). Every planner returns a
 result whose ``status`` is a :class:`PlanStatus`; it is truthy only when a path was found.
 """
 
 from flatpilot.planning.astar import astar, dijkstra
 from flatpilot.planning.grid_graph import GridGraph
 from flatpilot.planning.jps import jps
+from flatpilot.planning.ompl_adapter import plan_with_ompl
 from flatpilot.planning.on_world import plan_path
 from flatpilot.planning.prune import prune_path, shortcut
 from flatpilot.planning.result import GridPath, PlanStatus, SampledPath
@@ -17,6 +19,6 @@ from flatpilot.planning.sampling import discretized_motion_validator, prm, rrt, 
 __all__ = [
     "PlanStatus", "GridPath", "SampledPath", "GridGraph",
     "astar", "dijkstra", "jps", "plan_path",
-    "prm", "rrt", "rrt_star", "discretized_motion_validator", "world_validators",
+    "prm", "rrt", "rrt_star", "plan_with_ompl", "discretized_motion_validator", "world_validators",
     "shortcut", "prune_path",
 ]
