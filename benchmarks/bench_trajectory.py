@@ -19,7 +19,7 @@ bound for these dense solvers) exceeds the budget (``--budget`` seconds); the sk
 Then time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
 gradient, from trapezoidal durations at 2 m/s and 2 m/s^2, ``c_tau = 10``) at N = 20 and 1000.
 
-Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120]``.
+Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120] [--peer NAME]``.
 """
 
 from __future__ import annotations
@@ -173,6 +173,7 @@ def machine():
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N = 5, 20, 100 only, fewer repeats")
+    ap.add_argument("--peer", default="", help="run only the peers whose name contains this text")
     ap.add_argument("--budget", type=float, default=120.0, help="skip a peer whose extrapolated time exceeds this (s)")
     args = ap.parse_args()
     peer_n = PEER_N[:3] if args.quick else PEER_N
@@ -180,6 +181,8 @@ def main():
     print(f"machine: {machine()}")
     peers = {}
     for name, make in PEERS.items():
+        if args.peer not in name:
+            continue
         try:
             peers[name] = make()
         except ImportError as exc:
