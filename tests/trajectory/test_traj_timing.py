@@ -80,6 +80,8 @@ def test_redistribution_keeps_total_and_lowers_cost():
     _, g = cost_and_gradient(waypoint_problem(W, res.durations))
     # Lagrange condition: the gradient is equal on every segment
     np.testing.assert_allclose(g, g.mean(), rtol=1e-4)
+    default = redistribute_durations(W, 12.0)                   # initial split from segment lengths
+    assert default.objective == pytest.approx(res.objective, rel=1e-6)
 
 
 def test_trapezoidal_closed_form():

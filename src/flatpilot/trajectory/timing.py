@@ -180,14 +180,15 @@ def redistribute_durations(waypoints, total_time: float, durations=None, *, orde
     TimeAllocation
     """
     total = check_positive("total_time", total_time)
+    guess = durations
+    if guess is None:                            # placeholder; replaced by segment lengths below
+        guess = np.ones(max(len(np.atleast_1d(check_array("waypoints", waypoints, finite=False))) - 1, 1))
+    prob = waypoint_problem(waypoints, guess, order=order, start=start, end=end, fixed=fixed)
+    T0 = prob.durations
     if durations is None:
-        prob = waypoint_problem(waypoints, np.ones(max(len(np.atleast_1d(waypoints)) - 1, 1)), order=order,
-                                start=start, end=end, fixed=fixed)
-        W = prob.values[:, 0]
-        D = np.linalg.norm(np.diff(W, axis=0), axis=1)
-        durations = D + 1e-3 * D.max() if D.max() > 0 else np.ones_like(D)
-    prob = waypoint_problem(waypoints, durations, order=order, start=start, end=end, fixed=fixed)
-    prob = dataclasses.replace(prob, durations=prob.durations * (total / prob.durations.sum()))
+        D = np.linalg.norm(np.diff(prob.values[:, 0], axis=0), axis=1)
+        T0 = D + 1e-3 * D.max() if D.max() > 0 else np.ones_like(D)
+    prob = dataclasses.replace(prob, durations=T0 * (total / T0.sum()))
 
     def split(tau):
         e = np.exp(tau - tau.max())
