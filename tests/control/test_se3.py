@@ -143,7 +143,8 @@ def test_lee2010_case_i_tracks_the_helix_exponentially():
     t, xs, outs, refs = fly_wrench(p, ctrl, LeeHelix(), Quadrotor(p).hover_state([0, 0, 0]), 10.0, 2e-3)
     ex = np.linalg.norm(xs[:, :3] - refs[:, :3], axis=1)
     assert ex[0] == pytest.approx(0.6)
-    _decay_checks(t, ex, outs[:, 4], rate=0.5, after=1.0)
+    slope, _ = _decay_checks(t, ex, outs[:, 4], rate=0.5, after=1.0)
+    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)  # the position loop's rate, 0.645 1/s
     assert ex[-1] < 2e-3
     assert outs[-500:, 4].max() < 1e-6
 
@@ -161,7 +162,8 @@ def test_lee2010_case_ii_recovers_from_nearly_upside_down():
     ex = np.linalg.norm(xs[:, :3], axis=1)
     assert outs[0, 4] == pytest.approx(1.9995, abs=1e-3)  # Psi(0): nearly 2, 178.2 degrees
     assert outs[0, 0] < 0  # the paper's controller starts with negative thrust
-    _, t_below = _decay_checks(t, ex, outs[:, 4], rate=0.5, after=3.0)
+    slope, t_below = _decay_checks(t, ex, outs[:, 4], rate=0.5, after=3.0)
+    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)
     assert t_below < 2.0
     assert ex[-1] < 0.01
     np.testing.assert_allclose(quat_to_rotmat(xs[-1, 6:10]), np.eye(3), atol=5e-3)  # upright again
