@@ -141,6 +141,19 @@ def test_dragging_the_canvas_orbits_the_camera(page):
     _assert_no_script_error(page)
 
 
+def test_see_through_button_shows_what_is_behind_obstacles(page):
+    before = page.screenshot()
+    left, top, width, height = _rect(page, "fp-see-through")
+    centre = (left + width / 2, top + height / 2)
+    page.drag(centre, centre, steps=1)
+    _settle(page)
+    assert page.evaluate("document.getElementById('fp-see-through').getAttribute('aria-pressed')") == "true"
+    after = page.screenshot()
+    base = page.evaluate("window.flatpilotViewer.obstacleColor")
+    assert _obstacle_pixels(after, base) < 0.5 * _obstacle_pixels(before, base)
+    _assert_no_script_error(page)
+
+
 @pytest.mark.parametrize("scene", [
     {"bounds": [-1, 1, -1, 1, 0, 1]},
     {"bounds": [0, 5, 0, 5, 0, 2], "markers": [{"name": "goal", "position": [4, 4, 0], "radius": 0.3}],
@@ -148,7 +161,10 @@ def test_dragging_the_canvas_orbits_the_camera(page):
     {"bounds": [0, 5, 0, 5, 0, 2],
      "robots": [{"name": "a", "arm_length": 0.1, "frame": "+", "planned": {"t": [0, 1], "p": [[1, 1, 1], [2, 2, 1]]}},
                 {"name": "b", "arm_length": 0.1, "frame": "x", "flown": {"t": [0], "p": [[3, 3, 1]], "q": [[0, 0, 0, 1]]}}]},
-], ids=["empty world", "path only", "two robots, short series"])
+    {"bounds": [0, 10, 0, 6, 0, 1], "boxes": [[4, 5, 0, 2, 0, 0.4]],
+     "robots": [{"name": "unicycle", "arm_length": 0.25, "frame": "ground",
+                 "flown": {"t": [0, 1], "p": [[1, 3, 0.1], [3, 3, 0.1]], "q": [[0, 0, 0, 1], [0, 0, 0.3, 0.95]]}}]},
+], ids=["empty world", "path only", "two robots, short series", "ground robot"])
 def test_sparse_scenes_render_without_errors(browser, scene, tmp_path):
     browser.open(write_viewer(scene, tmp_path))
     assert browser.evaluate("window.flatpilotViewer.ready") is True

@@ -72,6 +72,17 @@ def test_animation_moves_the_vehicle(scene, tmp_path):
     assert _near(last, world_plot.ROBOT_COLORS[0][1]) > _near(first, world_plot.ROBOT_COLORS[0][1])  # trail grows
 
 
+def test_ground_robot_animation(tmp_path):
+    t = np.linspace(0, 4, 200)
+    yaw = 0.3 * t
+    scene = {"bounds": [0, 10, 0, 6, 0, 1], "boxes": [[4, 5, 0, 2, 0, 0.4]],
+             "robots": [{"name": "unicycle", "arm_length": 0.25, "frame": "ground",
+                         "flown": {"t": t, "p": np.column_stack([1 + 2 * t, 3 + 0 * t, 0.1 + 0 * t]),
+                                   "q": np.column_stack([0 * t, 0 * t, np.sin(yaw / 2), np.cos(yaw / 2)])}}]}
+    with Image.open(animate_scene(scene, tmp_path / "ground.gif", max_frames=5)) as gif:
+        assert gif.n_frames == 5
+
+
 def test_animation_formats(scene, tmp_path, monkeypatch):
     with pytest.raises(InvalidInput, match="gif or .mp4"):
         animate_scene(scene, tmp_path / "flight.avi")
@@ -93,6 +104,17 @@ def test_pose_interpolates_position_and_attitude(scene):
     np.testing.assert_allclose(position, 0.5 * (p[10] + p[11]))
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     np.testing.assert_allclose(world_plot._pose_at(robot, t[-1] + 5)[0], p[-1])
-    arms, rotors = world_plot._vehicle_geometry(robot, position, R, 1.0)
+    arms, rotors, colors = world_plot._vehicle_geometry(robot, position, R, 1.0)
     np.testing.assert_allclose(np.linalg.norm(arms[:, 1] - arms[:, 0], axis=1), robot["arm_length"])
     assert np.all(arms[:2, 1] @ R[:, 0] > arms[:2, 0] @ R[:, 0])  # front rotors first (x frame: two)
+    assert rotors.shape == (4, 20, 3) and colors[0] == colors[1] != colors[2] == colors[3]
+
+
+def test_ground_robot_points_along_its_heading():
+    yaw = 0.7
+    R = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    robot = {"frame": "ground", "arm_length": 0.3}
+    segments, (chassis, arrow), _ = world_plot._vehicle_geometry(robot, np.array([1.0, 2.0, 0.0]), R, 2.0)
+    assert len(segments) == 0
+    np.testing.assert_allclose(chassis.mean(axis=0), [1.0, 2.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(arrow[0], [1 + 0.81 * np.cos(yaw), 2 + 0.81 * np.sin(yaw), 0.0])

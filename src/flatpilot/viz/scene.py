@@ -16,7 +16,7 @@ Format
       "markers": [{"name": "pad", "position": [x, y, z], "radius": r}, ...],
       "robots": [{
           "name": str,
-          "arm_length": float, "frame": "+" or "x",
+          "arm_length": float, "frame": "+", "x" or "ground",
           "path": [[x, y, z], ...],
           "planned": {"t": [...], "p": [[x, y, z], ...]},
           "flown": {"t": [...], "p": [[x, y, z], ...], "q": [[qx, qy, qz, qw], ...]},
@@ -26,7 +26,10 @@ Format
 
 Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``boxes``,
 ``polytopes``, ``markers`` and ``robots`` (empty), ``status`` (``""``). In a robot, ``name``,
-``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional.
+``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional. A
+``"ground"`` robot (unicycle, car) is drawn as a chassis of half-length ``arm_length`` pointing
+along its body x axis; a quadrotor (``"+"`` or ``"x"``, rotor layout as in the vehicle
+conventions) as its arms and rotors.
 Polytope faces list vertex indices around the face (at least 3). Time stamps must not decrease.
 Arrays may be given as numpy arrays or nested lists. Unknown keys are rejected.
 
@@ -55,7 +58,7 @@ __all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_ti
 
 _SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
 _ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
-_FRAMES = ("+", "x")
+_FRAMES = ("+", "x", "ground")
 
 
 def validate_scene(scene) -> dict:
@@ -306,7 +309,7 @@ def _check_robot(name, value):
     if isinstance(arm, bool) or not isinstance(arm, (int, float, np.floating, np.integer)) or not np.isfinite(arm) or arm <= 0:
         raise InvalidInput(f'{name}["arm_length"]: expected a finite positive number (m), got {arm!r}')
     if value["frame"] not in _FRAMES:
-        raise InvalidInput(f'{name}["frame"]: expected "+" or "x", got {value["frame"]!r}')
+        raise InvalidInput(f'{name}["frame"]: expected "+", "x" or "ground", got {value["frame"]!r}')
     path = value.get("path")
     if path is not None:
         path = check_array(f'{name}["path"]', path, shape=(None, 3))

@@ -6,11 +6,13 @@ sorted), a ground grid with axis labels, each robot's search path, planned and f
 trajectories, the markers, and the vehicle (arms and rotors, oriented by the flown quaternion)
 at the current time, with play/pause, a time slider and a legend. Mouse: drag to orbit,
 shift-drag or right-drag to pan, wheel to zoom, double-click to frame the world again;
-keyboard: space plays or pauses, arrows step the time.
+keyboard: space plays or pauses, arrows step the time. *See-through* draws the obstacles
+translucent, to follow a flight inside a maze or under a ceiling.
 
 Scripts can drive the page through ``window.flatpilotViewer``: ``setTime(t)``, ``time()``,
 ``timeRange``, ``play()``, ``pause()``, ``isPlaying()``, ``vehiclePosition(i=0)``,
-``camera()``, ``setCamera({azimuth, elevation, distance, target})``, ``stats()``.
+``camera()``, ``setCamera({azimuth, elevation, distance, target})``, ``setSeeThrough(on)``,
+``stats()``.
 
 Examples
 --------
@@ -66,6 +68,7 @@ _PAGE = """<!DOCTYPE html>
       <option value="1" selected>1&times;</option><option value="2">2&times;</option>
       <option value="4">4&times;</option><option value="8">8&times;</option>
     </select></label>
+    <button id="fp-see-through" type="button" aria-pressed="false" title="draw the obstacles translucent">See-through</button>
     <button id="fp-reset" type="button">Reset view</button>
   </footer>
 </div>

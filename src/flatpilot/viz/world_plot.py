@@ -211,11 +211,9 @@ class _AnimationFrames:
 
         flown_color = ROBOT_COLORS[index % len(ROBOT_COLORS)][1]
         trail, = ax.plot([], [], color=flown_color, lw=2.2, solid_capstyle="round")
-        arms = ax.add_collection(LineCollection([], colors="#212529", linewidths=2.0))
-        front = 1 if robot["frame"] == "+" else 2
-        rotors = ax.add_collection(PolyCollection([], facecolors=["#e0313166"] * front + ["#49505766"] * (4 - front),
-                                                  edgecolors="#343a40", linewidths=0.8))
-        return {"robot": robot, "trail": trail, "arms": arms, "rotors": rotors}
+        lines = ax.add_collection(LineCollection([], colors="#212529", linewidths=2.0))
+        shapes = ax.add_collection(PolyCollection([], edgecolors="#343a40", linewidths=0.8))
+        return {"robot": robot, "trail": trail, "lines": lines, "shapes": shapes}
 
     def update(self, t):
         """Move every vehicle and trail to time ``t`` (s)."""
@@ -229,9 +227,10 @@ class _AnimationFrames:
                 k = int(np.searchsorted(flown["t"], t, side="right"))
                 trail = self.project(np.vstack([flown["p"][:k], pose[0]]))
                 parts["trail"].set_data(trail[:, 0], trail[:, 1])
-            arms, rotors = _vehicle_geometry(robot, *pose, self.scale)
-            parts["arms"].set_segments([self.project(seg) for seg in arms])
-            parts["rotors"].set_verts([self.project(ring) for ring in rotors])
+            segments, polygons, colors = _vehicle_geometry(robot, *pose, self.scale)
+            parts["lines"].set_segments([self.project(seg) for seg in segments])
+            parts["shapes"].set_verts([self.project(poly) for poly in polygons])
+            parts["shapes"].set_facecolors(colors)
         self.clock.set_text(f"t = {t:.2f} s")
 
     def render(self, t):
@@ -447,16 +446,25 @@ def _pose_at(robot, t):
 
 
 def _vehicle_geometry(robot, p, R, scale):
-    """Arm segments ``(4, 2, 3)`` and rotor rings ``(4, 20, 3)`` in the world, front rotors first."""
+    """Line segments ``(n, 2, 3)``, polygons (each ``(k, 3)``) and the polygons' colours drawing a vehicle.
+
+    A quadrotor is its arms and rotor rings (front rotors first, red); a ground robot its chassis
+    and a heading arrow.
+    """
+    length = robot["arm_length"] * scale
+    if robot["frame"] == "ground":
+        chassis = length * np.array([[1, 0.7, 0], [-1, 0.7, 0], [-1, -0.7, 0], [1, -0.7, 0]])
+        arrow = length * np.array([[1.35, 0, 0], [0.45, 0.45, 0], [0.45, -0.45, 0]])
+        return np.zeros((0, 2, 3)), [p + chassis @ R.T, p + arrow @ R.T], ["#e8590c73", "#e03131"]
     h = np.sqrt(0.5)
     if robot["frame"] == "+":
         dirs = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], dtype=float)
     else:
         dirs = np.array([[h, h, 0], [h, -h, 0], [-h, -h, 0], [-h, h, 0]])
     dirs = dirs[np.argsort(-dirs[:, 0], kind="stable")]
-    length = robot["arm_length"] * scale
     centres = p + length * dirs @ R.T
     arms = np.stack([np.broadcast_to(p, centres.shape), centres], axis=1)
     a = np.linspace(0, 2 * np.pi, 20)
     ring = 0.45 * length * (np.cos(a)[:, None] * R[:, 0] + np.sin(a)[:, None] * R[:, 1])
-    return arms, centres[:, None, :] + ring[None]
+    colors = ["#e0313166" if d[0] > 0.1 else "#49505766" for d in dirs]
+    return arms, centres[:, None, :] + ring[None], colors

@@ -30,6 +30,7 @@
     time: document.getElementById("fp-time"),
     speed: document.getElementById("fp-speed"),
     reset: document.getElementById("fp-reset"),
+    seeThrough: document.getElementById("fp-see-through"),
     legend: document.getElementById("fp-legend"),
     hud: document.getElementById("fp-hud")
   };
@@ -41,7 +42,7 @@
 
   var view = { width: 1, height: 1, focal: 1, eye: [0, 0, 0], r: [1, 0, 0], u: [0, 0, 1], f: [0, 1, 0] };
   var camera = { target: center.slice(), azimuth: -70 * Math.PI / 180, elevation: 30 * Math.PI / 180, distance: diag };
-  var state = { t: 0, playing: false, speed: 1, lastFrame: null, renders: 0, frameMs: 0, pending: false };
+  var state = { t: 0, playing: false, speed: 1, lastFrame: null, renders: 0, frameMs: 0, pending: false, seeThrough: false };
 
   var faces = buildFaces(scene);
   var robots = scene.robots.map(buildRobot);
@@ -370,7 +371,7 @@
   function drawAxisTicks() {
     var ex = nearerEdge(1), ey = nearerEdge(0), off = 0.05 * Math.max(extent[0], extent[1]);
     var yLab = ex[0] + ex[1] * off, xLab = ey[0] + ey[1] * off;
-    var sx = niceStep(extent[0] / 6), sy = niceStep(extent[1] / 6), sz = niceStep(extent[2] / 4);
+    var sx = niceStep(extent[0] / 6), sy = niceStep(extent[1] / 6);
     var digits = function (s) { return s >= 1 ? 0 : Math.ceil(-Math.log10(s)); };
     for (var x = Math.ceil(b[0] / sx) * sx; x <= b[1] + 1e-9; x += sx) { label(fmt(x, digits(sx)), [x, yLab, b[4]]); }
     for (var y = Math.ceil(b[2] / sy) * sy; y <= b[3] + 1e-9; y += sy) { label(fmt(y, digits(sy)), [xLab, y, b[4]]); }
@@ -378,7 +379,9 @@
     label("x (m)", [center[0], ex[0] + ex[1] * 2.6 * off, b[4]], "center", "#343a40", bold);
     label("y (m)", [ey[0] + ey[1] * 2.6 * off, center[1], b[4]], "center", "#343a40", bold);
     var corner = leftmostCorner(), foot = project(corner), head = project([corner[0], corner[1], b[5]]);
-    if (!foot || !head || Math.hypot(head[0] - foot[0], head[1] - foot[1]) < 60) { return; }
+    var height = foot && head ? Math.hypot(head[0] - foot[0], head[1] - foot[1]) : 0;
+    if (height < 40) { return; }
+    var sz = niceStep(extent[2] / Math.max(1, Math.min(4, height / 30)));
     for (var z = Math.ceil(b[4] / sz) * sz; z <= b[5] + 1e-9; z += sz) {
       var s = project([corner[0], corner[1], z]);
       if (s && z > b[4] + 1e-9) { screenLabel(fmt(z, digits(sz)), s[0] - 8, s[1], "right"); }
@@ -410,7 +413,9 @@
   }
 
   function drawFace(item) {
+    ctx.globalAlpha = state.seeThrough ? 0.3 : 1;
     drawPolygon2D(item.face.sx, item.face.sy, item.face.color, "rgba(33,37,41,0.28)", 1);
+    ctx.globalAlpha = 1;
   }
 
   function lineItems(items, line, style, split) {
@@ -527,6 +532,34 @@
     strokeSegments([[p, [p[0], p[1], b[4]]]], "rgba(52,58,64,0.35)", 1, [3, 3]);
     var shadow = circle3D([p[0], p[1], b[4]], [1, 0, 0], [0, 1, 0], 1.2 * L, 24);
     if (shadow) { drawPolygon2D(shadow[0], shadow[1], "rgba(33,37,41,0.12)", null); }
+    if (robot.frame === "ground") { drawGroundVehicle(robot, p, R, L); } else { drawQuadrotor(robot, p, R, L); }
+    var s = project(p);
+    if (s) {
+      ctx.fillStyle = robot.colors.flown;
+      ctx.beginPath();
+      ctx.arc(s[0], s[1], 3.5, 0, 2 * Math.PI);
+      ctx.fill();
+    }
+  }
+
+  function bodyPolygon(p, R, corners) {
+    var xs = [], ys = [];
+    for (var i = 0; i < corners.length; i++) {
+      var w = bodyToWorld(R, corners[i]), s = project([p[0] + w[0], p[1] + w[1], p[2] + w[2]]);
+      if (!s) { return null; }
+      xs.push(s[0]); ys.push(s[1]);
+    }
+    return [xs, ys];
+  }
+
+  function drawGroundVehicle(robot, p, R, L) {
+    var chassis = bodyPolygon(p, R, [[L, 0.7 * L, 0], [-L, 0.7 * L, 0], [-L, -0.7 * L, 0], [L, -0.7 * L, 0]]);
+    if (chassis) { drawPolygon2D(chassis[0], chassis[1], hexAlpha(robot.colors.flown, 0.45), "#212529", 1.5); }
+    var arrow = bodyPolygon(p, R, [[1.35 * L, 0, 0], [0.45 * L, 0.45 * L, 0], [0.45 * L, -0.45 * L, 0]]);
+    if (arrow) { drawPolygon2D(arrow[0], arrow[1], "#e03131", "#c92a2a", 1); }
+  }
+
+  function drawQuadrotor(robot, p, R, L) {
     var e1 = bodyToWorld(R, [1, 0, 0]), e2 = bodyToWorld(R, [0, 1, 0]), e3 = bodyToWorld(R, [0, 0, 1]);
     var rotors = rotorDirections(robot.frame).map(function (d) {
       var w = bodyToWorld(R, d);
@@ -543,13 +576,6 @@
           r.front ? "#e03131" : "#343a40", 1.5);
       }
     });
-    var s = project(p);
-    if (s) {
-      ctx.fillStyle = robot.colors.flown;
-      ctx.beginPath();
-      ctx.arc(s[0], s[1], 3.5, 0, 2 * Math.PI);
-      ctx.fill();
-    }
   }
 
   function flownSplit(robot) {
@@ -562,7 +588,7 @@
     robots.forEach(function (robot) {
       var c = robot.colors, bias = 1e-4 * diag;
       lineItems(items, robot.path, { color: PATH_COLOR, width: 1.5, alpha: 0.85, dash: [6, 5], dots: true, bias: 2 * bias }, null);
-      lineItems(items, robot.planned, { color: c.planned, width: 2, alpha: 0.9, dash: [7, 4], bias: bias }, null);
+      lineItems(items, robot.planned, { color: c.planned, width: 1.75, alpha: 0.95, dash: [7, 5], bias: -bias }, null);
       lineItems(items, robot.flown, { color: c.flown, width: 2.75, alpha: 1, bias: 0 }, flownSplit(robot));
     });
   }
@@ -656,6 +682,12 @@
     requestRender();
   }
 
+  function setSeeThrough(on) {
+    state.seeThrough = Boolean(on);
+    ui.seeThrough.setAttribute("aria-pressed", String(state.seeThrough));
+    requestRender();
+  }
+
   function updateReadouts() {
     var digits = timeRange[1] - timeRange[0] >= 100 ? 1 : 2;
     ui.time.textContent = fmt(state.t, digits) + " / " + fmt(timeRange[1], digits) + " s";
@@ -692,7 +724,8 @@
       if (r.flown) { rows.push(legendRow(lineSwatch(c.flown, false, 3), who + "flown")); }
       if (robots[i].current) {
         var scale = robots[i].scale > 1 ? " (drawn \u00d7" + robots[i].scale + ")" : "";
-        rows.push(legendRow("<span class=\"fp-swatch fp-quad\"></span>", r.name + scale));
+        var icon = r.frame === "ground" ? "fp-ground" : "fp-quad";
+        rows.push(legendRow("<span class=\"fp-swatch " + icon + "\"></span>", r.name + scale));
       }
     });
     scene.markers.forEach(function (m, i) {
@@ -758,6 +791,7 @@
     ui.play.addEventListener("click", function () { if (state.playing) { pause(); } else { play(); } });
     ui.speed.addEventListener("change", function () { state.speed = Number(ui.speed.value) || 1; });
     ui.reset.addEventListener("click", function () { fitCamera(); requestRender(); });
+    ui.seeThrough.addEventListener("click", function () { setSeeThrough(!state.seeThrough); });
     window.addEventListener("resize", function () { resize(); requestRender(); });
     window.addEventListener("keydown", function (ev) {
       var tag = ev.target && ev.target.tagName;
@@ -791,6 +825,7 @@
         if (c.target) { camera.target = c.target.slice(); }
         render();
       },
+      setSeeThrough: function (on) { setSeeThrough(on); render(); },
       stats: function () { return { renders: state.renders, frameMs: state.frameMs, faces: faces.length }; },
       obstacleColor: OBSTACLE_RGB.slice()
     };
