@@ -4,11 +4,13 @@ pyastar2d (C++), python-motion-planning's A* and scipy.sparse.csgraph.dijkstra.
 2-D: every 512 x 512 MovingAI map in ../shared/data/movingai/2d, its 10 longest scenarios.
 3-D: the Warframe maps Simple and Complex (10 longest scenarios each), and a synthetic
 100 x 100 x 100 random map (10^6 voxels, 20 % blocked) corner to corner.
+Sampling: flatpilot RRT / RRT* and OMPL's RRT* (when installed) on one 2-D map.
 
 pyastar2d uses other movement rules (diagonal moves of cost 1 through any corner); its time is
 reported with whether its path is legal under MovingAI's rules (no corner cutting) and its length
-under MovingAI costs. Times are the median over the queries, after one warm-up query
-(numba compilation is cached and excluded).
+under MovingAI costs. Each query's time is the best of 3 runs (python-motion-planning: 1 run);
+tables show the median over the queries, after one warm-up query (numba compilation is cached
+and excluded).
 
 Run: ``/work/venv/bin/python benchmarks/bench_search.py [--pmp-queries N]``.
 """
@@ -27,6 +29,7 @@ from flatpilot.world import read_3dmap, read_3dscen, read_map, read_scen
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "movingai"
 SQRT2 = np.sqrt(2.0)
+REPEAT = 3  # timings are the best of this many runs of each query (the machine is shared)
 
 
 def machine() -> str:
@@ -40,10 +43,14 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores"
 
 
-def timed(fn, *args, **kwargs):
-    t0 = time.perf_counter()
-    out = fn(*args, **kwargs)
-    return time.perf_counter() - t0, out
+def timed(fn, *args, repeat: int = 1, **kwargs):
+    """Best wall time (s) of ``repeat`` calls, and the last result."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        best = min(best, time.perf_counter() - t0)
+    return best, out
 
 
 def movingai_length(occupied: np.ndarray, cells: np.ndarray) -> tuple[float, bool]:
@@ -94,8 +101,8 @@ def bench_2d(pmp_queries: int) -> None:
         PmpAStar = None
     print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query)")
     print(f"{'map':16s} {'A*':>7s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s} {'pyastar2d':>9s} {'pmp A*':>9s}"
-          f"  {'A*/pya':>6s} {'A*/JPS':>6s} {'pmp/A*':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
-    totals = {"astar": [], "jps": [], "pya": [], "pmp_ratio": []}
+          f"  {'A*/pya':>6s} {'A*/JPS':>6s} {'pmp/A*':>7s} {'pmp/JPS':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
+    totals = {"astar": [], "jps": [], "pya": [], "pmp_ratio": [], "pmp_jps": []}
     for path in sorted((DATA / "2d").glob("*.map")):
         grid = read_map(path)
         if grid.shape != (512, 512):
@@ -110,18 +117,18 @@ def bench_2d(pmp_queries: int) -> None:
         t_a, t_j, t_d, t_c, t_p, legal, ratio = [], [], [], [], [], [], []
         for i in longest:
             s, g, opt = scen.start[i], scen.goal[i], scen.optimal[i]
-            dt, res = timed(astar, graph, s, g)
+            dt, res = timed(astar, graph, s, g, repeat=REPEAT)
             assert abs(res.cost - opt) <= scen.tolerance[i]
             t_a.append(dt)
-            dt, res = timed(jps, graph, s, g)
+            dt, res = timed(jps, graph, s, g, repeat=REPEAT)
             assert abs(res.cost - opt) <= scen.tolerance[i]
             t_j.append(dt)
-            dt, res = timed(dijkstra, graph, s, g)
+            dt, res = timed(dijkstra, graph, s, g, repeat=REPEAT)
             t_d.append(dt)
-            dt, dist = timed(csgraph_dijkstra, sparse, indices=int(s[0] * 512 + s[1]), min_only=True)
+            dt, dist = timed(csgraph_dijkstra, sparse, indices=int(s[0] * 512 + s[1]), min_only=True, repeat=REPEAT)
             assert abs(dist[g[0] * 512 + g[1]] - opt) <= scen.tolerance[i]
             t_c.append(dt)
-            dt, p = timed(pyastar2d.astar_path, weights, tuple(map(int, s)), tuple(map(int, g)), allow_diagonal=True)
+            dt, p = timed(pyastar2d.astar_path, weights, tuple(map(int, s)), tuple(map(int, g)), allow_diagonal=True, repeat=REPEAT)
             t_p.append(dt)
             length, ok = movingai_length(grid.occupied, np.asarray(p))
             legal.append(ok)
@@ -137,17 +144,20 @@ def bench_2d(pmp_queries: int) -> None:
         pmp_ms = float(np.median(t_pmp)) * 1e3 if t_pmp else float("nan")
         # pmp ran on the longest queries only: compare with our A* on the same ones.
         ours_same = float(np.median(np.array(t_a)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
+        jps_same = float(np.median(np.array(t_j)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
         print(f"{path.stem:16s} {med['a']:7.2f} {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
-              f"  {med['a'] / med['p']:6.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f} "
+              f"  {med['a'] / med['p']:6.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f} {pmp_ms / jps_same:7.0f} "
               f"{sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
         totals["astar"] += t_a
         totals["jps"] += t_j
         totals["pya"] += t_p
         if t_pmp:
             totals["pmp_ratio"].append(pmp_ms / ours_same)
+            totals["pmp_jps"].append(pmp_ms / jps_same)
     a, j, p = (float(np.sum(totals[k])) for k in ("astar", "jps", "pya"))
     print(f"all 512 maps: sum A* {a * 1e3:.1f} ms, JPS {j * 1e3:.1f} ms, pyastar2d {p * 1e3:.1f} ms; "
-          f"A*/pyastar2d {a / p:.2f}, A*/JPS {a / j:.1f}, pmp/A* min {min(totals['pmp_ratio'], default=float('nan')):.0f}")
+          f"A*/pyastar2d {a / p:.2f}, A*/JPS {a / j:.1f}, pmp/A* min {min(totals['pmp_ratio'], default=float('nan')):.0f}, "
+          f"pmp/JPS min {min(totals['pmp_jps'], default=float('nan')):.0f}")
 
 
 def bench_3d() -> None:
@@ -160,7 +170,7 @@ def bench_3d() -> None:
         astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
         times, expansions = [], []
         for i in longest:
-            dt, res = timed(astar, graph, scen.start[i], scen.goal[i])
+            dt, res = timed(astar, graph, scen.start[i], scen.goal[i], repeat=REPEAT)
             assert abs(res.cost - scen.optimal[i]) <= scen.tolerance[i]
             times.append(dt)
             expansions.append(res.expansions)
@@ -172,10 +182,36 @@ def bench_3d() -> None:
     occupied[0, 0, 0] = occupied[-1, -1, -1] = False
     build, graph = timed(GridGraph, occupied, 26)
     astar(graph, (0, 0, 0), (1, 1, 1))
-    dt, res = timed(astar, graph, (0, 0, 0), (99, 99, 99))
-    dd, resd = timed(dijkstra, graph, (0, 0, 0), (99, 99, 99))
+    dt, res = timed(astar, graph, (0, 0, 0), (99, 99, 99), repeat=REPEAT)
+    dd, _ = timed(dijkstra, graph, (0, 0, 0), (99, 99, 99), repeat=REPEAT)
     print(f"random 100^3 (20 % blocked): graph {build * 1e3:.0f} ms, corner-to-corner A* {dt * 1e3:.1f} ms "
           f"({res.expansions} expansions, cost {res.cost:.2f}), Dijkstra {dd * 1e3:.0f} ms")
+
+
+def bench_sampling() -> None:
+    """RRT / RRT* on a 10 m x 10 m map with three walls, flatpilot vs OMPL (same validity test)."""
+    from flatpilot.planning import plan_with_ompl, rrt, rrt_star, world_validators
+    from flatpilot.world import Bounds, Box, World
+
+    world = World(Bounds([0, 0], [10, 10]), [Box([2, 0], [3, 7]), Box([5, 3], [6, 10]), Box([7.5, 0], [8.5, 6])])
+    valid, motion = world_validators(world, 0.2)
+    start, goal = np.array([1.0, 1.0]), np.array([9.0, 9.0])
+    print("\n## Sampling planners, 2-D three-wall map, radius 0.2 m (median of 5 seeds)")
+    t_rrt = [timed(rrt, valid, [0, 0], [10, 10], start, goal, motion_valid=motion, step=0.7, seed=s)[0] for s in range(5)]
+    star = [timed(rrt_star, valid, [0, 0], [10, 10], start, goal, motion_valid=motion, step=1.0, max_iterations=1500, seed=s)
+            for s in range(5)]
+    t_star = float(np.median([t for t, _ in star]))
+    print(f"flatpilot RRT first solution {np.median(t_rrt) * 1e3:.0f} ms; RRT* 1500 iterations {t_star * 1e3:.0f} ms, "
+          f"cost {np.median([r.cost for _, r in star]):.3f} m")
+    try:
+        ompl = [plan_with_ompl(valid, [0, 0], [10, 10], start, goal, resolution=0.02, planner="RRTstar", time_limit=t_star, seed=s)
+                for s in range(5)]
+    except ImportError as exc:
+        print(f"OMPL not available: {exc}")
+        return
+    costs = [r.cost for r in ompl if r]
+    print(f"OMPL RRTstar with the same time: {len(costs)}/5 exact solutions, median cost "
+          f"{np.median(costs) if costs else float('nan'):.3f} m (OMPL calls the Python validity test per state)")
 
 
 def main() -> None:
@@ -185,6 +221,7 @@ def main() -> None:
     print(f"# bench_search on {machine()}")
     bench_2d(args.pmp_queries)
     bench_3d()
+    bench_sampling()
 
 
 if __name__ == "__main__":
