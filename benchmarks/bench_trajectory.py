@@ -56,8 +56,8 @@ def problem(N, seed=0):
             return W, T
 
 
-def median_time(fn, repeats, min_total=0.2):
-    """Median wall time (s) of ``fn()`` over at least ``repeats`` runs (more for fast calls)."""
+def run_times(fn, repeats, min_total=0.2):
+    """Wall times (s) of ``fn()`` over at least ``repeats`` runs (more for fast calls), after one warm-up."""
     fn()
     times = []
     t_start = time.perf_counter()
@@ -65,7 +65,12 @@ def median_time(fn, repeats, min_total=0.2):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return np.array(times)
+
+
+def median_time(fn, repeats, min_total=0.2):
+    """Median of :func:`run_times`."""
+    return float(np.median(run_times(fn, repeats, min_total)))
 
 
 # ---- checks against the optimum --------------------------------------------------------------
@@ -189,15 +194,17 @@ def main():
             print(f"skip {name}: not installed ({exc})")
     last = {name: None for name in peers}
     rows = []
+    best = {}
     for N in peer_n + solo_n:
         W, T = problem(N)
         prob = waypoint_problem(W, T)
-        reps = 20 if N <= 1000 else 5
-        t_fp = median_time(lambda: min_derivative(W, T), reps)
+        reps = 20 if N <= 10_000 else 9
+        runs = run_times(lambda: min_derivative(W, T), reps)
+        t_fp, best[N] = float(np.median(runs)), float(runs.min())
         t_kernel = median_time(lambda: solve_banded(prob), reps)
         pp = min_derivative(W, T)
         c = check(pp, W, pp.cost)
-        print(f"\nN = {N}: flatpilot {t_fp * 1e3:.4f} ms (solve only {t_kernel * 1e3:.4f} ms), "
+        print(f"\nN = {N}: flatpilot {t_fp * 1e3:.4f} ms (min {best[N] * 1e3:.4f}; solve only {t_kernel * 1e3:.4f} ms), "
               f"cost {pp.cost:.6g}, quadrature/solver cost - 1 = {c['cost_ratio'] - 1:.1e}, "
               f"waypoint {c['waypoint']:.1e}, jumps 0-3 {c['jump_0_3']:.1e}, 4-6 {c['jump_4_6']:.1e}")
         rows.append(("flatpilot", N, t_fp, c))
@@ -227,7 +234,8 @@ def main():
                   f"waypoint {cp['waypoint']:.1e}, jumps 0-3 {cp['jump_0_3']:.1e}, 4-6 {cp['jump_4_6']:.1e}")
     times = {N: t for name, N, t, _ in rows if name == "flatpilot"}
     if 10_000 in times and 100_000 in times:
-        print(f"\nscaling: time(100,000) / time(10,000) = {times[100_000] / times[10_000]:.2f} (target < 12)")
+        print(f"\nscaling: time(100,000) / time(10,000) = {times[100_000] / times[10_000]:.2f} on medians, "
+              f"{best[100_000] / best[10_000]:.2f} on minima (target < 12)")
     time_allocation(20 if args.quick else 1000)
 
 

@@ -155,9 +155,10 @@ def _assemble(T, fixed, values, K0, idx, count, band):
 
 
 @nb.njit(cache=True)
-def _cholesky_banded(L, band):
-    """In-place lower banded Cholesky ``L[r, j] = A[j + r, j]``; returns 0 or 1 + failing row."""
-    count = L.shape[1]
+def _cholesky_banded(L, band, b):
+    """In-place lower banded Cholesky ``L[r, j] = A[j + r, j]`` with the forward substitution of
+    ``b`` (``L y = b``) in the same sweep; returns 0 or 1 + the failing row."""
+    count, dim = b.shape
     for j in range(count):
         s = L[0, j]
         for k in range(max(0, j - band), j):
@@ -171,21 +172,21 @@ def _cholesky_banded(L, band):
             for k in range(max(0, i - band), j):
                 s -= L[i - k, k] * L[j - k, k]
             L[i - j, j] = s / djj
-    return 0
-
-
-@nb.njit(cache=True)
-def _substitute(L, band, b):
-    count, dim = b.shape
-    for j in range(count):                      # L y = b
         for k in range(max(0, j - band), j):
             l = L[j - k, k]
             for d in range(dim):
                 b[j, d] -= l * b[k, d]
-        inv = 1.0 / L[0, j]
+        inv = 1.0 / djj
         for d in range(dim):
             b[j, d] *= inv
-    for j in range(count - 1, -1, -1):          # L' x = y
+    return 0
+
+
+@nb.njit(cache=True)
+def _back_substitute(L, band, b):
+    """``L' x = y`` in place."""
+    count, dim = b.shape
+    for j in range(count - 1, -1, -1):
         for k in range(j + 1, min(count, j + band + 1)):
             l = L[k - j, j]
             for d in range(dim):
@@ -245,9 +246,9 @@ def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad)
     idx, count, band = _index(fixed)
     L, b = _assemble(T, fixed, values, K0, idx, count, band)
     if count > 0:
-        status = _cholesky_banded(L, band)
+        status = _cholesky_banded(L, band, b)
         if status != 0:
             return status
-        _substitute(L, band, b)
+        _back_substitute(L, band, b)
     _outputs(T, fixed, values, G, Ainv, idx, b, want_grad, coeffs, knots, costs, grad)
     return 0
