@@ -16,12 +16,13 @@ Scripts can drive the page through ``window.flatpilotViewer``: ``setTime(t)``, `
 
 Examples
 --------
->>> import tempfile, pathlib
+>>> import tempfile
 >>> from flatpilot.viz.viewer import write_viewer
 >>> scene = {"title": "demo", "bounds": [0, 4, 0, 2, 0, 2], "boxes": [[1, 2, 0.5, 1.5, 0, 1]]}
->>> out = write_viewer(scene, pathlib.Path(tempfile.mkdtemp()))
->>> out.name, "flatpilotViewer" in out.read_text()
-('index.html', True)
+>>> with tempfile.TemporaryDirectory() as folder:
+...     out = write_viewer(scene, folder)
+...     print(out.name, "flatpilotViewer" in out.read_text(encoding="utf-8"))
+index.html True
 """
 
 from __future__ import annotations

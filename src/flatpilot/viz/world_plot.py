@@ -11,8 +11,9 @@ Examples
 >>> import tempfile, pathlib
 >>> from flatpilot.viz.world_plot import plot_scene
 >>> scene = {"bounds": [0, 4, 0, 2, 0, 2], "boxes": [[1, 2, 0.5, 1.5, 0, 1]]}
->>> plot_scene(scene, pathlib.Path(tempfile.mkdtemp()) / "world.png").suffix
-'.png'
+>>> with tempfile.TemporaryDirectory() as folder:
+...     print(plot_scene(scene, pathlib.Path(folder) / "world.png").stat().st_size > 10_000)
+True
 """
 
 from __future__ import annotations
