@@ -2,9 +2,9 @@
 
 After Mellinger, Kushleyev & Kumar, "Mixed-integer quadratic program trajectory generation for
 heterogeneous quadrotor teams" (ICRA 2012). Each robot is an axis-aligned box; each obstacle a
-convex polyhedron known by its faces. At every sample time a binary per robot, obstacle and
-face switches that face's separating inequality off (big-M from the bounds), and at least one
-face must separate; every pair of robots keeps one of six separating half-spaces. The snap is
+convex polyhedron known by its faces. On every time step a binary per robot, obstacle and face
+switches that face's separating inequality off (big-M from the bounds), and at least one face
+must separate; every pair of robots keeps one of six separating half-spaces. The snap is
 piecewise constant, so the trajectories are piecewise quartics with an exact snap cost.
 
 - :class:`TeamRobot`, :class:`TeamProblem` (validated before any solve), :class:`ConvexPolyhedron`;
@@ -16,21 +16,20 @@ piecewise constant, so the trajectories are piecewise quartics with an exact sna
 Examples
 --------
 >>> from flatpilot.teams import team_scenario, plan_team
->>> problem = team_scenario("window_swap", n_robots=2)
+>>> problem = team_scenario("window_swap", n_robots=2, n_steps=8)
 >>> plan = plan_team(problem, solver="highs", time_limit=30)
 >>> bool(plan), len(plan.trajectories)
 (True, 2)
 """
 
 from flatpilot.teams.checking import Violation, find_violations, separations
-
+from flatpilot.teams.flight import TeamFlight, fly_team
 from flatpilot.teams.formulation import MixedIntegerProgram, Samples, build_program, default_samples
 from flatpilot.teams.planner import TeamPlan, plan_team
 from flatpilot.teams.polyhedra import ConvexPolyhedron, as_polyhedra
 from flatpilot.teams.problem import DEFAULT_HALF_SIZE, TeamProblem, TeamRobot
 from flatpilot.teams.scenarios import team_scenario, team_scenario_names
-
-
+from flatpilot.teams.scene import team_scene
 from flatpilot.teams.solvers import SOLVERS, SolverOutcome, TeamStatus, solve_program
 
 __all__ = [

@@ -15,17 +15,23 @@ Constraints
 - at every knot: each velocity and acceleration component within its bound, and the position
   inside :meth:`TeamProblem.reachable_box` (the bounds shrunk by the box and the clearance, cut by
   ``max_speed`` times the time from the start and to the goal);
-- an **obstacle sample** ``(r, o, t)``: one binary ``b_f`` per face of obstacle ``o`` and
+- an **obstacle sample** ``(r, o, [t_a, t_b])``: one binary ``b_f`` per face of obstacle ``o``,
+  shared by both times ``t`` of the interval, and
 
-      a_f . p_r(t) >= b'_f - M_f b_f,   sum_f b_f <= F - 1,
+      a_f . p_r(t) >= b'_f - M_f b_f   (t = t_a, t_b),   sum_f b_f <= F - 1,
 
   with ``b'_f`` the face offset by robot ``r``'s box and the clearance
   (:meth:`ConvexPolyhedron.offset_halfspaces`) and ``M_f = b'_f - min a_f . p`` over the robot's
-  reachable box at ``t``, the smallest constant that lets ``b_f = 1`` switch the face off;
-- a **pair sample** ``(i, j, t)``: six binaries, one per separating half-space
-  ``+-(p_i - p_j)_d >= h_i,d + h_j,d + clearance - M b`` (``d`` = x, y, z), at most five of them
-  on, with ``M`` again the span of the two reachable boxes;
-- at a sample between knots, the position is also kept inside the reachable box there.
+  reachable boxes on the interval, the smallest constant that lets ``b_f = 1`` switch the face
+  off. One face separates both ends, so the chord between them is clear too (the seed's
+  per-time-step constraint, made to hold on the step's chord rather than at one instant);
+- a **pair sample** ``(i, j, [t_a, t_b])``: six binaries, one per separating half-space
+  ``+-(p_i - p_j)_d >= h_i,d + h_j,d + clearance - M b`` (``d`` = x, y, z), shared by both
+  times, at most five of them on, with ``M`` again from the reachable boxes;
+- at a sample time between knots, the position is also kept inside the reachable box there.
+
+By default every step ``[t_k, t_{k+1}]`` is an interval; refinement
+(:mod:`flatpilot.teams.planner`) splits an interval where a corner is still cut.
 
 Samples whose binaries cannot matter (the reachable box misses the offset obstacle, or the two
 reachable boxes are already apart) are left out, and so are faces no reachable position can
@@ -38,8 +44,8 @@ Examples
 >>> problem = TeamProblem(Bounds([0, 0, 0], [4, 2, 2]), [Box([1.8, 0.5, 0], [2.2, 1.5, 2])],
 ...                       [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1])], horizon=4.0, time_step=0.5)
 >>> program = build_program(problem, default_samples(problem))
->>> program.n_binaries            # 6 faces at t = 1, 1.5, .., 3 s, where the robot can reach the box
-30
+>>> program.n_binaries      # 4 faces (not the top and bottom: the box is room high) on 6 steps
+24
 """
 
 from __future__ import annotations

@@ -1,11 +1,15 @@
 """Plan a team: solve the mixed-integer program, check between the samples, refine, repeat.
 
-:func:`plan_team` solves the program of :mod:`flatpilot.teams.formulation` with avoidance at the
-interior knots, then checks the continuous trajectories (:func:`~flatpilot.teams.checking.find_violations`,
-tolerance half the clearance). Where a box cuts a corner it adds an avoidance sample at the
-worst time of that step, for that robot and obstacle (or pair, or the bounds), and solves again,
-until the trajectories are clear or ``max_refinements`` rounds were added. Added samples only
-remove colliding trajectories, so an infeasible refined program proves the problem infeasible.
+:func:`plan_team` solves the program of :mod:`flatpilot.teams.formulation` (every step's chord
+kept clear), then checks the continuous trajectories (:func:`~flatpilot.teams.checking.find_violations`,
+tolerance half the clearance). Where a box still cuts a corner it inserts the worst time of that
+step into the time grid of that robot and obstacle (or pair, or the bounds), which splits the
+step's interval in two, and solves again, until the trajectories are clear or
+``max_refinements`` rounds were added (then the plan is returned with its ``violations``).
+
+``INFEASIBLE`` means the program has no solution; since it keeps chords clear and limits
+velocity and acceleration at the knots, that can happen slightly before the continuous problem
+becomes impossible.
 
 Examples
 --------

@@ -95,14 +95,8 @@ class ConvexPolyhedron:
         if len(loops) < 4:
             raise InvalidInput(f"{name}: a polyhedron needs at least 4 faces, got {len(loops)}")
         _check_closed(name, loops)
-        centroid = pts.mean(axis=0)
-        normals, offsets = [], []
-        for i, loop in enumerate(loops):
-            a, off = _face_plane(name, i, pts[loop], centroid)
-            normals.append(a)
-            offsets.append(off)
-        A, b = np.array(normals), np.array(offsets)
-        _check_convex(name, pts, A, b)
+        planes = [_face_plane(name, i, pts, loop) for i, loop in enumerate(loops)]
+        A, b = np.array([a for a, _ in planes]), np.array([off for _, off in planes])
         loops = [loop if np.dot(_newell(pts[loop]), a) > 0 else loop[::-1] for loop, a in zip(loops, A)]
         return cls(pts, tuple(tuple(int(i) for i in loop) for loop in loops), A, b, _axis_aligned(A, len(loops)))
 
@@ -110,7 +104,8 @@ class ConvexPolyhedron:
     def from_obstacle(cls, obstacle) -> "ConvexPolyhedron":
         """The polyhedron of a :class:`flatpilot.world.Box` or a 3-D :class:`flatpilot.world.Polytope`.
 
-        Redundant half-spaces (touching the solid in fewer than 3 vertices) are dropped.
+        Repeated half-spaces (a hull's triangles on one face) are merged and redundant ones
+        (touching the solid in fewer than 3 vertices) dropped.
         """
         from flatpilot.world import Box, Polytope
 
@@ -127,7 +122,7 @@ class ConvexPolyhedron:
     @classmethod
     def _from_halfspaces(cls, vertices, A, b) -> "ConvexPolyhedron":
         loops, normals, offsets = [], [], []
-        for a, off in zip(A, b):
+        for a, off in _distinct_planes(A, b):
             on_face = np.flatnonzero(np.abs(vertices @ a - off) <= 1e-9 * max(1.0, abs(off)) + PLANE_TOLERANCE)
             if on_face.size >= 3:
                 loops.append(_counter_clockwise(vertices, on_face, a))
@@ -217,29 +212,37 @@ def _newell(points) -> np.ndarray:
                      np.sum((points[:, 0] - nxt[:, 0]) * (points[:, 1] + nxt[:, 1]))])
 
 
-def _face_plane(name, i, points, centroid) -> tuple[np.ndarray, float]:
-    normal = _newell(points)
+def _face_plane(name, i, vertices, loop) -> tuple[np.ndarray, float]:
+    """Unit normal and offset of face ``i``, oriented away from the other vertices.
+
+    The solid is convex exactly when every face's plane has all vertices on one side.
+    """
+    normal = _newell(vertices[loop])
     length = np.linalg.norm(normal)
     if length <= 1e-12:
         raise InvalidInput(f"{name}: face {i} has no area")
     a = normal / length
-    off = float(np.mean(points @ a))
-    bend = np.max(np.abs(points @ a - off))
+    off = float(np.mean(vertices[loop] @ a))
+    bend = np.max(np.abs(vertices[loop] @ a - off))
     if bend > PLANE_TOLERANCE:
         raise InvalidInput(f"{name}: face {i} is not planar (a vertex is {bend:.3g} m off its plane)")
-    if a @ centroid > off:
+    side = vertices @ a - off
+    if side.max() > PLANE_TOLERANCE and side.min() < -PLANE_TOLERANCE:
+        raise InvalidInput(f"{name}: not convex: vertices lie on both sides of the plane of face {i} "
+                           f"(up to {min(side.max(), -side.min()):.3g} m); split it into convex parts")
+    if side.min() >= -PLANE_TOLERANCE:
+        if side.max() <= PLANE_TOLERANCE:
+            raise InvalidInput(f"{name}: every vertex lies on the plane of face {i} (the solid has no volume)")
         a, off = -a, -off
-    if off - a @ centroid <= PLANE_TOLERANCE:
-        raise InvalidInput(f"{name}: face {i} passes through the centroid (the solid has no volume)")
     return a, off
 
 
-def _check_convex(name, points, A, b) -> None:
-    excess = points @ A.T - b                                       # (V, F)
-    v, f = np.unravel_index(np.argmax(excess), excess.shape)
-    if excess[v, f] > PLANE_TOLERANCE:
-        raise InvalidInput(f"{name}: not convex: vertex {v} lies {excess[v, f]:.3g} m in front of "
-                           f"the plane of face {f}; split it into convex parts")
+def _distinct_planes(A, b) -> list[tuple[np.ndarray, float]]:
+    kept: list = []
+    for a, off in zip(A, b):
+        if not any(np.allclose(a, a2, atol=1e-9) and abs(off - off2) <= 1e-9 * max(1.0, abs(off)) for a2, off2 in kept):
+            kept.append((a, float(off)))
+    return kept
 
 
 def _counter_clockwise(vertices, indices, normal) -> tuple:

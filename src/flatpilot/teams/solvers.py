@@ -22,7 +22,10 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import enum
+import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -161,7 +164,8 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     _scip_objective(model, program, x, pyscipopt.quicksum)
     model.setParam("limits/time", max(time_limit - (time.perf_counter() - start), 1e-3))
     model.setParam("limits/gap", mip_gap)
-    model.optimize()
+    with _c_stdout_silenced(not verbose):
+        model.optimize()
     seconds = time.perf_counter() - start
     status = model.getStatus()
     if status == "infeasible":
@@ -208,3 +212,20 @@ def _scip_objective(model, program, x, quicksum) -> None:
         model.addCons(x[i] * x[i] <= epigraph)
         terms.append(float(program.q[i]) * epigraph)
     model.setObjective(quicksum(terms), "minimize")
+
+
+@contextlib.contextmanager
+def _c_stdout_silenced(silence: bool):
+    """Send file descriptor 1 to the null device (SCIP's LP solver prints some notes there directly)."""
+    if not silence:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)

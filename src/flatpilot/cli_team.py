@@ -1,0 +1,157 @@
+"""``flatpilot team``: plan a quadrotor team by mixed-integer programming, fly it, write a report.
+
+::
+
+    flatpilot team [SCENARIO] [--robots N] [--steps K] [--solver scip|highs] [--time-limit S]
+                   [--mip-gap G] [--out DIR] [--seed S] [--quiet] [--json]
+
+``SCENARIO`` is a built-in team scenario (``window_swap``, the default, or ``cluttered_field``;
+see :mod:`flatpilot.teams.scenarios`). Writes ``plan.json`` (status, costs, every robot's
+trajectory), ``scene.json``, ``index.html`` (the interactive viewer) and ``scene.png`` to
+``DIR`` (default ``flatpilot-out/team-<scenario>``). Exit codes: 0 every robot flew its plan
+without a box meeting an obstacle or another box, 1 the mission failed (no plan, a corner still
+cut, a contact in flight), 2 bad input (one line on stderr).
+
+Examples
+--------
+>>> import argparse
+>>> from flatpilot.cli_team import add_team_parser
+>>> sub = argparse.ArgumentParser(prog="flatpilot").add_subparsers(dest="command")
+>>> args = add_team_parser(sub).parse_args(["cluttered_field", "--robots", "3"])
+>>> args.scenario, args.robots, args.solver
+('cluttered_field', 3, 'scip')
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["add_team_parser", "run_team"]
+
+EXIT_OK, EXIT_MISSION_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Add the ``team`` subcommand to an ``argparse`` subparsers object.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``parser.add_subparsers()``.
+    parents : sequence of argparse.ArgumentParser
+        Shared option parsers; ``--seed``, ``--out``, ``--quiet`` and ``--json`` are added here
+        only when no parent defines them.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``team`` parser; its ``func`` default is :func:`run_team`.
+    """
+    p = subparsers.add_parser("team", parents=list(parents), help="plan and fly a quadrotor team (mixed-integer)",
+                              description="Plan a quadrotor team by mixed-integer programming and fly it.")
+    p.add_argument("scenario", nargs="?", default="window_swap",
+                   help="built-in team scenario: window_swap (default) or cluttered_field")
+    p.add_argument("--robots", type=int, default=3, metavar="N", help="team size, 2 to 6 (default: 3)")
+    p.add_argument("--steps", type=int, default=12, metavar="K", help="time steps over the horizon (default: 12)")
+    p.add_argument("--solver", choices=("scip", "highs"), default="scip",
+                   help="scip: MIQP, squared snap (default); highs: MILP, L1 snap")
+    p.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="seconds for the solver (default: 60)")
+    p.add_argument("--mip-gap", type=float, default=0.01, metavar="G", help="relative gap to stop at (default: 0.01)")
+    _add_shared(p)
+    p.set_defaults(func=run_team)
+    return p
+
+
+def run_team(args) -> int:
+    """Run ``flatpilot team`` from parsed arguments; returns the exit code (see the module docstring)."""
+    from flatpilot.errors import FlatpilotError, InvalidInput, MissingDependency
+
+    try:
+        return _team(args)
+    except (InvalidInput, MissingDependency) as exc:
+        print(f"flatpilot team: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except FlatpilotError as exc:
+        print(f"flatpilot team: mission failed: {exc}", file=sys.stderr)
+        return EXIT_MISSION_FAILED
+
+
+def _team(args) -> int:
+    from flatpilot.teams import fly_team, plan_team, team_scenario
+
+    quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
+    seed = getattr(args, "seed", None)
+    problem = team_scenario(args.scenario, args.robots, n_steps=args.steps, seed=0 if seed is None else seed)
+    _say(quiet, f"planning {args.scenario}: {problem.n_robots} robots, {problem.n_steps} steps of "
+                f"{problem.time_step:.3g} s, {len(problem.obstacles)} obstacles ({args.solver})")
+    plan = plan_team(problem, solver=args.solver, time_limit=args.time_limit, mip_gap=args.mip_gap)
+    flight = fly_team(plan) if plan.trajectories is not None else None
+    out = Path(getattr(args, "out", None) or Path("flatpilot-out") / f"team-{args.scenario}")
+    written = _write_report(out, plan, flight, args.scenario)
+    ok = bool(plan) and bool(flight)
+    if getattr(args, "json", False):
+        print(json.dumps({"scenario": args.scenario, "ok": ok, "plan": plan.summary(),
+                          "flight": flight.summary() if flight is not None else None, "out": str(out)}))
+    _say(quiet, _verdict(plan, flight, ok), *(f"wrote {path}" for path in written))
+    return EXIT_OK if ok else EXIT_MISSION_FAILED
+
+
+def _verdict(plan, flight, ok) -> str:
+    line = (f"plan {plan.status.value} in {plan.seconds:.1f} s ({plan.rounds} solve(s), gap {plan.gap:.2%}, "
+            f"snap cost {plan.snap_cost:.4g})")
+    if flight is not None:
+        line += (f"; flight {'clear' if flight else 'failed'}: closest obstacle {flight.min_obstacle_gap:.3f} m, "
+                 f"closest robots {flight.min_robot_gap:.3f} m, tracking error <= {flight.max_tracking_error:.3f} m")
+    if not ok:
+        reasons = list(flight.contacts) if flight is not None else []
+        reasons += [f"{len(plan.violations)} corner(s) still cut"] if plan.violations else []
+        line += "\nmission failed" + (": " + "; ".join(reasons) if reasons else "")
+    return line
+
+
+def _write_report(out: Path, plan, flight, scenario) -> list[Path]:
+    from flatpilot.teams import team_scene
+
+    out.mkdir(parents=True, exist_ok=True)
+    trajectories = [t.to_dict() for t in plan.trajectories] if plan.trajectories is not None else None
+    (out / "plan.json").write_text(json.dumps({"scenario": scenario, "summary": plan.summary(),
+                                               "robots": [r.name for r in plan.problem.robots],
+                                               "trajectories": trajectories}))
+    scene = team_scene(plan, flight, title=f"{scenario}: team of {plan.problem.n_robots}")
+    (out / "scene.json").write_text(json.dumps(scene))
+    written = [out / "plan.json", out / "scene.json"]
+    written += _draw(scene, out)
+    return written
+
+
+def _draw(scene, out: Path) -> list[Path]:
+    """The viewer and the picture, when :mod:`flatpilot.viz` provides them (else only scene.json)."""
+    try:
+        from flatpilot.viz.viewer import write_viewer
+        from flatpilot.viz.world_plot import plot_scene
+    except ImportError:
+        return []
+    return [write_viewer(scene, out / "index.html"), plot_scene(scene, out / "scene.png")]
+
+
+def _say(quiet, *lines) -> None:
+    if not quiet:
+        for line in lines:
+            print(line)
+
+
+def _add_shared(p) -> None:
+    shared = {
+        "--seed": dict(type=int, help="seed of the scenario's random obstacles (default: 0)"),
+        "--out": dict(metavar="DIR", help="report folder (default: flatpilot-out/team-<scenario>)"),
+        "--quiet": dict(action="store_true", help="print nothing but errors"),
+        "--json": dict(action="store_true", help="print a machine-readable summary on stdout"),
+    }
+    for flag, kwargs in shared.items():
+        try:
+            p.add_argument(flag, default=argparse.SUPPRESS, **kwargs)
+        except argparse.ArgumentError:
+            pass

@@ -1,0 +1,79 @@
+"""The scene dictionary of a team plan (and its flight) for the report's plots and viewer.
+
+Format of :mod:`flatpilot.viz.scene`: bounds, box obstacles as extents, other polyhedra as
+vertices and faces, a goal marker per robot, and per robot its knot path, its planned trajectory
+and (after :func:`~flatpilot.teams.fly_team`) its flown positions and attitudes.
+
+Examples
+--------
+>>> from flatpilot.teams import team_scenario, team_scene
+>>> scene = team_scene(team_scenario("cluttered_field", n_robots=2))
+>>> len(scene["boxes"]), len(scene["polytopes"]), [m["name"] for m in scene["markers"]]
+(4, 2, ['q0 goal', 'q1 goal'])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["team_scene"]
+
+#: Planned positions drawn per time step.
+SAMPLES_PER_STEP = 10
+
+
+def team_scene(problem_or_plan, flight=None, title: str | None = None) -> dict:
+    """A JSON-friendly scene of a team problem, plan, or flown plan.
+
+    Parameters
+    ----------
+    problem_or_plan : TeamProblem or TeamPlan
+        A plan adds each robot's knot path and planned trajectory.
+    flight : TeamFlight, optional
+        Adds each robot's flown positions (m) and quaternions ``[x, y, z, w]``.
+    title : str, optional
+
+    Returns
+    -------
+    dict
+        Keys ``title, bounds, boxes, polytopes, markers, robots, status``.
+    """
+    plan = problem_or_plan if hasattr(problem_or_plan, "trajectories") else None
+    problem = plan.problem if plan is not None else problem_or_plan
+    obstacles = problem.obstacles
+    return {
+        "title": title or f"team of {problem.n_robots}",
+        "bounds": problem.bounds.extents.tolist(),
+        "boxes": [np.stack([o.lower, o.upper], axis=1).ravel().tolist() for o in obstacles if o.is_box],
+        "polytopes": [{"vertices": o.vertices.tolist(), "faces": [list(f) for f in o.faces]}
+                      for o in obstacles if not o.is_box],
+        "markers": [{"name": f"{r.name} goal", "position": r.goal.tolist(), "radius": float(r.half_size.min())}
+                    for r in problem.robots],
+        "robots": [_robot(problem, plan, flight, i) for i in range(problem.n_robots)],
+        "status": _status(plan, flight),
+    }
+
+
+def _robot(problem, plan, flight, i) -> dict:
+    from flatpilot.vehicles import preset
+
+    robot = problem.robots[i]
+    params = preset(robot.vehicle)
+    out = {"name": robot.name, "arm_length": float(params.arm_length), "frame": params.frame}
+    if plan is not None and plan.trajectories is not None:
+        t = np.linspace(0.0, problem.horizon, SAMPLES_PER_STEP * problem.n_steps + 1)
+        out["path"] = plan.states[i, :, :3].tolist()
+        out["planned"] = {"t": t.tolist(), "p": plan.trajectories[i].evaluate(t).tolist()}
+    if flight is not None:
+        states = flight.result.states[:, i]
+        out["flown"] = {"t": flight.result.time.tolist(), "p": states[:, 0:3].tolist(), "q": states[:, 6:10].tolist()}
+    return out
+
+
+def _status(plan, flight) -> str:
+    if plan is None:
+        return ""
+    text = f"plan {plan.status.value}, {'clear' if plan.clear else 'not clear'}"
+    if flight is not None:
+        text += ", flight " + ("ok" if flight else "; ".join(flight.contacts) or "incomplete")
+    return text
