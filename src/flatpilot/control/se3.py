@@ -227,10 +227,9 @@ def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
         C, C1, C2 = _cross_d(b3, b31, b32, alt, z, z)
     b2, b21, b22 = _unit(C, C1, C2)
     a, a1, a2 = _cross_d(b2, b21, b22, b3, b31, b32)
-    W = (0.5 * (_dot(b3, b21) - _dot(b2, b31)), 0.5 * (_dot(a, b31) - _dot(b3, a1)),
-         0.5 * (_dot(b2, a1) - _dot(a, b21)))
-    W1 = (0.5 * (_dot(b3, b22) - _dot(b2, b32)), 0.5 * (_dot(a, b32) - _dot(b3, a2)),
-          0.5 * (_dot(b2, a2) - _dot(a, b22)))
+    # hat(W) = R_d^T R_d' and R_d^T R_d'' = hat(W') + hat(W)^2 for the orthonormal columns (a, b2, b3)
+    W = (_dot(b3, b21), _dot(a, b31), _dot(b2, a1))
+    W1 = (_dot(b3, b22) - W[1] * W[2], _dot(a, b32) - W[2] * W[0], _dot(b2, a2) - W[0] * W[1])
     return a, b2, b3, W, W1
 
 
