@@ -120,9 +120,10 @@ def test_play_button_advances_time_and_pauses(page):
     page.drag(centre, centre, steps=1)
     assert page.evaluate("window.flatpilotViewer.isPlaying()") is True
     assert page.evaluate("document.getElementById('fp-play').textContent") == "Pause"
-    moved = page.evaluate("new Promise(r => { const t0 = window.flatpilotViewer.time(), until = performance.now() + 5000;"
-                          " (function poll() { const t = window.flatpilotViewer.time();"
-                          " if (t > t0 || performance.now() > until) { r(t - t0); } else { requestAnimationFrame(poll); } })(); })")
+    moved = page.evaluate("new Promise(r => { const v = window.flatpilotViewer, t0 = v.time(), until = performance.now() + 5000;"
+                          " (function poll() { const t = v.time();"
+                          " if (t > t0 || performance.now() > until) { r(t - t0); }"
+                          " else { requestAnimationFrame(poll); } })(); })")
     assert moved > 0
     page.drag(centre, centre, steps=1)
     assert page.evaluate("window.flatpilotViewer.isPlaying()") is False

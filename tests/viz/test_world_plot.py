@@ -1,5 +1,7 @@
 """The world pictures: non-blank PNGs with the obstacle and trajectory colours, a moving animation."""
 
+import shutil
+
 import numpy as np
 import pytest
 from PIL import Image, ImageChops
@@ -83,6 +85,13 @@ def test_ground_robot_animation(tmp_path):
         assert gif.n_frames == 5
 
 
+@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not on PATH")
+def test_mp4_animation(scene, tmp_path):
+    out = animate_scene(scene, tmp_path / "flight.mp4", max_frames=8)
+    data = out.read_bytes()
+    assert len(data) > 10_000 and data[4:8] == b"ftyp"
+
+
 def test_animation_formats(scene, tmp_path, monkeypatch):
     with pytest.raises(InvalidInput, match="gif or .mp4"):
         animate_scene(scene, tmp_path / "flight.avi")
@@ -98,7 +107,7 @@ def test_pose_interpolates_position_and_attitude(scene):
     from flatpilot.viz.scene import validate_scene
 
     robot = validate_scene(scene)["robots"][0]
-    t, p, q = robot["flown"]["t"], robot["flown"]["p"], robot["flown"]["q"]
+    t, p = robot["flown"]["t"], robot["flown"]["p"]
     mid = 0.5 * (t[10] + t[11])
     position, R = world_plot._pose_at(robot, mid)
     np.testing.assert_allclose(position, 0.5 * (p[10] + p[11]))

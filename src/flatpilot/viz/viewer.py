@@ -57,7 +57,9 @@ _PAGE = """<!DOCTYPE html>
     <canvas id="fp-canvas" aria-label="3-D view of the world and the flight"></canvas>
     <div id="fp-hud" class="fp-panel"></div>
     <div id="fp-legend" class="fp-panel"></div>
-    <div id="fp-help" class="fp-panel">drag: orbit &middot; shift-drag: pan &middot; wheel: zoom &middot; double-click: reset</div>
+    <div id="fp-help" class="fp-panel">
+      drag: orbit &middot; shift-drag: pan &middot; wheel: zoom &middot; double-click: reset
+    </div>
     <div id="fp-error" hidden></div>
   </main>
   <footer id="fp-controls">

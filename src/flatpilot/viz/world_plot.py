@@ -322,7 +322,7 @@ def _series_styles(index):
 
 
 def _robot_series(scene):
-    """(robot, key, points (K, 3), style, label) for each drawn line, in drawing order."""
+    """(key, points (K, 3), style, label) for each drawn line, in drawing order."""
     many = len(scene["robots"]) > 1
     names = {"path": "search path", "planned": "planned", "flown": "flown"}
     for i, robot in enumerate(scene["robots"]):
@@ -332,12 +332,12 @@ def _robot_series(scene):
             if data is not None:
                 points = data if key == "path" else data["p"]
                 label = f"{robot['name']}: {names[key]}" if many else names[key]
-                yield robot, key, points, styles[key], label
+                yield key, points, styles[key], label
 
 
 def _draw_robots_3d(ax, scene, faded):
     handles = []
-    for robot, key, p, style, label in _robot_series(scene):
+    for key, p, style, label in _robot_series(scene):
         alpha = 0.3 if faded and key == "flown" else 1.0
         line, = ax.plot(p[:, 0], p[:, 1], p[:, 2], label=label, alpha=alpha, **style)
         handles.append(line)
@@ -373,7 +373,7 @@ def _draw_plane_view(ax, scene, axes):
     for poly in scene["polytopes"]:
         ax.add_patch(Polygon(_hull_2d(poly["vertices"][:, [i, j]]), facecolor=(*OBSTACLE_RGB, 0.45),
                              edgecolor=(*OBSTACLE_RGB * 0.6, 0.6), lw=0.5))
-    for robot, key, p, style, label in _robot_series(scene):
+    for _, p, style, label in _robot_series(scene):
         ax.plot(p[:, i], p[:, j], label=label, **style)
     for k, marker in enumerate(scene["markers"]):
         color = MARKER_COLORS[k % len(MARKER_COLORS)]
