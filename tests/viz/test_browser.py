@@ -9,6 +9,7 @@ import os
 import numpy as np
 import pytest
 from PIL import ImageChops
+from scipy.spatial.transform import Rotation
 from viz_browser import Chromium, find_chromium
 
 from flatpilot.viz.viewer import write_viewer
@@ -111,6 +112,8 @@ def test_set_time_hook_matches_the_flown_samples(page, big_scene):
     for k in (0, 1234, len(flown["t"]) - 1):
         assert page.evaluate(f"window.flatpilotViewer.setTime({float(flown['t'][k])!r})") == pytest.approx(flown["t"][k])
         np.testing.assert_allclose(page.evaluate("window.flatpilotViewer.vehiclePosition()"), flown["p"][k], atol=1e-3)
+        R = Rotation.from_quat(flown["q"][k]).as_matrix()
+        np.testing.assert_allclose(page.evaluate("window.flatpilotViewer.vehicleRotation()"), R, atol=1e-4)
     _assert_no_script_error(page)
 
 

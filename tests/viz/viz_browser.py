@@ -56,7 +56,7 @@ class Chromium:
         self._events = []
         self._buffer = b""
         self._next_id = 0
-        self._profile = tempfile.TemporaryDirectory(prefix="flatpilot-chromium-")
+        self._profile = tempfile.TemporaryDirectory(prefix="flatpilot-chromium-", ignore_cleanup_errors=True)
         self._start(executable, width, height)
         target = self.call("Target.createTarget", url="about:blank")["targetId"]
         self._session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]

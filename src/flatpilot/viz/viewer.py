@@ -10,7 +10,8 @@ keyboard: space plays or pauses, arrows step the time. *See-through* draws the o
 translucent, to follow a flight inside a maze or under a ceiling.
 
 Scripts can drive the page through ``window.flatpilotViewer``: ``setTime(t)``, ``time()``,
-``timeRange``, ``play()``, ``pause()``, ``isPlaying()``, ``vehiclePosition(i=0)``,
+``timeRange``, ``play()``, ``pause()``, ``isPlaying()``, ``vehiclePosition(i=0)`` (m),
+``vehicleRotation(i=0)`` (rotation matrix, body to world, as rows),
 ``camera()``, ``setCamera({azimuth, elevation, distance, target})``, ``setSeeThrough(on)``,
 ``stats()``.
 

@@ -819,6 +819,10 @@
         var r = robots[i || 0], ps = r ? pose(r, state.t) : null;
         return ps ? ps.p.slice() : null;
       },
+      vehicleRotation: function (i) {
+        var r = robots[i || 0], ps = r ? pose(r, state.t) : null;
+        return ps ? ps.R.map(function (row) { return row.slice(); }) : null;
+      },
       camera: function () { return { azimuth: camera.azimuth, elevation: camera.elevation, distance: camera.distance, target: camera.target.slice() }; },
       setCamera: function (c) {
         ["azimuth", "elevation", "distance"].forEach(function (k) { if (typeof c[k] === "number") { camera[k] = c[k]; } });
