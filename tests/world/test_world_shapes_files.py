@@ -123,3 +123,14 @@ def test_scenario_precision(tmp_path):
     assert scen.tolerance[0] == pytest.approx(0.01, rel=1e-6)
     (tmp_path / "s.3dscen").write_text("version 1\nm.3dmap\n1 2 3 4 5 6 7.5 1.0\n")
     assert read_3dscen(tmp_path / "s.3dscen").tolerance[0] == pytest.approx(0.1, rel=1e-6)
+
+
+def test_toml_world_and_its_errors(tmp_path):
+    (tmp_path / "w.toml").write_text(
+        'format = "flatpilot-world"\nversion = 1\nbounds = [0, 10, 0, 10, 0, 4]\n'
+        '[[obstacles]]\nbox = [1, 2, 1, 2, 0, 4]\n[landmarks]\nstart = [0.5, 0.5, 1]\n')
+    world = read_world(tmp_path / "w.toml")
+    assert world.boxes()[0].extents.tolist() == [1, 2, 1, 2, 0, 4] and world.landmarks["start"].tolist() == [0.5, 0.5, 1]
+    (tmp_path / "bad.toml").write_text('format = "flatpilot-world"\nversion = 1\nbounds = [0, 10\n')
+    with pytest.raises(FileFormatError, match="TOML"):
+        read_world(tmp_path / "bad.toml")

@@ -82,6 +82,7 @@ class GridGraph:
 
     @property
     def move_count(self) -> int:
+        """Number of move directions (the connectivity)."""
         return len(self.offsets)
 
     def _build_moves(self, max_axes: int) -> None:

@@ -66,6 +66,7 @@ class GridPath:
 
     @classmethod
     def failure(cls, status: PlanStatus, dim: int, message: str, expansions: int = 0) -> "GridPath":
+        """A result without a path: empty ``(0, dim)`` arrays and infinite cost."""
         return cls(status, _empty(dim, np.int64), _empty(dim, float), float("inf"), expansions, message)
 
 
@@ -99,4 +100,5 @@ class SampledPath:
 
     @classmethod
     def failure(cls, status: PlanStatus, dim: int, message: str, iterations: int = 0, nodes: int = 0) -> "SampledPath":
+        """A result without a path: an empty ``(0, dim)`` array and infinite cost."""
         return cls(status, _empty(dim, float), float("inf"), iterations, nodes, message)

@@ -15,7 +15,7 @@ from flatpilot.world.collision import (
     segment_box_distance,
     segments_collide,
 )
-from flatpilot.world.files import read_world, write_rotorpy_world, write_world
+from flatpilot.world.files import read_world, world_from_dict, write_rotorpy_world, write_world
 from flatpilot.world.grid import OccupancyGrid
 from flatpilot.world.movingai import Scenarios, read_3dmap, read_3dscen, read_map, read_scen
 from flatpilot.world.rasterize import rasterize
@@ -26,7 +26,7 @@ __all__ = [
     "Bounds", "Box", "Polytope", "Union", "World", "OccupancyGrid", "rasterize",
     "points_collide", "segments_collide", "segment_box_distance", "first_segment_hit",
     "check_trajectory", "TrajectoryCollision",
-    "read_world", "write_world", "write_rotorpy_world",
+    "read_world", "world_from_dict", "write_world", "write_rotorpy_world",
     "read_map", "read_scen", "read_3dmap", "read_3dscen", "Scenarios",
     "builtin_world", "builtin_world_names",
 ]

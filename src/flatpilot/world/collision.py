@@ -169,7 +169,7 @@ def check_trajectory(world, positions, t_start: float, t_end: float, max_speed: 
         bad = np.flatnonzero(~world.is_free(pts, radius + tol))
         if bad.size:
             k = bad[0]
-            return TrajectoryCollision(True, float(times[k]), pts[k].copy(), first + k + 1, dt)
+            return TrajectoryCollision(True, float(times[k]), pts[k].copy(), int(first + k + 1), dt)
     return TrajectoryCollision(False, float("inf"), np.zeros(0), count, dt)
 
 

@@ -1,4 +1,4 @@
-"""World files: RotorPy / MEAM620 world JSON and flatpilot's own JSON.
+"""World files: RotorPy / MEAM620 world JSON and flatpilot's own format (JSON or TOML).
 
 RotorPy format (boxes only)::
 
@@ -13,7 +13,10 @@ flatpilot format (boxes, polytopes, unions, landmarks)::
                    {"union": [<obstacle>, ...]}],
      "landmarks": {"start": [x, y, z], ...}}
 
-:func:`read_world` recognizes either by its keys. Errors raise
+The same flatpilot keys may be written in TOML (``format = "flatpilot-world"``, ``bounds = [...]``,
+``[[obstacles]]`` tables); :func:`read_world` reads ``.toml`` files with ``tomllib`` and
+:func:`world_from_dict` builds a world from an already parsed table (e.g. part of a scenario).
+:func:`read_world` recognizes the format by its keys. Errors raise
 :class:`~flatpilot.errors.FileFormatError` naming the file, the line (for JSON syntax errors) and
 the JSON location of what was expected.
 
@@ -38,36 +41,64 @@ from flatpilot.errors import FileFormatError, FlatpilotError, InvalidInput
 from flatpilot.world.shapes import Bounds, Box, Polytope, Union
 from flatpilot.world.world import World
 
-__all__ = ["read_world", "write_world", "write_rotorpy_world"]
+__all__ = ["read_world", "world_from_dict", "write_world", "write_rotorpy_world"]
 
 _FORMAT = "flatpilot-world"
 
 
 def read_world(path) -> World:
-    """Read a RotorPy or flatpilot world JSON file.
+    """Read a RotorPy JSON, flatpilot JSON or flatpilot TOML (``.toml``) world file.
 
     Raises
     ------
     FileFormatError
-        Invalid JSON (with its line) or a missing / malformed key (with its JSON location).
+        Invalid JSON/TOML (with its line) or a missing / malformed key (with its location).
     """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(path, f"expected valid JSON ({exc.msg})", exc.lineno) from None
-    except UnicodeDecodeError:
-        raise FileFormatError(path, "expected UTF-8 text") from None
+    data = _load_toml(path) if str(path).endswith(".toml") else _load_json(path)
+    return world_from_dict(data, source=path)
+
+
+def world_from_dict(data, source="<data>") -> World:
+    """Build a world from parsed RotorPy or flatpilot data (a dict as JSON or TOML give it).
+
+    Raises
+    ------
+    FileFormatError
+        Naming ``source`` and the location of the missing or malformed key.
+    """
     if not isinstance(data, dict):
-        raise FileFormatError(path, "expected a JSON object at the top level", 1)
+        raise FileFormatError(source, "expected a JSON object (a table) at the top level", 1)
     try:
         if data.get("format") == _FORMAT:
             return _flatpilot_world(data)
         if "blocks" in data or isinstance(data.get("bounds"), dict):
             return _rotorpy_world(data)
     except _Expected as exc:
-        raise FileFormatError(path, str(exc)) from None
-    raise FileFormatError(path, f"expected RotorPy keys 'bounds'/'blocks' or \"format\": \"{_FORMAT}\"")
+        raise FileFormatError(source, str(exc)) from None
+    raise FileFormatError(source, f"expected RotorPy keys 'bounds'/'blocks' or \"format\": \"{_FORMAT}\"")
+
+
+def _load_json(path):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(path, f"expected valid JSON ({exc.msg})", exc.lineno) from None
+    except UnicodeDecodeError:
+        raise FileFormatError(path, "expected UTF-8 text") from None
+
+
+def _load_toml(path):
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        line = getattr(exc, "lineno", None)
+        raise FileFormatError(path, f"expected valid TOML ({exc})", line) from None
 
 
 def write_world(world: World, path) -> None:

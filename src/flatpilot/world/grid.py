@@ -56,10 +56,12 @@ class OccupancyGrid:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.occupied.ndim
 
     @property
     def shape(self) -> tuple:
+        """Cells per axis."""
         return self.occupied.shape
 
     @property

@@ -85,6 +85,7 @@ class Box:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.lower.size
 
     @property
@@ -94,12 +95,15 @@ class Box:
 
     @property
     def center(self) -> np.ndarray:
+        """Centre (m), shape (d,)."""
         return 0.5 * (self.lower + self.upper)
 
     def boxes(self) -> list["Box"]:
+        """The boxes this obstacle is made of: itself."""
         return [self]
 
     def polytopes(self) -> list["Polytope"]:
+        """The polytopes this obstacle is made of: none."""
         return []
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
@@ -165,6 +169,7 @@ class Polytope:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.A.shape[1]
 
     @property
@@ -173,12 +178,15 @@ class Polytope:
         return self._vertices
 
     def boxes(self) -> list[Box]:
+        """The boxes this obstacle is made of: none."""
         return []
 
     def polytopes(self) -> list["Polytope"]:
+        """The polytopes this obstacle is made of: itself."""
         return [self]
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box ``(lower, upper)`` of the vertices (m)."""
         return self._vertices.min(axis=0), self._vertices.max(axis=0)
 
     def face_distance(self, points) -> np.ndarray:
@@ -219,22 +227,28 @@ class Union:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.parts[0].dim
 
     def boxes(self) -> list[Box]:
+        """Every box among the parts (nested unions flattened)."""
         return [b for p in self.parts for b in p.boxes()]
 
     def polytopes(self) -> list[Polytope]:
+        """Every polytope among the parts (nested unions flattened)."""
         return [q for p in self.parts for q in p.polytopes()]
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box ``(lower, upper)`` of all parts (m)."""
         corners = [p.aabb() for p in self.parts]
         return np.min([c[0] for c in corners], axis=0), np.max([c[1] for c in corners], axis=0)
 
     def contains(self, points) -> np.ndarray:
+        """Whether each point (N, d) lies in some part -> (N,) bool."""
         return np.any([p.contains(points) for p in self.parts], axis=0)
 
     def distance(self, points) -> np.ndarray:
+        """Smallest part distance (m) of each point (N, d) -> (N,); exactness as the parts'."""
         return np.min([p.distance(points) for p in self.parts], axis=0)
 
 
@@ -261,14 +275,17 @@ class Bounds:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.lower.size
 
     @property
     def extents(self) -> np.ndarray:
+        """``[xmin, xmax, ymin, ymax(, zmin, zmax)]`` (m), shape (2 d,)."""
         return np.stack([self.lower, self.upper], axis=1).ravel()
 
     @property
     def size(self) -> np.ndarray:
+        """Edge lengths ``upper - lower`` (m), shape (d,)."""
         return self.upper - self.lower
 
     def contains(self, points) -> np.ndarray:

@@ -58,6 +58,7 @@ class World:
 
     @property
     def dim(self) -> int:
+        """Number of axes, 2 or 3."""
         return self.bounds.dim
 
     def boxes(self) -> list[Box]:
