@@ -262,8 +262,9 @@ def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out)
     if scaled:
         h = (h[0] - u[0], h[1] - u[1], h[2] - u[2])
         u = (0.0, 0.0, 0.0)
-    for i in range(3):
-        out[1 + i] = u[i] + gyro[i] - (J[3 * i] * h[0] + J[3 * i + 1] * h[1] + J[3 * i + 2] * h[2])
+    out[1] = u[0] + gyro[0] - (J[0] * h[0] + J[1] * h[1] + J[2] * h[2])
+    out[2] = u[1] + gyro[1] - (J[3] * h[0] + J[4] * h[1] + J[5] * h[2])
+    out[3] = u[2] + gyro[2] - (J[6] * h[0] + J[7] * h[1] + J[8] * h[2])
     out[4] = 0.5 * (3.0 - _dot(d1, c0) - _dot(d2, c1) - _dot(d3, c2))
 
 
