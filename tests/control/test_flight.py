@@ -126,3 +126,20 @@ def test_hover_pd_needs_only_acceleration_and_derivatives_must_be_an_integer():
             check_reference(HoverPD(CF), _Ref(bad))
     with pytest.raises(InvalidInput, match="flat_outputs"):
         check_reference(HoverPD(CF), object())
+
+
+@pytest.mark.parametrize("cls", [SO3Controller, SE3Controller])
+def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
+    """Hummingbird with first-order motors (5 ms): a 0.1 s body-torque kick while tracking a circle,
+    then Psi and the position error settle again."""
+    from flatpilot.sim import Impulse
+
+    p = preset("hummingbird")
+    quad = Quadrotor(p, motor_dynamics=True)
+    kick = Disturbances(torque_impulses=(Impulse(start=2.0, duration=0.1, value=(0.05, -0.03, 0.0)),))
+    res = simulate(quad, cls(p), Circle(r=0.5, w=1.0, h=1.0, duration=6.0), dt=0.002, disturbances=kick)
+    assert res.status
+    t, psi = res.time, res.psi
+    err = np.linalg.norm(res.position_error, axis=1)
+    assert psi[(t > 2.0) & (t < 2.3)].max() > 100 * psi[(t > 1.5) & (t < 2.0)].max()  # the kick is felt
+    assert psi[t > 4.0].max() < 1e-4 and err[t > 5.0].max() < 0.01
