@@ -5,8 +5,10 @@ listed in :mod:`flatpilot.control.dispatch`.
 """
 
 from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
+from flatpilot.control.certificate import LeeCertificate, lee_certificate, reference_force_bound
 from flatpilot.control.dispatch import check_reference
 from flatpilot.control.hover import HoverPD
+from flatpilot.control.planar import PlanarPD, PlanarQuadrotor, planar_reference
 from flatpilot.control.se3 import SE3Controller
 from flatpilot.control.so3 import SO3Controller
 
@@ -14,9 +16,15 @@ __all__ = [
     # quadrotor controllers
     "CONTROL_OUT_DIM",
     "HoverPD",
+    "LeeCertificate",
+    "PlanarPD",
+    "PlanarQuadrotor",
     "QuadController",
     "SE3Controller",
     "SO3Controller",
     "check_reference",
+    "lee_certificate",
+    "planar_reference",
+    "reference_force_bound",
     # ground robots
 ]
