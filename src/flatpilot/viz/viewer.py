@@ -53,14 +53,14 @@ _PAGE = """<!DOCTYPE html>
 </head>
 <body>
 <div id="fp-app">
-  <header id="fp-header"><h1>@TITLE@</h1><span id="fp-status">@STATUS@</span></header>
+  <header id="fp-header">
+    <h1>@TITLE@</h1><span id="fp-status">@STATUS@</span>
+    <span id="fp-help">drag: orbit &middot; shift-drag: pan &middot; wheel: zoom &middot; double-click: reset</span>
+  </header>
   <main id="fp-stage">
     <canvas id="fp-canvas" aria-label="3-D view of the world and the flight"></canvas>
     <div id="fp-hud" class="fp-panel"></div>
     <div id="fp-legend" class="fp-panel"></div>
-    <div id="fp-help" class="fp-panel">
-      drag: orbit &middot; shift-drag: pan &middot; wheel: zoom &middot; double-click: reset
-    </div>
     <div id="fp-error" hidden></div>
   </main>
   <footer id="fp-controls">
