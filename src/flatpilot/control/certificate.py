@@ -45,7 +45,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from flatpilot.errors import InvalidInput, check_positive
 
@@ -187,6 +186,8 @@ def _lam_min(W) -> float:
 
 def _best(score, bound) -> float:
     """The ``c`` in ``(0, bound)`` that maximizes ``score``: a grid, then a bounded refinement."""
+    from scipy.optimize import minimize_scalar
+
     grid = bound * np.linspace(1e-4, 1.0 - 1e-4, 400)
     values = np.array([score(c) for c in grid])
     i = int(np.argmax(values))

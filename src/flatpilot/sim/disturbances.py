@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 import dataclasses
 
 import numpy as np
-from scipy.linalg import expm, solve_continuous_lyapunov
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
 
@@ -227,7 +226,9 @@ def mismatched_model(params, mass_scale: float = 1.0, inertia_scale: float = 1.0
 
 
 def _dryden_filter(tau, order):
-    """State space ``(A, B, C)`` of the Dryden shaping filter with unit stationary output variance."""
+    """State space ``(A, C, P)`` of the Dryden shaping filter, output scaled to unit stationary variance."""
+    from scipy.linalg import solve_continuous_lyapunov
+
     a = 1.0 / tau
     if order == 1:
         A, B, C = np.array([[-a]]), np.array([[1.0]]), np.array([[a]])
@@ -239,6 +240,8 @@ def _dryden_filter(tau, order):
 
 def _filtered_noise(A, C, P, t, n, rng):
     """Stationary filter output on the grid ``t`` (K,) for ``n`` vehicles, shape (n, K), unit variance."""
+    from scipy.linalg import expm
+
     m = A.shape[0]
     L0 = np.linalg.cholesky(P)
     x = rng.standard_normal((n, m)) @ L0.T
