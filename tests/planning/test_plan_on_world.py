@@ -1,7 +1,6 @@
 """Planning on worlds: the rasterized path keeps the robot clear, pruning keeps it clear and shorter."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -14,6 +14,7 @@ the length of the free run; the goal is checked against the run at query time.
 Examples
 --------
 >>> import numpy as np
+>>> from flatpilot.planning import astar
 >>> occupied = np.zeros((64, 64), bool)
 >>> occupied[30, 5:] = True
 >>> a, j = astar(occupied, (2, 60), (60, 60)), jps(occupied, (2, 60), (60, 60))
@@ -28,7 +29,7 @@ from numba import njit
 
 from flatpilot.errors import InvalidInput
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
-from flatpilot.planning.astar import astar, finish, max_expansions_value, validate_endpoints
+from flatpilot.planning.astar import finish, max_expansions_value, validate_endpoints
 from flatpilot.planning.grid_graph import GridGraph
 
 __all__ = ["jps"]

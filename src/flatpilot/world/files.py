@@ -25,9 +25,10 @@ Examples
 >>> import tempfile, pathlib
 >>> from flatpilot.world import World, Bounds, Box
 >>> world = World(Bounds([0, 0, 0], [5, 5, 3]), [Box([1, 1, 0], [2, 2, 3], color=(1, 0, 0))])
->>> path = pathlib.Path(tempfile.mkdtemp()) / "w.json"
->>> write_rotorpy_world(world, path)
->>> read_world(path).boxes()[0].extents.tolist()
+>>> with tempfile.TemporaryDirectory() as folder:
+...     write_rotorpy_world(world, pathlib.Path(folder) / "w.json")
+...     back = read_world(pathlib.Path(folder) / "w.json")
+>>> back.boxes()[0].extents.tolist()
 [1.0, 2.0, 1.0, 2.0, 0.0, 3.0]
 """
 

@@ -17,9 +17,10 @@ was expected.
 Examples
 --------
 >>> import tempfile, pathlib
->>> path = pathlib.Path(tempfile.mkdtemp()) / "tiny.map"
->>> _ = path.write_text("type octile\\nheight 2\\nwidth 3\\nmap\\n..@\\n...\\n")
->>> grid = read_map(path)
+>>> with tempfile.TemporaryDirectory() as folder:
+...     path = pathlib.Path(folder) / "tiny.map"
+...     _ = path.write_text("type octile\\nheight 2\\nwidth 3\\nmap\\n..@\\n...\\n")
+...     grid = read_map(path)
 >>> grid.shape, bool(grid.occupied[2, 0])
 ((3, 2), True)
 """
@@ -27,7 +28,6 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
