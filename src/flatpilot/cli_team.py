@@ -29,6 +29,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["add_team_parser", "run_team"]
 
 EXIT_OK, EXIT_MISSION_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -100,15 +102,16 @@ def _team(args) -> int:
 
 
 def _verdict(plan, flight, ok) -> str:
-    line = (f"plan {plan.status.value} in {plan.seconds:.1f} s ({plan.rounds} solve(s), gap {plan.gap:.2%}, "
-            f"snap cost {plan.snap_cost:.4g})")
+    gap = f"gap {plan.gap:.2%}" if np.isfinite(plan.gap) else "no solution"
+    line = f"plan {plan.status.value} in {plan.seconds:.1f} s ({plan.rounds} solve(s), {gap}"
+    line += f", snap cost {plan.snap_cost:.4g})" if plan.trajectories is not None else ")"
     if flight is not None:
         line += (f"; flight {'clear' if flight else 'failed'}: closest obstacle {flight.min_obstacle_gap:.3f} m, "
                  f"closest robots {flight.min_robot_gap:.3f} m, tracking error <= {flight.max_tracking_error:.3f} m")
     if not ok:
-        reasons = list(flight.contacts) if flight is not None else []
+        reasons = list(flight.contacts) if flight is not None else [f"no trajectories ({plan.status.value})"]
         reasons += [f"{len(plan.violations)} corner(s) still cut"] if plan.violations else []
-        line += "\nmission failed" + (": " + "; ".join(reasons) if reasons else "")
+        line += "\nmission failed: " + "; ".join(reasons)
     return line
 
 

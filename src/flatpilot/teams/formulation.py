@@ -31,7 +31,9 @@ Constraints
 - at a sample time between knots, the position is also kept inside the reachable box there.
 
 By default every step ``[t_k, t_{k+1}]`` is an interval; refinement
-(:mod:`flatpilot.teams.planner`) splits an interval where a corner is still cut.
+(:mod:`flatpilot.teams.planner`) splits an interval where a corner is still cut. With
+``Samples.chords = False`` each sample time has its own binaries instead (the seed's
+formulation: constraints at the sample times only), and refinement adds sample times.
 
 Samples whose binaries cannot matter (the reachable box misses the offset obstacle, or the two
 reachable boxes are already apart) are left out, and so are faces no reachable position can
@@ -69,8 +71,10 @@ COSTS = ("snap_squared", "snap_l1")
 class Samples:
     """The time grids on which avoidance is imposed, one per robot-obstacle pair and robot pair.
 
-    Consecutive times ``t_a < t_b`` of a grid share one set of binaries: one face (or one
-    separating half-space) must hold at both, so the chord between the two positions is clear.
+    With ``chords`` (the default), consecutive times ``t_a < t_b`` of a grid share one set of
+    binaries: one face (or one separating half-space) must hold at both, so the chord between
+    the two positions is clear. Without, every time has its own binaries (the constraints hold
+    at the sample times only, as in the seed's formulation).
 
     Attributes
     ----------
@@ -80,11 +84,18 @@ class Samples:
         ``(robot i, robot j)``, ``i < j``, to its sorted sample times (s).
     bounds : dict of int to list of float
         Robot to extra times (s) at which its position is kept inside the reachable box.
+    chords : bool
+        Whether consecutive times share binaries.
     """
 
     obstacle: dict = field(default_factory=dict)
     pair: dict = field(default_factory=dict)
     bounds: dict = field(default_factory=dict)
+    chords: bool = True
+
+    def groups(self, grid) -> list[tuple]:
+        """The time tuples that share binaries: consecutive pairs with chords, else single times."""
+        return list(zip(grid[:-1], grid[1:])) if self.chords else [(t,) for t in grid]
 
     def refine(self, kind: str, key, t: float) -> None:
         """Insert time ``t`` (s) into the grid of ``key`` (``kind`` obstacle, pair or bounds)."""
@@ -136,12 +147,13 @@ class MixedIntegerProgram:
         return self.c.size
 
 
-def default_samples(problem) -> Samples:
-    """Every grid set to the knots ``t_0 .. t_K``: each step's chord is kept clear."""
-    times = [float(t) for t in problem.knot_times]
+def default_samples(problem, chords: bool = True) -> Samples:
+    """Every grid set to the knots: ``t_0 .. t_K`` with chords (each step's chord kept clear),
+    the interior knots ``t_1 .. t_{K-1}`` without (start and goal are checked clear already)."""
+    times = [float(t) for t in (problem.knot_times if chords else problem.knot_times[1:-1])]
     R, O = problem.n_robots, len(problem.obstacles)
     return Samples({(r, o): list(times) for r in range(R) for o in range(O)},
-                   {(i, j): list(times) for i in range(R) for j in range(i + 1, R)})
+                   {(i, j): list(times) for i in range(R) for j in range(i + 1, R)}, chords=chords)
 
 
 def build_program(problem, samples: Samples, cost: str = "snap_squared") -> MixedIntegerProgram:
@@ -164,11 +176,11 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
     builder = _Builder(problem)
     builder.add_dynamics()
     for (r, o), grid in samples.obstacle.items():
-        for t0, t1 in zip(grid[:-1], grid[1:]):
-            builder.add_obstacle_sample(r, o, (t0, t1))
+        for times in samples.groups(grid):
+            builder.add_obstacle_sample(r, o, times)
     for (i, j), grid in samples.pair.items():
-        for t0, t1 in zip(grid[:-1], grid[1:]):
-            builder.add_pair_sample(i, j, (t0, t1))
+        for times in samples.groups(grid):
+            builder.add_pair_sample(i, j, times)
     for r, times in samples.bounds.items():
         for t in times:
             builder.add_position_bounds(r, t)

@@ -110,7 +110,7 @@ class TeamPlan:
 
 
 def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
-              max_refinements: int = 6, verbose: bool = False) -> TeamPlan:
+              max_refinements: int = 6, chords: bool = True, verbose: bool = False) -> TeamPlan:
     """Mixed-integer trajectories for every robot of ``problem``, checked between the samples.
 
     Parameters
@@ -126,6 +126,10 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         Relative gap at which each solve stops.
     max_refinements : int
         Rounds of added samples before giving up on a corner that is still cut.
+    chords : bool
+        Keep each step's chord clear (binaries shared by its two ends, the default), or impose
+        avoidance at the knots only (the seed's formulation; corners are then cut more often
+        and refinement adds the sample times).
     verbose : bool
         Print the solver's log.
 
@@ -140,7 +144,7 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
     if not isinstance(max_refinements, (int, np.integer)) or max_refinements < 0:
         raise InvalidInput(f"max_refinements: expected a non-negative integer, got {max_refinements!r}")
     deadline = time.perf_counter() + time_limit
-    samples, spent, round_ = default_samples(problem), 0.0, 1
+    samples, spent, round_ = default_samples(problem, chords), 0.0, 1
     while True:
         program = build_program(problem, samples, COST_OF_SOLVER[solver])
         left = max(deadline - time.perf_counter(), 1e-3)

@@ -145,7 +145,8 @@ def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     if res.x is None:
         return SolverOutcome(TeamStatus.TIMED_OUT, None, np.inf, -np.inf, np.inf, seconds, "highs")
     objective = float(res.fun)
-    bound = float(getattr(res, "mip_dual_bound", objective))
+    dual = getattr(res, "mip_dual_bound", None)
+    bound = objective if dual is None else float(dual)            # None: no binaries, an LP
     gap = _relative_gap(objective, bound)
     status = _status_with_solution(gap) if res.status == 0 else TeamStatus.TIMED_OUT
     return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
@@ -157,14 +158,14 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     except ImportError:
         raise MissingDependency("solver 'scip' needs PySCIPOpt: pip install pyscipopt") from None
     start = time.perf_counter()
-    model = pyscipopt.Model()
-    model.hideOutput(not verbose)
-    x = _scip_variables(model, program)
-    _scip_rows(model, program, x, pyscipopt.quicksum)
-    _scip_objective(model, program, x, pyscipopt.quicksum)
-    model.setParam("limits/time", max(time_limit - (time.perf_counter() - start), 1e-3))
-    model.setParam("limits/gap", mip_gap)
     with _c_stdout_silenced(not verbose):
+        model = pyscipopt.Model()
+        model.hideOutput(not verbose)
+        x = _scip_variables(model, program)
+        _scip_rows(model, program, x, pyscipopt.quicksum)
+        _scip_objective(model, program, x, pyscipopt.quicksum)
+        model.setParam("limits/time", max(time_limit - (time.perf_counter() - start), 1e-3))
+        model.setParam("limits/gap", mip_gap)
         model.optimize()
     seconds = time.perf_counter() - start
     status = model.getStatus()
@@ -216,16 +217,19 @@ def _scip_objective(model, program, x, quicksum) -> None:
 
 @contextlib.contextmanager
 def _c_stdout_silenced(silence: bool):
-    """Send file descriptor 1 to the null device (SCIP's LP solver prints some notes there directly)."""
+    """Send file descriptors 1 and 2 to the null device: SCIP's LP solver prints notes there directly."""
     if not silence:
         yield
         return
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
     with open(os.devnull, "w") as null:
         os.dup2(null.fileno(), 1)
+        os.dup2(null.fileno(), 2)
         try:
             yield
         finally:
-            os.dup2(saved, 1)
-            os.close(saved)
+            for fd, copy in zip((1, 2), saved):
+                os.dup2(copy, fd)
+                os.close(copy)
