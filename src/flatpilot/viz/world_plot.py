@@ -19,6 +19,7 @@ True
 from __future__ import annotations
 
 import shutil
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +72,7 @@ def plot_scene(scene, path=None, *, figsize=(9.0, 6.5), dpi=110, elevation=30.0,
     return _finish(fig, path, bbox_inches="tight", pad_inches=0.2)
 
 
-def plot_tracking(scene, path=None, *, figsize=(9.0, 8.0), dpi=110):
+def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
     """Top (x-y) and side (x-z) views of the world with the paths and trajectories.
 
     Parameters
@@ -81,7 +82,7 @@ def plot_tracking(scene, path=None, *, figsize=(9.0, 8.0), dpi=110):
     path : str or os.PathLike, optional
         Where to save the picture.
     figsize : tuple of float, optional
-        Figure size (in).
+        Figure size (in); by default 8 in wide and as tall as the world's proportions need.
     dpi : float, optional
         Resolution (dots per inch).
 
@@ -94,8 +95,11 @@ def plot_tracking(scene, path=None, *, figsize=(9.0, 8.0), dpi=110):
 
     scene = validate_scene(scene)
     b = scene["bounds"]
+    heights = [b[3] - b[2], max(b[5] - b[4], 0.25 * (b[3] - b[2]))]
+    if figsize is None:
+        figsize = (8.0, float(np.clip(8.0 * 0.8 * sum(heights) / (b[1] - b[0]) + 1.6, 4.0, 11.0)))
     fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
-    top, side = fig.subplots(2, 1, height_ratios=[b[3] - b[2], max(b[5] - b[4], 0.25 * (b[3] - b[2]))])
+    top, side = fig.subplots(2, 1, height_ratios=heights)
     for ax, axes, name in ((top, (0, 1), "top view"), (side, (0, 2), "side view")):
         _draw_plane_view(ax, scene, axes)
         ax.set_title(f"{name} ({'xyz'[axes[0]]}-{'xyz'[axes[1]]})", fontsize=10)
@@ -186,7 +190,7 @@ class _AnimationFrames:
 
         self.scene = scene
         self.scale = 2 * _vehicle_scale(scene)
-        world, ax = _world_axes(scene, (6.4, 4.8), dpi, 30.0, -70.0, zoom=1.0)
+        world, ax = _world_axes(scene, (6.4, 4.8), dpi, 30.0, -70.0, zoom=1.0, title=textwrap.shorten(scene["title"], 70))
         _draw_robots_3d(ax, scene, faded=True)
         _draw_markers_3d(ax, scene)
         FigureCanvasAgg(world).draw()
@@ -249,11 +253,13 @@ def _finish(fig, path, **savefig):
     return path
 
 
-def _title(scene):
-    return scene["title"] + (f" - {scene['status']}" if scene["status"] else "")
+def _title(scene, width=90):
+    """The scene's title and status, wrapped to lines of at most ``width`` characters."""
+    text = scene["title"] + (f" - {scene['status']}" if scene["status"] else "")
+    return textwrap.fill(text, width)
 
 
-def _world_axes(scene, figsize, dpi, elevation, azimuth, zoom=1.15):
+def _world_axes(scene, figsize, dpi, elevation, azimuth, zoom=1.15, title=None):
     """A figure with one 3-D axes showing the bounds, the obstacles and equal scales."""
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
@@ -273,7 +279,7 @@ def _world_axes(scene, figsize, dpi, elevation, azimuth, zoom=1.15):
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_pane_color((0.96, 0.97, 0.98, 1.0))
         axis.set_major_locator(MaxNLocator(6, steps=[1, 2, 5, 10]))
-    ax.set_title(_title(scene), fontsize=11)
+    ax.set_title(_title(scene) if title is None else title, fontsize=11 if title is None else 10)
     polygons, normals = _obstacle_faces(scene)
     if polygons:
         shade = 0.5 + 0.5 * np.clip(np.asarray(normals) @ LIGHT, 0, None)
