@@ -112,3 +112,23 @@ def test_ompl_adapter_agrees_with_the_contract(grid_optimum):
     assert_valid_path(result)
     assert grid_optimum / 1.09 <= result.cost < 2.0 * grid_optimum
     assert plan_with_ompl(VALID, [0, 0], [10, 10], [2.5, 1.0], GOAL, resolution=0.02).status is PlanStatus.INVALID_START
+
+
+@pytest.mark.parametrize("planner,kwargs", [(rrt, {"step": 0.8, "goal_bias": 0.1, "max_iterations": 4000}),
+                                            (prm, {"samples": 2500, "neighbors": 15})])
+def test_3d_planners_fly_through_the_window(planner, kwargs):
+    from flatpilot.world import builtin_world
+
+    world = builtin_world("window")
+    valid, motion = world_validators(world, 0.2)
+    start, goal = world.landmarks["start"], world.landmarks["goal"]
+    results = [planner(valid, world.bounds.lower, world.bounds.upper, start, goal, motion_valid=motion, seed=s, **kwargs)
+               for s in range(4)]
+    found = [r for r in results if r]
+    assert len(found) >= 3
+    for r in found:
+        assert not segments_collide(world, r.points[:-1], r.points[1:], 0.2).any()
+        wall = np.flatnonzero(np.diff(np.sign(r.points[:, 0] - 5.0)) != 0)[0]  # the segment crossing x = 5
+        a, b = r.points[wall], r.points[wall + 1]
+        crossing = a + (5.0 - a[0]) / (b[0] - a[0]) * (b - a)
+        assert 2.55 < crossing[1] < 3.45 and 1.55 < crossing[2] < 2.45  # through the window
