@@ -17,7 +17,12 @@ vectors are differentiated twice in closed form, and ``hat(W_d) = R_d^T R_d'``,
 
 The paper's frame is z down (``m v' = m g e3 - f R e3``). Its quantities map to these by
 ``S = diag(1, -1, -1)`` (a half turn about x): ``p_up = S p_down``, ``R_up = S R_down S``,
-``w_up = S w_down``, ``M_up = S M_down``; ``f``, ``Psi`` and ``|e_x|`` are unchanged.
+``w_up = S w_down``, ``M_up = S M_down``; ``f``, ``Psi`` and ``|e_x|`` are unchanged. The paper's
+example flies on total thrust and moments with no rotor model; its recovery from nearly upside
+down starts with negative total thrust (about ``-m g``), and its yaw moments need rotor thrusts of
+both signs. The simulator's allocation keeps every rotor within ``[f_min, f_max]`` with
+``f_min >= 0`` (negative rotor thrust is not modelled), so the reproductions in the tests fly the
+paper's rigid body on the unconstrained wrench instead.
 
 Degenerate cases are explicit, so the kernel never writes a non-finite number: when ``|A|`` is
 (nearly) zero the current thrust axis is kept as ``b3d`` with zero rates; when ``b3d`` is (nearly)
