@@ -52,7 +52,8 @@ def test_polytope_segment_is_exact_at_zero_radius_and_conservative_above(a, b, r
     if touches:
         assert hit0
     if radius > 0:
-        assert segments_collide(world, p0[None], p1[None], radius)[0] or tetra.face_distance(pts).min() > radius - 1e-9
+        # A miss means every point is farther than the radius from a superset of the polytope.
+        assert segments_collide(world, p0[None], p1[None], radius)[0] or tetra.distance(pts).min() > radius - 1e-9
         if hit0:
             assert segments_collide(world, p0[None], p1[None], radius)[0]
 
