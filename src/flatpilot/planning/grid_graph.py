@@ -73,9 +73,11 @@ class GridGraph:
         self.free = padded.ravel()
         self.strides = np.array([shape[1] * shape[2], shape[2], 1], np.int64)
         self._build_moves(_CONNECTIVITY[dim][connectivity])
-        self.move_mask = _legal_move_masks(self.free, self.offsets, self.required, self.required_count)
+        mask_type = np.uint8 if self.move_count <= 8 else np.uint32
+        self.move_mask = _legal_move_masks(self.free, self.offsets, self.required, self.required_count,
+                                           np.zeros(self.free.size, mask_type))
         self._g = np.empty(self.free.size)
-        self._parent = np.empty(self.free.size, np.int64)
+        self._parent = np.empty(self.free.size, np.int32 if self.free.size < 2**31 else np.int64)
         self._state = np.zeros(self.free.size, np.int32)
         self._query = 0
         self.jump_tables = None  # built by the first Jump Point Search on this graph
@@ -143,9 +145,9 @@ class GridGraph:
 
 
 @njit(cache=True)
-def _legal_move_masks(free, offsets, required, required_count):
-    """Bit ``m`` of ``mask[n]`` set when move ``m`` from free cell ``n`` is legal."""
-    mask = np.zeros(free.size, np.uint32)
+def _legal_move_masks(free, offsets, required, required_count, mask):
+    """Fill ``mask`` (zeros, one entry per cell): bit ``m`` of ``mask[n]`` set when move ``m``
+    from free cell ``n`` is legal; returns it."""
     for node in range(free.size):
         if free[node] == 0:
             continue
