@@ -5,6 +5,16 @@ See :mod:`flatpilot.planning.grid_graph` (moves, corner rule, heuristics),
 :mod:`flatpilot.planning.prune`, :mod:`flatpilot.planning.on_world` and
 :mod:`flatpilot.planning.ompl_adapter` (OMPL, when installed). Every planner returns a
 result whose ``status`` is a :class:`PlanStatus`; it is truthy only when a path was found.
+
+Examples
+--------
+>>> from flatpilot.world import builtin_world
+>>> from flatpilot.planning import plan_path
+>>> world = builtin_world("maze", seed=0)
+>>> path = plan_path(world, world.landmarks["start"], world.landmarks["goal"], radius=0.2,
+...                  resolution=0.2, prune=True)
+>>> path.status.name, path.points.shape[1]
+('FOUND', 3)
 """
 
 from flatpilot.planning.astar import astar, dijkstra

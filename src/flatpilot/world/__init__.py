@@ -4,6 +4,18 @@ See :mod:`flatpilot.world.shapes` (boxes, polytopes, unions), :mod:`flatpilot.wo
 :mod:`flatpilot.world.grid` and :mod:`flatpilot.world.rasterize` (occupancy grids),
 :mod:`flatpilot.world.collision`, :mod:`flatpilot.world.files` (world JSON),
 :mod:`flatpilot.world.movingai` (benchmark maps) and :mod:`flatpilot.world.builtin`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.world import builtin_world, rasterize, segments_collide
+>>> world = builtin_world("rubble", seed=0)
+>>> grid = rasterize(world, resolution=0.1, radius=0.2)      # conservative: free cells are safe
+>>> grid.shape
+(100, 100, 40)
+>>> start, pad = world.landmarks["start"], world.landmarks["pad"]
+>>> bool(segments_collide(world, start[None], (pad + [0, 0, 3.0])[None], radius=0.2)[0])
+False
 """
 
 from flatpilot.world.builtin import builtin_world, builtin_world_names
