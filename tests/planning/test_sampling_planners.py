@@ -132,3 +132,13 @@ def test_3d_planners_fly_through_the_window(planner, kwargs):
         a, b = r.points[wall], r.points[wall + 1]
         crossing = a + (5.0 - a[0]) / (b[0] - a[0]) * (b - a)
         assert 2.55 < crossing[1] < 3.45 and 1.55 < crossing[2] < 2.45  # through the window
+
+
+def test_time_budgets_stop_the_planners():
+    quick = rrt_star(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, max_iterations=10**6, time_limit=0.05, seed=0)
+    assert quick.iterations < 10**6
+    assert quick or quick.status is PlanStatus.BUDGET_EXHAUSTED
+    none = rrt(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, time_limit=1e-9, seed=0)
+    assert none.status is PlanStatus.BUDGET_EXHAUSTED and none.iterations == 0
+    roadmap = prm(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, samples=10**6, time_limit=0.05, seed=0)
+    assert roadmap.nodes < 10**6

@@ -202,9 +202,8 @@ def _tree_search(is_valid, lower, upper, start, goal, motion_valid, resolution, 
     name = "RRT" if gamma is None else "RRT*"
     goal_parents = []  # tree nodes with a valid motion to the goal within one step
     done = 0
-    for done in range(1, iterations + 1):
-        if time.perf_counter() > deadline:
-            break
+    while done < iterations and time.perf_counter() <= deadline:
+        done += 1
         target = prob.goal if prob.rng.random() < goal_bias else prob.sample(1)[0]
         near = tree.nearest(target)
         new = _steer(tree.points[near], target, step)
