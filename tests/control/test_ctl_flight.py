@@ -143,3 +143,40 @@ def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
     err = np.linalg.norm(res.position_error, axis=1)
     assert psi[(t > 2.0) & (t < 2.3)].max() > 100 * psi[(t > 1.5) & (t < 2.0)].max()  # the kick is felt
     assert psi[t > 4.0].max() < 1e-4 and err[t > 5.0].max() < 0.01
+
+
+@pytest.mark.parametrize("name", ["crazyflie", "hector", "lee2010", "hummingbird", "nanoplus"])
+@pytest.mark.parametrize("cls", [SO3Controller, SE3Controller])
+def test_default_gains_fly_every_preset(name, cls):
+    """Defaults scale with mass and inertia: every preset (rotor limits on) flies the five-waypoint plan."""
+    p = preset(name)
+    res = simulate(Quadrotor(p), cls(p), _plan(), dt=0.002)
+    assert res.status and res.metrics()["position_rmse"] < 1e-3 and res.metrics()["saturated_fraction"] == 0.0
+
+
+def _yaw_rotation(beta):
+    c, s = np.cos(beta), np.sin(beta)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+@pytest.mark.parametrize("cls", [SO3Controller, SE3Controller])
+def test_commands_are_invariant_under_a_turn_of_the_world_about_z(cls):
+    """Turning state and reference by beta about z (and the reference yaw by beta) and shifting them leaves
+    thrust, body moments and Psi unchanged: no hidden world-frame sign."""
+    from flatpilot.geometry import quat_to_rotmat, rotmat_to_quat
+
+    rng = np.random.default_rng(4)
+    ctrl = cls(preset("hummingbird"))
+    for _ in range(20):
+        x = np.r_[rng.normal(size=6), rotmat_to_quat(quat_to_rotmat(rng.normal(size=4))), rng.normal(size=3)]
+        ref = rng.normal(size=18)
+        beta, shift = rng.uniform(-np.pi, np.pi), rng.normal(size=3)
+        Q = _yaw_rotation(beta)
+        x2, ref2 = x.copy(), ref.copy()
+        x2[0:3], x2[3:6] = Q @ x[0:3] + shift, Q @ x[3:6]
+        x2[6:10] = rotmat_to_quat(Q @ quat_to_rotmat(x[6:10]))
+        ref2[0:3] = Q @ ref[0:3] + shift
+        for k in range(1, 5):
+            ref2[3 * k:3 * k + 3] = Q @ ref[3 * k:3 * k + 3]
+        ref2[15] += beta
+        np.testing.assert_allclose(ctrl.wrench(x2, ref2), ctrl.wrench(x, ref), rtol=1e-9, atol=1e-11)
