@@ -9,7 +9,9 @@ for every output at once, and builds the normalized coefficients, the cost (as a
 :func:`~flatpilot.trajectory.basis.hermite_cost_factor`) and the exact gradient
 of the optimal cost with respect to the durations (envelope theorem: the fixed data do not
 depend on ``T``, so ``dJ*/dT_i = d_i' (dH/dT_i) d_i`` at the optimum). Time and memory are linear
-in the number of segments.
+in the number of segments. The band storage is scratch memory kept per thread between calls
+(at the size of the largest problem solved), so that large solves do not pay for fresh pages
+every time.
 
 Examples
 --------
@@ -22,6 +24,7 @@ Examples
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numba as nb
@@ -85,23 +88,40 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
     knots = np.empty((N + 1, n, dim))
     costs = np.zeros(dim)
     grad = np.empty(N) if gradient else np.empty(0)
+    unknowns = (N + 1) * n
     status = _solve(problem.durations, problem.fixed, problem.values, hermite_cost(n), hermite_cost_factor(n),
-                    hermite_inverse(n), gradient, coeffs, knots, costs, grad)
+                    hermite_inverse(n), gradient, coeffs, knots, costs, grad,
+                    _scratch("band", 2 * n * unknowns, np.float64), _scratch("rhs", unknowns * dim, np.float64),
+                    _scratch("index", unknowns, np.int64))
     if status != 0:
         raise SolverError(f"minimum-derivative Hessian not positive definite at unknown {status - 1} "
                           "(degenerate durations?)")
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
 
+_local = threading.local()
+
+
+def _scratch(name: str, size: int, dtype) -> np.ndarray:
+    """A per-thread 1-D work array of at least ``size`` elements, reused between calls."""
+    buf = getattr(_local, name, None)
+    if buf is None or buf.size < size:
+        buf = np.empty(max(size, 1), dtype=dtype)
+        setattr(_local, name, buf)
+    return buf
+
+
 @nb.njit(cache=True)
-def _index(fixed):
+def _index(fixed, idx_buf):
     """Free-variable index of each knot derivative (-1 when fixed), count, half-bandwidth."""
     M, n = fixed.shape
-    idx = np.full((M, n), -1, dtype=np.int64)
+    idx = idx_buf[:M * n].reshape((M, n))
     count = 0
     for k in range(M):
         for j in range(n):
-            if not fixed[k, j]:
+            if fixed[k, j]:
+                idx[k, j] = -1
+            else:
                 idx[k, j] = count
                 count += 1
     band = 0
@@ -127,11 +147,13 @@ def _segment_scale(T, n, pw):
 
 
 @nb.njit(cache=True)
-def _assemble(T, fixed, values, K0, idx, count, band):
+def _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf):
     M, n = fixed.shape
     dim = values.shape[2]
-    L = np.zeros((band + 1, count))
-    b = np.zeros((count, dim))
+    L = band_buf[:(band + 1) * count].reshape((band + 1, count))
+    b = rhs_buf[:count * dim].reshape((count, dim))
+    L[:] = 0.0
+    b[:] = 0.0
     pw = np.empty(n)
     m = 2 * n
     for i in range(M - 1):
@@ -242,9 +264,9 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
 
 
 @nb.njit(cache=True)
-def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad):
-    idx, count, band = _index(fixed)
-    L, b = _assemble(T, fixed, values, K0, idx, count, band)
+def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad, band_buf, rhs_buf, idx_buf):
+    idx, count, band = _index(fixed, idx_buf)
+    L, b = _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf)
     if count > 0:
         status = _cholesky_banded(L, band, b)
         if status != 0:
