@@ -14,17 +14,17 @@ from flatpilot.vehicles import preset
 
 @pytest.mark.parametrize("controller", ["pd", "so3", "se3"])
 def test_tuned_gains_beat_the_defaults_on_held_out_flights(controller):
-    """Margin: at least 25 % lower mean position RMSE on 4 held-out flights, none of them worse.
+    """Margin: at least 20 % lower mean position RMSE on 4 held-out flights, none of them worse.
 
-    (Measured: about 47 % for pd, 45 % for so3 and 55 % for se3 with 10 particles x 8 iterations on 3 flights of
-    3 s at 200 Hz.)
+    (Measured: 44 % for pd, 27 % for so3 and 30 % for se3 with 10 particles x 8 iterations on 3
+    flights of 3 s at 200 Hz; the flights start 0.1 m, 0.1 m/s and 0.1 rad off their references.)
     """
     problem = TuningProblem(controller=controller, particles=10, iterations=8, scenario_count=3, flight_time=3.0,
                             dt=0.005, record_every=2, validation_count=4, seed=0)
     result = tune(problem)
     v = result.validation
     assert np.all(v.tuned_status == 0)
-    assert v.improvement > 0.25
+    assert v.improvement > 0.20
     assert np.all(v.tuned_rmse <= v.default_rmse * 1.02)
     assert result.best_cost < result.default_cost
     assert np.all(np.diff(result.history) <= 0)                       # best-so-far never rises

@@ -2,8 +2,11 @@
 
 ``P`` gain vectors and ``S`` scenarios become ``N = P S`` vehicles, particle-major (vehicle
 ``j = p S + s`` flies scenario ``s`` with the gains of particle ``p``), flown by a single
-:func:`flatpilot.sim.simulate` call for the longest scenario window; each flight is scored over its
-own window (:mod:`flatpilot.tuning.costs`). Vehicles of a batch never interact, so a chunk of
+:func:`flatpilot.sim.simulate` call for the longest scenario window, each vehicle starting on its
+reference plus the scenario's offset (unless the scenario gives an initial state); each flight is scored over its
+own window (:mod:`flatpilot.tuning.costs`). Each scenario's reference is sampled once on the
+simulation's time grid and reused by every particle and iteration (the same numbers the reference
+itself gives). Vehicles of a batch never interact, so a chunk of
 particles costs exactly what it costs inside the whole swarm: executors may split the swarm at
 will and get the same bits.
 
@@ -31,10 +34,60 @@ from flatpilot.control import QuadController
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim import simulate
 from flatpilot.tuning.costs import CostModel, flight_costs, particle_costs
+from flatpilot.trajectory.flatness import flat_state
 from flatpilot.tuning.references import Scenario
 from flatpilot.vehicles.quadrotor import Quadrotor
 
-__all__ = ["SwarmEvaluator"]
+__all__ = ["SwarmEvaluator", "SampledReference"]
+
+
+class SampledReference:
+    """A reference that remembers its flat outputs on the last time grid it was asked for.
+
+    Parameters
+    ----------
+    reference : object
+        ``duration`` (s) and ``flat_outputs(t (K,)) -> (K, 18)``.
+
+    The memory is not pickled: a copy sent to another process samples again once.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from flatpilot.trajectory import Circle
+    >>> ref = SampledReference(Circle([0, 0, 1], 1.0, 4.0))
+    >>> t = np.linspace(0.0, 1.0, 5)
+    >>> ref.flat_outputs(t) is ref.flat_outputs(t.copy())
+    True
+    """
+
+    def __init__(self, reference):
+        self.reference = reference
+        self._grid = self._values = None
+
+    @property
+    def duration(self) -> float:
+        """The wrapped reference's duration (s)."""
+        return self.reference.duration
+
+    @property
+    def derivatives(self) -> int:
+        """Highest position derivative the wrapped reference provides (default 4)."""
+        return getattr(self.reference, "derivatives", 4)
+
+    def flat_outputs(self, t) -> np.ndarray:
+        """Flat outputs at times ``t`` (K,) (s), shape (K, 18); computed once per distinct grid."""
+        t = np.asarray(t, dtype=float)
+        if self._grid is None or self._grid.shape != t.shape or not np.array_equal(self._grid, t):
+            self._values = self.reference.flat_outputs(t)
+            self._grid = t.copy()
+        return self._values
+
+    def __getstate__(self):
+        return {"reference": self.reference}
+
+    def __setstate__(self, state):
+        self.__init__(state["reference"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,6 +125,7 @@ class SwarmEvaluator:
             if hasattr(self.template, "check_reference"):
                 self.template.check_reference(s.reference)
         object.__setattr__(self, "scenarios", scenarios)
+        object.__setattr__(self, "_sampled", tuple(SampledReference(s.reference) for s in scenarios))
         object.__setattr__(self, "vehicle", self.vehicle or Quadrotor(self.template.model))
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
         if not isinstance(self.record_every, (int, np.integer)) or self.record_every < 1:
@@ -97,12 +151,10 @@ class SwarmEvaluator:
         """
         g = check_array("gains", gains, shape=(None, self.template.gains_vector().size))
         controllers = [self.template.with_gains_vector(row) for row in g for _ in self.scenarios]
-        references = [s.reference for s in self.scenarios] * g.shape[0]
+        references = list(self._sampled) * g.shape[0]
         hover = [s.initial_state if s.initial_state is not None else self._start(s) for s in self.scenarios]
-        steps = int(round(self.flight_time / self.dt))
-        stride = self.record_every if steps % self.record_every == 0 else 1
-        return simulate(self.vehicle, controllers, references, duration=steps * self.dt, dt=self.dt,
-                        initial_state=np.tile(np.stack(hover), (g.shape[0], 1)), record_every=stride)
+        return simulate(self.vehicle, controllers, references, duration=self.flight_time, dt=self.dt,
+                        initial_state=np.tile(np.stack(hover), (g.shape[0], 1)), record_every=self.record_every)
 
     def flight_costs(self, gains) -> np.ndarray:
         """Cost of each particle on each scenario, shape (P, S) (see :mod:`flatpilot.tuning.costs`)."""
@@ -113,5 +165,6 @@ class SwarmEvaluator:
         return particle_costs(self.flight_costs(gains), self.scenarios)
 
     def _start(self, scenario):
-        row = scenario.reference.flat_outputs(np.zeros(1))[0]
-        return self.vehicle.hover_state(row[0:3], row[15])
+        """On the reference at t = 0 (position, velocity, attitude, body rates), plus the scenario's offset."""
+        start = flat_state(scenario.reference.flat_outputs(np.zeros(1)), self.template.model).states()[0]
+        return start if scenario.start_offset is None else start + scenario.start_offset

@@ -8,10 +8,13 @@ step) and over how long (s).
 Random sets cycle through four shapes with parameters drawn from ``numpy.random.default_rng``:
 circles (radius 0.5-1.5 m, period 4-7 s, either direction), figure eights (half-width
 0.5-1.2 m, period 5-8 s), rest-to-rest steps along seed 001's seventh-order minimum-snap profile
-(0.5-1.5 m in 1-2 s, then hold) and Lee's helix (advance 0.2-0.5 m/s): accelerations up to about
+(0.5-1.5 m in 2-3.5 s, then hold) and Lee's helix (advance 0.2-0.5 m/s, amplitudes 0.4 m): accelerations up to about
 4 m/s^2, within reach of a near-hover controller on a Crazyflie. Every flight starts at
-1 m altitude; :func:`held_out_set` draws from an independent stream of the same seed, so it
-never repeats a training flight.
+1 m altitude. Tuning flights (:func:`tracking_set`) are drawn from the harder half of each range
+(larger, faster; ``hardness = 0.5``), so the gains are shaped by the most demanding flights of the
+family. Each flight starts near its reference: 0.1 m, 0.1 m/s and 0.1 rad of tilt off, in random
+directions; :func:`held_out_set` draws from the whole range and from an independent stream of the
+same seed, so it never repeats a tuning flight.
 
 Examples
 --------
@@ -58,9 +61,14 @@ class Scenario:
         ``tracking``: position RMSE (m); ``attitude``: RMS rotation angle between the body and the
         reference heading ``Rz(yaw)`` (rad).
     initial_state : array_like, shape (13,), optional
-        Default: at rest on the reference's start.
+        Default: on the reference at ``t = 0`` (position, velocity, attitude and body rates from
+        the flatness map) plus ``start_offset``.
     weight : float
         Relative weight in a particle's cost.
+    start_offset : array_like, shape (13,), optional
+        Added to the on-reference start state (state layout; the quaternion is renormalized by the
+        simulator): a small initial error for the gains to remove, since exact feed-forward on a
+        perfect model leaves nothing to tune.
     """
 
     name: str
@@ -69,6 +77,7 @@ class Scenario:
     kind: str = "tracking"
     initial_state: np.ndarray | None = None
     weight: float = 1.0
+    start_offset: np.ndarray | None = None
 
     def __post_init__(self):
         if self.kind not in SCENARIO_KINDS:
@@ -77,11 +86,12 @@ class Scenario:
             raise InvalidInput(f"scenario {self.name!r}: reference has no flat_outputs(t) method")
         object.__setattr__(self, "duration", check_positive("duration", self.duration))
         object.__setattr__(self, "weight", check_positive("weight", self.weight))
-        if self.initial_state is not None:
-            object.__setattr__(self, "initial_state", check_array("initial_state", self.initial_state, shape=(13,)))
+        for name in ("initial_state", "start_offset"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, check_array(name, getattr(self, name), shape=(13,)))
 
 
-def tracking_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
+def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.5) -> list[Scenario]:
     """``count`` random tracking flights of ``flight_time`` seconds (shapes cycle, see module).
 
     Parameters
@@ -92,6 +102,9 @@ def tracking_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
         Seed of the parameter draws.
     flight_time : float
         Duration of every flight (s).
+    hardness : float
+        Lower end, in ``[0, 1)``, of the part of each parameter range drawn from: 0 the whole range,
+        0.5 its harder half (from the middle to the largest, fastest value).
 
     Returns
     -------
@@ -104,11 +117,12 @@ def tracking_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
     >>> [f.name for f in flights], flights[0].duration
     (['circle-0', 'figure8-1'], 5.0)
     """
-    return _random_flights(count, np.random.default_rng([_check_count(seed, "seed", 0), 0]), flight_time)
+    rng = np.random.default_rng([_check_count(seed, "seed", 0), 0])
+    return _random_flights(count, rng, flight_time, hardness)
 
 
 def held_out_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
-    """Like :func:`tracking_set`, from an independent random stream: flights never used in tuning.
+    """Like :func:`tracking_set` over the whole ranges, from an independent random stream: flights never used in tuning.
 
     Examples
     --------
@@ -116,7 +130,7 @@ def held_out_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
     >>> bool(a.reference.radius != b.reference.radius)
     True
     """
-    return _random_flights(count, np.random.default_rng([_check_count(seed, "seed", 0), 1]), flight_time)
+    return _random_flights(count, np.random.default_rng([_check_count(seed, "seed", 0), 1]), flight_time, 0.0)
 
 
 def attitude_step(angle: float = 0.5, axis=(1.0, 1.0, 0.0), duration: float = 2.0) -> Scenario:
@@ -190,31 +204,49 @@ def scenario_set(name: str, count: int, seed: int, flight_time: float) -> list[S
 
 def _renamed(scenario, name):
     return Scenario(name, scenario.reference, scenario.duration, scenario.kind, scenario.initial_state,
-                    scenario.weight)
+                    scenario.weight, scenario.start_offset)
 
 
-def _random_flights(count, rng, flight_time):
+def _random_flights(count, rng, flight_time, hardness):
     count = _check_count(count, "count", 1)
     flight_time = check_positive("flight_time", flight_time)
+    if not 0.0 <= hardness < 1.0:
+        raise InvalidInput(f"hardness: expected a fraction in [0, 1), got {hardness!r}")
+    def draw(easy, hard):
+        start = easy + hardness * (hard - easy)
+        return start + (hard - start) * rng.random()
+
     flights = []
     for i in range(count):
         shape = _SHAPES[i % len(_SHAPES)]
-        flights.append(Scenario(f"{shape}-{i}", _draw(shape, rng, flight_time), flight_time))
+        reference = _draw(shape, rng, draw, flight_time)
+        flights.append(Scenario(f"{shape}-{i}", reference, flight_time, start_offset=_start_offset(rng)))
     return flights
 
 
-def _draw(shape, rng, flight_time):
+def _start_offset(rng):
+    """0.1 m off in position, 0.1 m/s in velocity, tilted 0.1 rad, each in a random direction."""
+    unit = lambda v: v / np.linalg.norm(v)  # noqa: E731
+    offset = np.zeros(13)
+    offset[0:3] = 0.1 * unit(rng.normal(size=3))
+    offset[3:6] = 0.1 * unit(rng.normal(size=3))
+    offset[6:8] = 0.05 * unit(rng.normal(size=2))        # half of 0.1 rad about a horizontal axis
+    return offset
+
+
+def _draw(shape, rng, draw, flight_time):
+    """One flight of ``shape``; ``draw(easy, hard)`` picks each parameter between its easy and hard end."""
     if shape == "circle":
-        center = _START - [rng.uniform(0.5, 1.5), 0.0, 0.0]
-        radius = -center[0]
-        return Circle(center, radius, rng.choice([-1.0, 1.0]) * rng.uniform(4.0, 7.0), duration=flight_time)
+        radius = draw(0.5, 1.5)
+        return Circle(_START - [radius, 0.0, 0.0], radius, rng.choice([-1.0, 1.0]) * draw(7.0, 4.0),
+                      duration=flight_time)
     if shape == "figure8":
-        return Lemniscate(_START, rng.uniform(0.5, 1.2), rng.uniform(5.0, 8.0), duration=flight_time)
+        return Lemniscate(_START, draw(0.5, 1.2), draw(8.0, 5.0), duration=flight_time)
     if shape == "step":
         direction = rng.normal(size=3)
-        end = _START + rng.uniform(0.5, 1.5) * direction / np.linalg.norm(direction)
-        return Line(_START, end, min(rng.uniform(1.0, 2.0), flight_time))
-    return Helix(center=_START - [0.0, 0.0, 0.6], advance=rng.uniform(0.2, 0.5), duration=flight_time)
+        end = _START + draw(0.5, 1.5) * direction / np.linalg.norm(direction)
+        return Line(_START, end, min(draw(3.5, 2.0), flight_time))
+    return Helix(center=_START - [0.0, 0.0, 0.4], advance=draw(0.2, 0.5), amplitude=(0.4, 0.4), duration=flight_time)
 
 
 def _check_count(value, name, least):

@@ -40,6 +40,7 @@ from flatpilot.tuning.pso import ParticleSwarm
 from flatpilot.tuning.references import held_out_set, scenario_set
 from flatpilot.tuning.space import GainSpace
 from flatpilot.vehicles.params import load_params, preset, preset_names
+from flatpilot.vehicles.quadrotor import Quadrotor
 
 __all__ = ["TuningProblem", "TuningResult", "ValidationReport", "CHECKPOINT_FORMAT", "tune", "resume",
            "load_checkpoint"]
@@ -87,7 +88,12 @@ class TuningProblem:
     cognitive, social, velocity_clamp : float
         Swarm coefficients (:class:`~flatpilot.tuning.pso.ParticleSwarm`).
     validation_count : int
-        Held-out flights for the before/after comparison.
+        Held-out flights for the before/after comparison (flown on the true vehicle).
+    thrust_margin : float
+        Fraction of each rotor's maximum thrust withheld from the plant during tuning, in
+        ``[0, 1)``: the gains must fly the tuning set with that much headroom left, so a harder
+        held-out flight does not find them already at the rotor limit (where the collective
+        thrust, served first, starves the attitude and the vehicle is lost).
     attitude_weight, saturation_weight, crash_cost, lost_distance : float
         Cost weights (:class:`~flatpilot.tuning.costs.CostModel`).
     """
@@ -111,6 +117,7 @@ class TuningProblem:
     social: float = 1.49618
     velocity_clamp: float = 0.5
     validation_count: int = 4
+    thrust_margin: float = 0.1
     attitude_weight: float = 0.5
     saturation_weight: float = 0.2
     crash_cost: float = 100.0
@@ -122,6 +129,8 @@ class TuningProblem:
         _check_int("seed", self.seed, least=0)
         check_positive("flight_time", self.flight_time)
         check_positive("dt", self.dt)
+        if not 0.0 <= self.thrust_margin < 1.0:
+            raise InvalidInput(f"thrust_margin: expected a fraction in [0, 1), got {self.thrust_margin!r}")
         if self.gains is not None:
             object.__setattr__(self, "gains", tuple(self.gains))
         if isinstance(self.inertia, list):
@@ -145,10 +154,13 @@ class TuningProblem:
         return GainSpace.around(self.template(), self.gains, self.bounds, self.spread, self.tie_xy)
 
     def evaluator(self, scenarios=None) -> SwarmEvaluator:
-        """The swarm evaluator on the tuning set (or on ``scenarios``)."""
-        flights = scenarios or scenario_set(self.scenario, self.scenario_count, self.seed, self.flight_time)
-        return SwarmEvaluator(self.template(), flights, dt=self.dt, record_every=self.record_every,
-                              costs=self.cost_model())
+        """The swarm evaluator on the tuning set with the derated plant, or on ``scenarios`` with the true one."""
+        model = self.model()
+        if scenarios is None:
+            scenarios = scenario_set(self.scenario, self.scenario_count, self.seed, self.flight_time)
+            model = dataclasses.replace(model, rotor_thrust_max=model.rotor_thrust_max * (1.0 - self.thrust_margin))
+        return SwarmEvaluator(self.template(), scenarios, vehicle=Quadrotor(model), dt=self.dt,
+                              record_every=self.record_every, costs=self.cost_model())
 
     def cost_model(self) -> CostModel:
         """The cost weights."""
