@@ -14,7 +14,8 @@ Without corner cutting (the default, MovingAI's rule) a move is legal only if ev
 bounding box is free: a 2-D diagonal needs both side cells, a 3-D corner move the 6 cells between.
 With ``corner_cutting=True`` a move only needs its target free. Cells outside the grid are
 blocked. The heuristics are the obstacle-free distances of the same move set (octile and its
-3-D analogue), hence consistent: A* returns exact optima.
+3-D analogue), hence consistent: A* returns exact optima (up to the open list's rounding of
+priorities to 2**-24 cell, see :mod:`flatpilot.planning._heap`).
 
 Examples
 --------
