@@ -180,3 +180,21 @@ def test_commands_are_invariant_under_a_turn_of_the_world_about_z(cls):
             ref2[3 * k:3 * k + 3] = Q @ ref[3 * k:3 * k + 3]
         ref2[15] += beta
         np.testing.assert_allclose(ctrl.wrench(x2, ref2), ctrl.wrench(x, ref), rtol=1e-9, atol=1e-11)
+
+
+def test_wrench_batch_with_per_vehicle_gains_and_models_equals_row_by_row():
+    from flatpilot.control import wrench_batch
+    from flatpilot.sim.disturbances import mismatched_model
+
+    rng = np.random.default_rng(2)
+    ctrls = [SE3Controller(mismatched_model(CF, 1 + 0.1 * i), k_x=0.2 + 0.1 * i) for i in range(4)]
+    x = np.tile(Quadrotor(CF).hover_state([0, 0, 1.0]), (4, 1))
+    x[:, :6] += rng.normal(0, 0.1, (4, 6))
+    refs = rng.normal(size=(4, 18))
+    out = wrench_batch(ctrls, x, refs)
+    for i, c in enumerate(ctrls):
+        np.testing.assert_array_equal(out[i], c.wrench(x[i], refs[i]))
+    with pytest.raises(InvalidInput, match="one controller class"):
+        wrench_batch([ctrls[0], SO3Controller(CF)], x[:2], refs[:2])
+    with pytest.raises(InvalidInput, match="states"):
+        wrench_batch(ctrls, x[:3], refs)

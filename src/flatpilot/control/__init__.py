@@ -6,7 +6,7 @@ listed in :mod:`flatpilot.control.dispatch`.
 
 from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
 from flatpilot.control.certificate import LeeCertificate, lee_certificate, reference_force_bound
-from flatpilot.control.dispatch import check_reference
+from flatpilot.control.dispatch import check_reference, wrench_batch
 from flatpilot.control.hover import HoverPD
 from flatpilot.control.planar import PlanarPD, PlanarQuadrotor, planar_reference
 from flatpilot.control.se3 import SE3Controller
@@ -26,5 +26,6 @@ __all__ = [
     "lee_certificate",
     "planar_reference",
     "reference_force_bound",
+    "wrench_batch",
     # ground robots
 ]

@@ -42,7 +42,7 @@ from flatpilot.control.se3 import se3_kernel
 from flatpilot.control.so3 import so3_kernel
 from flatpilot.errors import InvalidInput
 
-__all__ = ["controller_kernel", "controller_batch", "check_reference", "DERIVATIVE_NAMES"]
+__all__ = ["controller_kernel", "controller_batch", "check_reference", "wrench_batch", "DERIVATIVE_NAMES"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
 DERIVATIVE_NAMES = ("position", "velocity", "acceleration", "jerk", "snap")
@@ -79,6 +79,51 @@ def check_reference(controller, reference) -> None:
             f"{who} provides up to {DERIVATIVE_NAMES[have]} (missing {missing})")
 
 
+def wrench_batch(controllers, states, refs):
+    """Evaluate N controllers of one class, each with its own gains and model, on N states.
+
+    Parameters
+    ----------
+    controllers : sequence of QuadController, length N
+        One class (one ``kind``); gains and models may differ per vehicle.
+    states : array_like, shape (N, 13)
+    refs : array_like, shape (N, 18) or (18,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 5)
+        ``[F, Mx, My, Mz, Psi]`` per vehicle, row ``i`` equal to ``controllers[i].wrench(states[i], refs[i])``.
+
+    Raises
+    ------
+    InvalidInput
+        For mixed classes, an empty sequence or mismatched lengths and shapes.
+    """
+    import numpy as np
+
+    from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
+    from flatpilot.errors import check_array
+
+    controllers = list(controllers)
+    if not controllers or not all(isinstance(c, QuadController) for c in controllers):
+        raise InvalidInput("controllers: expected a non-empty sequence of QuadController")
+    if len({type(c) for c in controllers}) > 1:
+        raise InvalidInput("controllers: a batch must use one controller class")
+    n = len(controllers)
+    x = check_array("states", states, shape=(n, None))
+    if x.shape[1] < 13:
+        raise InvalidInput(f"states: expected shape ({n}, 13), got {x.shape}")
+    r = check_array("refs", refs)
+    if r.shape[-1:] != (18,):
+        raise InvalidInput(f"refs: expected shape ({n}, 18) or (18,), got {r.shape}")
+    r = np.ascontiguousarray(np.broadcast_to(r, (n, 18)))
+    gains = np.stack([c.gains_vector() for c in controllers])
+    models = np.stack([c.packed_model() for c in controllers])
+    out = np.empty((n, CONTROL_OUT_DIM))
+    _batch_per_vehicle(controllers[0].kind, np.ascontiguousarray(x[:, :13]), r, gains, models, out)
+    return out
+
+
 @nb.njit(cache=True, error_model="numpy")
 def controller_kernel(kind, x, ref, gains, model, out):
     """Evaluate controller ``kind`` for one vehicle, writing ``[F, Mx, My, Mz, Psi]`` into ``out``."""
@@ -97,3 +142,9 @@ def controller_batch(kind, states, refs, gains, model, out):
     """:func:`controller_kernel` over a batch: ``states`` (N, 13), ``refs`` (N, 18), ``gains`` (N, G)."""
     for n in range(states.shape[0]):
         controller_kernel(kind, states[n], refs[n], gains[n], model, out[n])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _batch_per_vehicle(kind, states, refs, gains, models, out):
+    for n in range(states.shape[0]):
+        controller_kernel(kind, states[n], refs[n], gains[n], models[n], out[n])
