@@ -158,6 +158,27 @@ def test_see_through_button_shows_what_is_behind_obstacles(page):
     _assert_no_script_error(page)
 
 
+def _near(image, hex_color, tol=30):
+    rgb = np.asarray(image).astype(int)
+    target = np.array([int(hex_color[i:i + 2], 16) for i in (1, 3, 5)])
+    return int(np.count_nonzero(np.all(np.abs(rgb - target) <= tol, axis=-1)))
+
+
+def test_a_long_wall_hides_the_flight_behind_it(browser, tmp_path):
+    t = np.linspace(0, 10, 500)
+    flown = {"t": t, "p": np.column_stack([1 + 1.8 * t, 7 + 0 * t, 1.5 + 0 * t]), "q": np.tile([0, 0, 0, 1.0], (500, 1))}
+    scene = {"bounds": [0, 20, 0, 10, 0, 4], "boxes": [[0, 20, 4.8, 5.2, 0, 3]],
+             "robots": [{"name": "behind", "arm_length": 0.2, "frame": "x", "flown": flown}]}
+    browser.open(write_viewer(scene, tmp_path))
+    browser.evaluate("window.flatpilotViewer.setTime(10); for (const id of ['fp-hud', 'fp-legend'])"
+                     " document.getElementById(id).hidden = true;")
+    orange = "#e8590c"
+    assert _near(browser.screenshot(), orange) < 20
+    browser.evaluate("window.flatpilotViewer.setSeeThrough(true)")
+    assert _near(browser.screenshot(), orange, tol=60) > 300
+    _assert_no_script_error(browser)
+
+
 @pytest.mark.parametrize("scene", [
     {"bounds": [-1, 1, -1, 1, 0, 1]},
     {"bounds": [0, 5, 0, 5, 0, 2], "markers": [{"name": "goal", "position": [4, 4, 0], "radius": 0.3}],

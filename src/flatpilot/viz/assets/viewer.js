@@ -20,6 +20,8 @@
   var MARKER_COLORS = ["#2f9e44", "#f08c00", "#1098ad", "#ae3ec9", "#d6336c"];
   var FOV_Y = 40 * Math.PI / 180;
   var CHUNK = 24;
+  var EDGE_COLOR = "rgba(33,37,41,0.28)";
+  var MAX_TILES = 512;
 
   var scene = JSON.parse(document.getElementById("flatpilot-scene").textContent);
   var canvas = document.getElementById("fp-canvas");
@@ -39,6 +41,7 @@
   var center = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2];
   var extent = [b[1] - b[0], b[3] - b[2], b[5] - b[4]];
   var diag = Math.hypot(extent[0], extent[1], extent[2]);
+  var TILE = diag / 10 * Math.max(1, Math.sqrt((6 * scene.boxes.length + scene.polytopes.length * 8) / 1500));
 
   var view = { width: 1, height: 1, focal: 1, eye: [0, 0, 0], r: [1, 0, 0], u: [0, 0, 1], f: [0, 1, 0] };
   var camera = { target: center.slice(), azimuth: -70 * Math.PI / 180, elevation: 30 * Math.PI / 180, distance: diag };
@@ -55,6 +58,8 @@
   function dot(a, c) { return a[0] * c[0] + a[1] * c[1] + a[2] * c[2]; }
   function cross(a, c) { return [a[1] * c[2] - a[2] * c[1], a[2] * c[0] - a[0] * c[2], a[0] * c[1] - a[1] * c[0]]; }
   function normalize(a) { var n = Math.hypot(a[0], a[1], a[2]) || 1; return [a[0] / n, a[1] / n, a[2] / n]; }
+  function dist(a, c) { return Math.hypot(a[0] - c[0], a[1] - c[1], a[2] - c[2]); }
+  function midpoint(a, c) { return [(a[0] + c[0]) / 2, (a[1] + c[1]) / 2, (a[2] + c[2]) / 2]; }
 
   function niceStep(raw) {
     var p = Math.pow(10, Math.floor(Math.log10(raw)));
@@ -89,10 +94,38 @@
     });
   }
 
+  /* A face is cut into triangles no longer than TILE, each depth-sorted on its own, so a long wall
+   * hides what is behind its near end; edges[i] says whether triangle edge i lies on the face's outline. */
   function makeFace(points, normal) {
-    var c = [0, 0, 0];
-    points.forEach(function (p) { c[0] += p[0] / points.length; c[1] += p[1] / points.length; c[2] += p[2] / points.length; });
-    return { points: points, normal: normal, centroid: c, color: shadeColor(normal, OBSTACLE_RGB), sx: [], sy: [] };
+    var tiles = [], small = diameter(points) <= TILE;
+    if (small) { tiles.push(makeTile(points, points.map(function () { return true; }))); }
+    for (var i = 1; !small && i + 1 < points.length; i++) {
+      splitTriangle([points[0], points[i], points[i + 1]], [i === 1, true, i + 2 === points.length], tiles);
+    }
+    return { normal: normal, points: points, centre: centroid(points), color: shadeColor(normal, OBSTACLE_RGB), tiles: tiles,
+      sx: [], sy: [] };
+  }
+
+  function makeTile(points, edges) {
+    return { p: points, edges: edges, centroid: centroid(points), sx: [], sy: [] };
+  }
+
+  function diameter(points) {
+    var d = 0;
+    points.forEach(function (a) { points.forEach(function (c) { d = Math.max(d, dist(a, c)); }); });
+    return d;
+  }
+
+  function splitTriangle(t, edges, out) {
+    var len = [dist(t[0], t[1]), dist(t[1], t[2]), dist(t[2], t[0])];
+    var k = len[0] >= len[1] && len[0] >= len[2] ? 0 : len[1] >= len[2] ? 1 : 2;
+    if (len[k] <= TILE || out.length >= MAX_TILES) {
+      out.push(makeTile(t, edges));
+      return;
+    }
+    var a = t[k], c = t[(k + 1) % 3], o = t[(k + 2) % 3], m = midpoint(a, c);
+    splitTriangle([a, m, o], [edges[k], false, edges[(k + 2) % 3]], out);
+    splitTriangle([m, c, o], [edges[k], edges[(k + 1) % 3], false], out);
   }
 
   function newellNormal(points) {
@@ -106,17 +139,17 @@
     return normalize(n);
   }
 
+  function centroid(points) {
+    var c = [0, 0, 0];
+    points.forEach(function (p) { c[0] += p[0] / points.length; c[1] += p[1] / points.length; c[2] += p[2] / points.length; });
+    return c;
+  }
+
   function polytopeFaces(poly) {
-    var v = poly.vertices, mid = [0, 0, 0];
-    v.forEach(function (p) { mid[0] += p[0] / v.length; mid[1] += p[1] / v.length; mid[2] += p[2] / v.length; });
+    var v = poly.vertices, mid = centroid(v);
     return poly.faces.map(function (idx) {
-      var pts = idx.map(function (i) { return v[i]; });
-      var n = newellNormal(pts);
-      var face = makeFace(pts, n);
-      if (dot(n, sub(face.centroid, mid)) < 0) {
-        face = makeFace(pts.slice().reverse(), [-n[0], -n[1], -n[2]]);
-      }
-      return face;
+      var pts = idx.map(function (i) { return v[i]; }), n = newellNormal(pts);
+      return dot(n, sub(centroid(pts), mid)) < 0 ? makeFace(pts.slice().reverse(), [-n[0], -n[1], -n[2]]) : makeFace(pts, n);
     });
   }
 
@@ -130,8 +163,31 @@
   function makeLine(points, times) {
     var n = points.length, xyz = new Float64Array(3 * n);
     for (var i = 0; i < n; i++) { xyz[3 * i] = points[i][0]; xyz[3 * i + 1] = points[i][1]; xyz[3 * i + 2] = points[i][2]; }
-    return { n: n, xyz: xyz, t: times ? Float64Array.from(times) : null,
+    return { n: n, xyz: xyz, t: times ? Float64Array.from(times) : null, chunks: lineChunks(points),
       sx: new Float64Array(n), sy: new Float64Array(n), sz: new Float64Array(n) };
+  }
+
+  /* Index ranges [i0, i1] of at most CHUNK samples and about TILE metres, depth-sorted one by one. */
+  function lineChunks(points) {
+    var chunks = [], i0 = 0, length = 0;
+    for (var i = 1; i < points.length; i++) {
+      length += dist(points[i - 1], points[i]);
+      if (i - i0 >= CHUNK || length >= TILE || i === points.length - 1) { chunks.push([i0, i]); i0 = i; length = 0; }
+    }
+    return points.length === 1 ? [[0, 0]] : chunks;
+  }
+
+  /* The polyline with points inserted so that no segment is longer than TILE / 2. */
+  function densify(points) {
+    var out = [points[0]];
+    for (var i = 1; i < points.length; i++) {
+      var a = points[i - 1], c = points[i], n = Math.ceil(dist(a, c) / (TILE / 2));
+      for (var k = 1; k <= n; k++) {
+        var w = k / n;
+        out.push([a[0] + w * (c[0] - a[0]), a[1] + w * (c[1] - a[1]), a[2] + w * (c[2] - a[2])]);
+      }
+    }
+    return out;
   }
 
   function visualScale(arm) {
@@ -146,7 +202,8 @@
     return {
       name: r.name, frame: r.frame, arm: r.arm_length, scale: visualScale(r.arm_length),
       colors: ROBOT_COLORS[i % ROBOT_COLORS.length],
-      path: r.path ? makeLine(r.path, null) : null,
+      path: r.path ? makeLine(densify(r.path), null) : null,
+      waypoints: r.path ? makeLine(r.path, null) : null,
       planned: r.planned ? makeLine(r.planned.p, r.planned.t) : null,
       flown: r.flown ? makeLine(r.flown.p, r.flown.t) : null,
       quat: r.flown ? r.flown.q : null,
@@ -398,36 +455,61 @@
     return best || floorCorners()[0];
   }
 
+  /* Solid faces go tile by tile (occlusion); see-through faces whole, as their order matters little. */
   function faceItems(items) {
     var e = view.eye;
     faces.forEach(function (face) {
-      var n = face.normal, c = face.centroid;
-      if ((c[0] - e[0]) * n[0] + (c[1] - e[1]) * n[1] + (c[2] - e[2]) * n[2] >= 0) { return; }
-      for (var i = 0; i < face.points.length; i++) {
-        var s = project(face.points[i]);
-        if (!s) { return; }
-        face.sx[i] = s[0]; face.sy[i] = s[1];
+      if (dot(sub(face.points[0], e), face.normal) >= 0) { return; }
+      if (state.seeThrough) {
+        if (projectInto(face, face.points)) { items.push({ depth: dot(sub(face.centre, e), view.f), draw: drawFace, face: face }); }
+        return;
       }
-      items.push({ depth: dot(sub(c, e), view.f), draw: drawFace, face: face });
+      face.tiles.forEach(function (tile) {
+        if (projectInto(tile, tile.p)) { items.push({ depth: dot(sub(tile.centroid, e), view.f), draw: drawTile, face: face, tile: tile }); }
+      });
     });
   }
 
+  function projectInto(target, points) {
+    for (var i = 0; i < points.length; i++) {
+      var s = project(points[i]);
+      if (!s) { return false; }
+      target.sx[i] = s[0]; target.sy[i] = s[1];
+    }
+    return true;
+  }
+
   function drawFace(item) {
-    ctx.globalAlpha = state.seeThrough ? 0.3 : 1;
-    drawPolygon2D(item.face.sx, item.face.sy, item.face.color, "rgba(33,37,41,0.28)", 1);
+    ctx.globalAlpha = 0.3;
+    drawPolygon2D(item.face.sx, item.face.sy, item.face.color, EDGE_COLOR, 1);
     ctx.globalAlpha = 1;
+  }
+
+  function drawTile(item) {
+    var t = item.tile;
+    drawPolygon2D(t.sx, t.sy, item.face.color, null);
+    if (t.p.length === 3) { strokeTileEdges(t, false, item.face.color); }  // hides the seams between tiles
+    strokeTileEdges(t, true, EDGE_COLOR);
+  }
+
+  function strokeTileEdges(t, outline, color) {
+    var n = t.p.length;
+    ctx.beginPath();
+    for (var i = 0; i < n; i++) {
+      if (t.edges[i] === outline) { ctx.moveTo(t.sx[i], t.sy[i]); ctx.lineTo(t.sx[(i + 1) % n], t.sy[(i + 1) % n]); }
+    }
+    ctx.strokeStyle = color;
+    ctx.lineWidth = 1;
+    ctx.stroke();
   }
 
   function lineItems(items, line, style, split) {
     if (!line) { return; }
     projectLine(line);
-    for (var i0 = 0; i0 < line.n - 1; i0 += CHUNK) {
-      var i1 = Math.min(i0 + CHUNK, line.n - 1), mid = (i0 + i1) >> 1;
-      items.push({ depth: line.sz[mid] + style.bias, draw: drawChunk, line: line, i0: i0, i1: i1, style: style, split: split });
-    }
-    if (line.n === 1) {
-      items.push({ depth: line.sz[0], draw: drawChunk, line: line, i0: 0, i1: 0, style: style, split: split });
-    }
+    line.chunks.forEach(function (chunk) {
+      var mid = (chunk[0] + chunk[1]) >> 1;
+      items.push({ depth: line.sz[mid] + style.bias, draw: drawChunk, line: line, i0: chunk[0], i1: chunk[1], style: style, split: split });
+    });
   }
 
   function strokeRange(line, i0, i1, tail) {
@@ -465,20 +547,23 @@
         strokeRange(line, Math.max(split.k, item.i0), item.i1, null);
       }
     }
-    if (item.style.dots) { drawDots(line, item.i0, item.i1, item.style); }
     ctx.globalAlpha = 1;
     ctx.setLineDash([]);
   }
 
-  function drawDots(line, i0, i1, style) {
-    ctx.fillStyle = style.color;
-    for (var i = i0; i <= i1; i++) {
-      if (line.sz[i] > view.near) {
-        ctx.beginPath();
-        ctx.arc(line.sx[i], line.sy[i], 2.5, 0, 2 * Math.PI);
-        ctx.fill();
-      }
+  function waypointItems(items, line) {
+    if (!line) { return; }
+    projectLine(line);
+    for (var i = 0; i < line.n; i++) {
+      if (line.sz[i] > view.near) { items.push({ depth: line.sz[i] - 1e-4 * diag, draw: drawWaypoint, x: line.sx[i], y: line.sy[i] }); }
     }
+  }
+
+  function drawWaypoint(item) {
+    ctx.fillStyle = PATH_COLOR;
+    ctx.beginPath();
+    ctx.arc(item.x, item.y, 2.5, 0, 2 * Math.PI);
+    ctx.fill();
   }
 
   function circle3D(c, e1, e2, radius, n) {
@@ -587,7 +672,8 @@
   function robotLineItems(items) {
     robots.forEach(function (robot) {
       var c = robot.colors, bias = 1e-4 * diag;
-      lineItems(items, robot.path, { color: PATH_COLOR, width: 1.5, alpha: 0.85, dash: [6, 5], dots: true, bias: 2 * bias }, null);
+      lineItems(items, robot.path, { color: PATH_COLOR, width: 1.5, alpha: 0.85, dash: [6, 5], bias: 2 * bias }, null);
+      waypointItems(items, robot.waypoints);
       lineItems(items, robot.planned, { color: c.planned, width: 1.75, alpha: 0.95, dash: [7, 5], bias: -bias }, null);
       lineItems(items, robot.flown, { color: c.flown, width: 2.75, alpha: 1, bias: 0 }, flownSplit(robot));
     });
