@@ -84,11 +84,12 @@ def validate_endpoints(graph: GridGraph, start, goal):
         c = np.asarray(cell)
         if c.shape != (graph.dim,) or not np.issubdtype(c.dtype, np.integer):
             raise InvalidInput(f"{name}: expected {graph.dim} integer cell indices, got {cell!r}")
-        if not graph.grid.in_bounds(c)[0]:
-            return None, GridPath.failure(status, graph.dim, f"{name} {c.tolist()} is outside the grid {graph.grid.shape}")
-        if graph.grid.occupied[tuple(c)]:
-            return None, GridPath.failure(status, graph.dim, f"{name} {c.tolist()} is an occupied cell")
-        cells.append(graph.flat_index(c))
+        index = tuple(int(v) for v in c)
+        if not all(0 <= v < n for v, n in zip(index, graph.grid.shape)):
+            return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is outside the grid {graph.grid.shape}")
+        if graph.grid.occupied[index]:
+            return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is an occupied cell")
+        cells.append(graph.flat_index(index))
     return cells, None
 
 
@@ -107,8 +108,9 @@ def finish(graph: GridGraph, code: int, expansions: int, cost: float, flat_path:
     if code == _BUDGET:
         return GridPath.failure(PlanStatus.BUDGET_EXHAUSTED, graph.dim, f"{what}: stopped after {expansions} expansions", expansions)
     cells = graph.cells_from_flat(flat_path)
-    res = graph.grid.resolution
-    return GridPath(PlanStatus.FOUND, cells, graph.grid.cell_to_world(cells), cost * res, expansions, f"{what}: found")
+    grid = graph.grid
+    points = grid.origin + (cells + 0.5) * grid.resolution
+    return GridPath(PlanStatus.FOUND, cells, points, cost * grid.resolution, expansions, f"{what}: found")
 
 
 def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, max_expansions) -> GridPath:

@@ -120,10 +120,7 @@ class GridGraph:
 
     def flat_index(self, cell) -> int:
         """Index of a cell in the padded, flattened arrays."""
-        c = np.asarray(cell, np.int64) + 1
-        if self.dim == 2:
-            c = np.r_[c, 0]
-        return int(c @ self.strides)
+        return sum((int(v) + 1) * int(s) for v, s in zip(cell, self.strides))
 
     def cells_from_flat(self, flat: np.ndarray) -> np.ndarray:
         """Cell indices (K, d) of flat indices (K,)."""
