@@ -29,9 +29,11 @@ Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``box
 ``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional. A
 ``"ground"`` robot (unicycle, car) is drawn as a chassis of half-length ``arm_length`` pointing
 along its body x axis; a quadrotor (``"+"`` or ``"x"``, rotor layout as in the vehicle
-conventions) as its arms and rotors.
-Polytope faces list vertex indices around the face (at least 3). Time stamps must not decrease.
-Arrays may be given as numpy arrays or nested lists. Unknown keys are rejected.
+conventions) as its arms and rotors. Markers' ``radius`` (m) defaults to 0.1.
+
+Polytopes are convex; their faces list vertex indices around the face (at least 3), and
+coplanar faces (a triangulated hull's) are merged into one polygon. Time stamps must not
+decrease. Arrays may be given as numpy arrays or nested lists. Unknown keys are rejected.
 
 Examples
 --------
