@@ -186,6 +186,51 @@ def bench_3d() -> None:
     dd, _ = timed(dijkstra, graph, (0, 0, 0), (99, 99, 99), repeat=REPEAT)
     print(f"random 100^3 (20 % blocked): graph {build * 1e3:.0f} ms, corner-to-corner A* {dt * 1e3:.1f} ms "
           f"({res.expansions} expansions, cost {res.cost:.2f}), Dijkstra {dd * 1e3:.0f} ms")
+    bench_3d_csgraph(rng)
+
+
+def csgraph_of_3d(occupied: np.ndarray):
+    """The 26-connected bounding-box-rule graph of a 3-D grid as a sparse matrix."""
+    import itertools
+
+    from scipy.sparse import coo_matrix
+
+    shape = occupied.shape
+    index = np.arange(occupied.size).reshape(shape)
+    padded = np.pad(~occupied, 1)
+
+    def free_at(d):
+        return padded[tuple(slice(1 + k, 1 + k + n) for k, n in zip(d, shape))]
+
+    rows, cols, vals = [], [], []
+    for d in itertools.product((-1, 0, 1), repeat=3):
+        if not any(d):
+            continue
+        ok = free_at((0, 0, 0)).copy()
+        for corner in itertools.product(*[(0, k) if k else (0,) for k in d]):
+            ok &= free_at(corner)
+        src = index[ok]
+        rows.append(src)
+        cols.append(src + int(np.dot(d, [shape[1] * shape[2], shape[2], 1])))
+        vals.append(np.full(src.size, np.sqrt(np.count_nonzero(d))))
+    n = occupied.size
+    return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+
+
+def bench_3d_csgraph(rng) -> None:
+    from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
+
+    occupied = rng.random((60, 60, 60)) < 0.2
+    occupied[0, 0, 0] = occupied[-1, -1, -1] = False
+    graph = GridGraph(occupied, 26)
+    sparse = csgraph_of_3d(occupied)
+    astar(graph, (0, 0, 0), (1, 1, 1))
+    ta, res = timed(astar, graph, (0, 0, 0), (59, 59, 59), repeat=REPEAT)
+    td, _ = timed(dijkstra, graph, (0, 0, 0), (59, 59, 59), repeat=REPEAT)
+    tc, dist = timed(csgraph_dijkstra, sparse, indices=0, min_only=True, repeat=REPEAT)
+    assert abs(dist[-1] - res.cost) < 1e-9
+    print(f"random 60^3 (20 % blocked), corner to corner: A* {ta * 1e3:.1f} ms, Dijkstra {td * 1e3:.1f} ms, "
+          f"scipy csgraph.dijkstra {tc * 1e3:.1f} ms (same graph, {sparse.nnz} edges); csgraph/A* {tc / ta:.0f}")
 
 
 def bench_sampling() -> None:

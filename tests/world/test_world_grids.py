@@ -52,9 +52,12 @@ def test_cell_world_round_trip_and_clearance():
     assert clearance[15, 15] == 0 and clearance[18, 19] == pytest.approx(0.5 * 5.0)
 
 
-@pytest.mark.parametrize("name", sorted(builtin_world_names()))
-def test_builtin_worlds_connect_start_and_goal(name):
-    world = builtin_world(name, seed=3)
+CASES = [(name, 3) for name in sorted(builtin_world_names())] + [(n, s) for n in ("forest", "maze", "rubble") for s in (0, 1)]
+
+
+@pytest.mark.parametrize("name,seed", CASES)
+def test_builtin_worlds_connect_start_and_goal(name, seed):
+    world = builtin_world(name, seed=seed)
     start, goal = world.landmarks["start"], world.landmarks["goal"]
     result = plan_path(world, start, goal, radius=0.25, resolution=0.1, prune=True)
     assert result, result.message
