@@ -103,6 +103,9 @@ def test_a_union_contributes_its_convex_parts():
     (lambda: TeamProblem(BOUNDS, [], [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1]),
                                       TeamRobot("a", [0.5, 0.5, 1], [3.5, 0.5, 1])], horizon=4.0, time_step=0.5),
      "names must be unique"),
+    (lambda: TeamProblem(BOUNDS, [], [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1], vehicle="blimp")],
+                         horizon=4.0, time_step=0.5),
+     "vehicle must be one of the presets"),
 ])
 def test_bad_input_raises_before_any_solver_starts(monkeypatch, make, message):
     import flatpilot.teams.solvers as solvers

@@ -59,7 +59,8 @@ import scipy.sparse as sp
 
 from flatpilot.errors import InvalidInput
 
-__all__ = ["STATE_SIZE", "Samples", "MixedIntegerProgram", "build_program", "default_samples"]
+__all__ = ["STATE_SIZE", "COSTS", "Samples", "MixedIntegerProgram", "build_program", "default_samples", "layout",
+           "split_solution"]
 
 #: Numbers in a robot's knot state ``[p, v, a, j]``.
 STATE_SIZE = 12

@@ -85,8 +85,8 @@ class ConvexPolyhedron:
         ------
         InvalidInput
             When a face has fewer than 3 vertices or a bad index, is not planar, the surface is
-            not closed, the solid has no volume, or it is not convex (a vertex in front of a
-            face's plane).
+            not closed, the solid has no volume, or it is not convex (vertices on both sides of
+            a face's plane).
         """
         pts = check_array(f"{name}: vertices", vertices, shape=(None, 3))
         if len(pts) < 4:

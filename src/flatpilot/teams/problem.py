@@ -69,6 +69,10 @@ class TeamRobot:
         if np.any(half <= 0):
             raise InvalidInput(f"{label}: half_size must be positive on every axis, got {half.tolist()}")
         object.__setattr__(self, "half_size", half)
+        from flatpilot.vehicles import preset_names
+
+        if self.vehicle not in preset_names():
+            raise InvalidInput(f"{label}: vehicle must be one of the presets {preset_names()}, got {self.vehicle!r}")
 
 
 @dataclass(frozen=True, eq=False)
