@@ -167,3 +167,25 @@ def test_lee2010_case_ii_recovers_from_nearly_upside_down():
     assert t_below < 2.0
     assert ex[-1] < 0.01
     np.testing.assert_allclose(quat_to_rotmat(xs[-1, 6:10]), np.eye(3), atol=5e-3)  # upright again
+
+
+def test_the_converted_lee_helix_is_the_library_helix_turned_by_the_conversion():
+    """S maps the paper's helix to Helix(amplitude=(0.4, -0.6), rate=-pi): y, z and the heading reversed."""
+    from flatpilot.trajectory.primitives import Helix
+
+    t = np.linspace(0.0, 3.0, 301)
+    np.testing.assert_allclose(LeeHelix().flat_outputs(t), Helix(amplitude=(0.4, -0.6), rate=-np.pi).flat_outputs(t),
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("cls", [SE3Controller, SO3Controller])
+def test_on_the_reference_the_wrench_matches_the_trajectory_flatness_map(cls):
+    """A second, independent implementation: flatpilot.trajectory.flatness gives state and wrench."""
+    from flatpilot.trajectory.flatness import flat_state
+
+    p = preset("hummingbird")
+    flat = LeeHelix().flat_outputs(np.linspace(0.0, 2.0, 41))
+    fs = flat_state(flat, p)
+    out = cls(p).wrench(fs.states(), flat)
+    np.testing.assert_allclose(out[:, :4], fs.wrench, rtol=1e-9, atol=1e-10)
+    assert out[:, 4].max() < 1e-14
