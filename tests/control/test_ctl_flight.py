@@ -121,6 +121,7 @@ def test_hover_pd_needs_only_acceleration_and_derivatives_must_be_an_integer():
     HoverPD(CF).check_reference(_Ref(2))
     with pytest.raises(InvalidInput, match="missing acceleration"):
         HoverPD(CF).check_reference(_Ref(1))
+    check_reference(HoverPD(CF), _Ref(np.int64(2)))
     for bad in (5, -1, 2.0, True):
         with pytest.raises(InvalidInput, match="derivatives"):
             check_reference(HoverPD(CF), _Ref(bad))

@@ -35,6 +35,8 @@ reference: SE3Controller needs position derivatives up to snap; Coarse provides 
 
 from __future__ import annotations
 
+import numbers
+
 import numba as nb
 
 from flatpilot.control.hover import hover_pd_kernel
@@ -69,9 +71,9 @@ def check_reference(controller, reference) -> None:
     if not callable(getattr(reference, "flat_outputs", None)):
         raise InvalidInput(f"reference: {who} has no flat_outputs(t) method")
     have = getattr(reference, "derivatives", 4)
-    if isinstance(have, bool) or not isinstance(have, int) or not 0 <= have <= 4:
+    if isinstance(have, bool) or not isinstance(have, numbers.Integral) or not 0 <= have <= 4:
         raise InvalidInput(f"reference.derivatives: expected an integer 0..4, got {have!r}")
-    need = controller.needs
+    have, need = int(have), controller.needs
     if have < need:
         missing = ", ".join(DERIVATIVE_NAMES[have + 1:need + 1])
         raise InvalidInput(
