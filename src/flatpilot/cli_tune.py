@@ -111,7 +111,8 @@ def _tune(args):
         extra = [k for k, v in given.items() if v is not None]
         if extra or args.scenario != "mixed":
             what = f"--{extra[0].replace('_', '-')}" if extra else "SCENARIO"
-            print(f"flatpilot tune: error: --resume takes the problem from the checkpoint; drop {what}", file=sys.stderr)
+            print(f"flatpilot tune: error: --resume takes the problem from the checkpoint; drop {what}",
+                  file=sys.stderr)
             return EXIT_BAD_INPUT
         problem, swarm, _ = load_checkpoint(args.resume)
         checkpoint, done = Path(args.resume), swarm.iteration

@@ -14,7 +14,8 @@ P = preset("crazyflie")
 @pytest.mark.parametrize("cls", [HoverPD, SO3Controller, SE3Controller])
 def test_round_trip_is_exact(tmp_path, cls):
     template = cls(P)
-    ctrl = template.with_gains_vector(template.gains_vector() * np.exp(np.linspace(-0.5, 0.5, template.gains_vector().size)))
+    g = template.gains_vector()
+    ctrl = template.with_gains_vector(g * np.exp(np.linspace(-0.5, 0.5, g.size)))
     path = save_gains(tmp_path / "g.toml", ctrl, tuning={"cost": 0.1, "seed": 3, "scenario": "mixed"})
     back = load_gains(path, P)
     assert type(back) is cls

@@ -8,6 +8,9 @@
 - :mod:`~flatpilot.tuning.executors`: in-process, process pool and ``dask.distributed`` executors;
 - :mod:`~flatpilot.tuning.gains`: the gains TOML file and its loader;
 - :mod:`~flatpilot.tuning.tune`: :func:`tune` and :func:`resume` with checkpoints and validation.
+
+The particle swarm is written here rather than taken from pyswarms, pymoo or nevergrad; the
+reasons are in :mod:`flatpilot.tuning.pso`.
 """
 
 from flatpilot.tuning.costs import CostModel

@@ -34,7 +34,8 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, MissingDependency
 
-__all__ = ["CONNECT_TIMEOUT", "InProcessExecutor", "open_executor", "check_executor_spec", "executor_workers", "map_chunks"]
+__all__ = ["CONNECT_TIMEOUT", "InProcessExecutor", "open_executor", "check_executor_spec", "executor_workers",
+           "map_chunks"]
 
 _DASK_PREFIX = "dask://"
 

@@ -138,7 +138,8 @@ def load_gains(path, model: QuadrotorParams) -> QuadController:
             raise InvalidInput("gains: expected a table")
         for key in gains:
             if key not in cls.gain_names:
-                raise InvalidInput(f"gains: unknown gain {key!r} for {cls.__name__} (expected {', '.join(cls.gain_names)})")
+                raise InvalidInput(f"gains: unknown gain {key!r} for {cls.__name__} "
+                                   f"(expected {', '.join(cls.gain_names)})")
         return cls(model, **gains)
     except InvalidInput as exc:
         raise FileFormatError(path, str(exc)) from None

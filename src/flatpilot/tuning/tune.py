@@ -3,8 +3,9 @@
 :func:`tune` validates a :class:`TuningProblem` (controller, vehicle, scenario set, swarm, bounds,
 cost weights), opens the executor, and runs the swarm (:mod:`flatpilot.tuning.pso`) in the
 log-gain space of :mod:`flatpilot.tuning.space`. Particle 0 starts on the default gains, so the
-tuned gains never cost more than the defaults on the tuning set. Each iteration evaluates the
-whole swarm times the scenario set (:mod:`flatpilot.tuning.evaluate`) and then writes the
+tuned gains never cost more than the defaults on the tuning set. Tuning flies a derated plant
+(``thrust_margin`` of each rotor's maximum withheld) so the gains keep headroom. Each iteration
+evaluates the whole swarm times the scenario set (:mod:`flatpilot.tuning.evaluate`), then writes the
 checkpoint (when asked): the problem, the swarm with its random generator, and the convergence
 data, as JSON. :func:`resume` continues from a checkpoint and ends with exactly the result of an
 uninterrupted run. The tuned and default gains are finally flown on held-out flights
@@ -231,7 +232,7 @@ class TuningResult:
     controller, default : QuadController
         Tuned and default controllers.
     best_cost, default_cost : float
-        Tuning-set cost of each (m-equivalent, :mod:`flatpilot.tuning.costs`).
+        Tuning-set cost of each on the derated plant (m-equivalent, :mod:`flatpilot.tuning.costs`).
     history, median_costs : numpy.ndarray, shape (K,)
         Best-so-far and swarm-median cost after each iteration.
     best_position : numpy.ndarray, shape (D,)
