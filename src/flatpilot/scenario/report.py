@@ -3,9 +3,10 @@
 Contents: ``summary.json`` (status, message, metrics, stage timings, seed, versions),
 ``scenario.toml`` (what was flown), ``trajectory.json`` and ``trajectory.csv`` (Crazyflie /
 Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png`` (3-D world,
-path, planned and flown trajectories), ``tracking.png`` (position against the reference, error,
-``Psi``, rotor thrusts), ``flight.gif`` (and ``flight.mp4`` when ffmpeg is present), and
-``index.html``, the interactive viewer, self-contained and offline.
+path, planned and flown trajectories), ``views.png`` (top and side views), ``tracking.png``
+(position against the reference, error, ``Psi``, rotor thrusts), ``flight.gif`` (and
+``flight.mp4`` when ffmpeg is on the PATH), and ``index.html``, the interactive viewer,
+self-contained and offline.
 
 A failed mission still gets its report, with whatever stages produced.
 """
@@ -73,12 +74,12 @@ def scene_of(report, max_samples: int = 4000) -> dict:
         "bounds": [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]],
         "boxes": [[x.lower[0], x.upper[0], x.lower[1], x.upper[1], x.lower[2], x.upper[2]] for x in world.boxes()],
         "polytopes": [_polytope_mesh(p) for p in world.polytopes()],
-        "markers": [{"name": "start", "position": list(report.scenario.mission.start), "radius": 0.1}],
+        "markers": [{"name": "start", "position": list(report.scenario.mission.start), "radius": 0.3}],
         "status": report.message,
     }
     if report.target is not None:
         name = "pad" if report.scenario.mission.land else "goal"
-        scene["markers"].append({"name": name, "position": report.target, "radius": 0.15})
+        scene["markers"].append({"name": name, "position": report.target, "radius": 0.5 if report.scenario.mission.land else 0.3})
     from flatpilot.vehicles import preset
 
     params = preset(report.scenario.vehicle.preset)
@@ -127,11 +128,11 @@ def _ground_scene(report, max_samples):
     lift = lambda xy: np.column_stack([xy, np.full(len(xy), 0.1)])  # noqa: E731
     scene = {
         "title": f"flatpilot - {s.name}", "bounds": [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0], "boxes": boxes,
-        "markers": [{"name": "start", "position": [*s.mission.start[:2], 0.0], "radius": 0.15},
-                    {"name": "goal", "position": [*s.mission.goal[:2], 0.0], "radius": 0.15}],
+        "markers": [{"name": "start", "position": [*s.mission.start[:2], 0.0], "radius": 0.3},
+                    {"name": "goal", "position": [*s.mission.goal[:2], 0.0], "radius": 0.3}],
         "status": report.message,
     }
-    robot = {"name": s.robot, "arm_length": report.radius, "frame": "+"}
+    robot = {"name": s.robot, "arm_length": report.radius, "frame": "ground"}
     if report.waypoints is not None:
         robot["path"] = lift(report.waypoints)
     if report.result is not None:
@@ -169,7 +170,7 @@ def _ground_csv(result, path):
 
 def _write_contents(report, folder: Path, scenario_text: str | None):
     from flatpilot.viz.viewer import write_viewer
-    from flatpilot.viz.world_plot import animate_scene, plot_scene
+    from flatpilot.viz.world_plot import animate_scene, plot_scene, plot_tracking
 
     if scenario_text:
         (folder / "scenario.toml").write_text(scenario_text)
@@ -180,6 +181,7 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
         to_crazyflie_csv(report.trajectory, folder / "trajectory.csv")
     scene = scene_of(report)
     plot_scene(scene, folder / "world.png")
+    plot_tracking(scene, folder / "views.png")
     if report.result is not None:
         if report.scenario.robot == "unicycle":
             _ground_csv(report.result, folder / "flight.csv")
@@ -188,6 +190,8 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
             _flight_csv(report.result, folder / "flight.csv")
         report.result.plot(folder / "tracking.png")
         animate_scene(scene, folder / "flight.gif")
+        if shutil.which("ffmpeg"):
+            animate_scene(scene, folder / "flight.mp4")
     write_viewer(scene, folder / "index.html")
 
 
