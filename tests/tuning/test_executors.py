@@ -30,11 +30,21 @@ def test_process_pool_gives_the_same_bits(small_problem, local_result, tmp_path)
 
 
 def test_dask_local_cluster_gives_the_same_bits(small_problem, local_result):
+    """A real LocalCluster of two workers, reached through its scheduler address."""
+    distributed = pytest.importorskip("distributed", reason="the 'distributed' extra is not installed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address.replace("tcp://", "dask://")
+        result = tune(small_problem, executor=address)
+    _same(local_result, result)
+
+
+def test_dask_client_used_as_given(small_problem, local_result):
     distributed = pytest.importorskip("distributed", reason="the 'distributed' extra is not installed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) \
             as cluster, distributed.Client(cluster) as client:
         result = tune(small_problem, executor=client)
-        assert sum(client.nthreads().values()) == 2      # the swarm was split over two workers
+        assert sum(client.nthreads().values()) == 2 and client.status == "running"     # not closed by tune
     _same(local_result, result)
 
 
