@@ -37,24 +37,26 @@ def test_default_cost_is_the_cost_of_the_default_gains(small_problem):
 
 
 class KilledAfter(InProcessExecutor):
-    """Evaluates ``k`` swarms, then fails as a killed run would."""
+    """Runs the evaluator for ``k`` swarms, then the evaluation raises ``error`` (a crash or Ctrl-C)."""
 
-    def __init__(self, k):
-        self.left = k
+    def __init__(self, k, error=KeyboardInterrupt):
+        self.left, self.error = k, error
 
     def submit(self, fn, /, *args, **kwargs):
-        if self.left == 0:
-            raise KeyboardInterrupt("killed")
         self.left -= 1
-        return super().submit(fn, *args, **kwargs)
+        return super().submit(fn if self.left >= 0 else self._fail, *args, **kwargs)
+
+    def _fail(self, *args, **kwargs):
+        raise self.error("evaluator killed")
 
 
-def test_kill_and_resume_gives_the_uninterrupted_result(small_problem, tmp_path):
+@pytest.mark.parametrize("error", [KeyboardInterrupt, RuntimeError])
+def test_kill_and_resume_gives_the_uninterrupted_result(small_problem, tmp_path, error):
     problem = dataclasses.replace(small_problem, iterations=5)
     whole = tune(problem)
     path = tmp_path / "run.json"
-    with pytest.raises(KeyboardInterrupt):
-        tune(problem, executor=KilledAfter(2), checkpoint=path)
+    with pytest.raises(error, match="evaluator killed"):
+        tune(problem, executor=KilledAfter(2, error), checkpoint=path)
     assert load_checkpoint(path)[1].iteration == 2
     resumed = resume(path)
     np.testing.assert_array_equal(resumed.history, whole.history)
