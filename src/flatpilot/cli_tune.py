@@ -103,28 +103,9 @@ def _add_shared(p):
 
 def _tune(args):
     from flatpilot.tuning.executors import check_executor_spec
-    from flatpilot.tuning.tune import TuningProblem, load_checkpoint
 
     check_executor_spec(args.executor)
-    given = {k: getattr(args, k, None) for k in _PROBLEM_DEFAULTS}
-    if args.resume:
-        extra = [k for k, v in given.items() if v is not None]
-        if extra or args.scenario != "mixed":
-            what = f"--{extra[0].replace('_', '-')}" if extra else "SCENARIO"
-            print(f"flatpilot tune: error: --resume takes the problem from the checkpoint; drop {what}",
-                  file=sys.stderr)
-            return EXIT_BAD_INPUT
-        problem, swarm, _ = load_checkpoint(args.resume)
-        checkpoint, done = Path(args.resume), swarm.iteration
-    else:
-        settings = {k: (v if v is not None else _PROBLEM_DEFAULTS[k]) for k, v in given.items()}
-        problem = TuningProblem(controller=settings["controller"], vehicle=settings["vehicle"], scenario=args.scenario,
-                                scenario_count=settings["scenarios"], flight_time=settings["flight_time"],
-                                dt=settings["dt"], particles=settings["particles"],
-                                iterations=settings["iterations"], seed=settings["seed"],
-                                gains=None if settings["gains"] is None else _names(settings["gains"]))
-        problem.space(), problem.evaluator()  # every setting checked before any output
-        checkpoint, done = None, 0
+    problem, checkpoint, done = _resumed(args) if args.resume else _fresh(args)
     out = Path(getattr(args, "out", None) or f"flatpilot-out/tune-{problem.controller}")
     out.mkdir(parents=True, exist_ok=True)
     checkpoint = checkpoint or out / "checkpoint.json"
@@ -135,6 +116,36 @@ def _tune(args):
         return EXIT_INTERRUPTED
     _report(args, result, out, checkpoint)
     return EXIT_OK
+
+
+def _given(args):
+    return {k: getattr(args, k, None) for k in _PROBLEM_DEFAULTS}
+
+
+def _resumed(args):
+    """Problem, checkpoint path and iterations done of ``--resume``; problem options are refused."""
+    from flatpilot.errors import InvalidInput
+    from flatpilot.tuning.tune import load_checkpoint
+
+    extra = [k for k, v in _given(args).items() if v is not None]
+    if extra or args.scenario != "mixed":
+        what = f"--{extra[0].replace('_', '-')}" if extra else "SCENARIO"
+        raise InvalidInput(f"--resume takes the problem from the checkpoint; drop {what}")
+    problem, swarm, _ = load_checkpoint(args.resume)
+    return problem, Path(args.resume), swarm.iteration
+
+
+def _fresh(args):
+    """A new problem from the options, every setting checked before any output."""
+    from flatpilot.tuning.tune import TuningProblem
+
+    s = {k: (v if v is not None else _PROBLEM_DEFAULTS[k]) for k, v in _given(args).items()}
+    problem = TuningProblem(controller=s["controller"], vehicle=s["vehicle"], scenario=args.scenario,
+                            scenario_count=s["scenarios"], flight_time=s["flight_time"], dt=s["dt"],
+                            particles=s["particles"], iterations=s["iterations"], seed=s["seed"],
+                            gains=None if s["gains"] is None else _names(s["gains"]))
+    problem.space(), problem.evaluator()
+    return problem, None, 0
 
 
 def _names(text):
