@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from flatpilot.errors import InvalidInput
 from flatpilot.tuning.pso import ParticleSwarm
@@ -155,3 +157,19 @@ def test_foreign_state_rejected():
     state["positions"] = [[0.5]]
     with pytest.raises(InvalidInput, match="positions"):
         ParticleSwarm.from_state(state)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), dims=st.integers(1, 4), handling=st.sampled_from(["reflect", "clip"]),
+       low=st.floats(-1e3, 1e3), width=st.floats(1e-3, 1e3), clamp=st.floats(0.01, 1.0))
+def test_property_any_box_any_cost_positions_and_speeds_stay_legal(seed, dims, handling, low, width, clamp):
+    lower = np.full(dims, low)
+    upper = lower + width
+    swarm = ParticleSwarm(lower, upper, 5, bound_handling=handling, velocity_clamp=clamp, seed=seed)
+    noise = np.random.default_rng(seed)
+    for _ in range(8):
+        x = swarm.ask()
+        assert np.all(x >= lower) and np.all(x <= upper)
+        swarm.tell(noise.normal(size=5))
+        assert np.all(np.abs(swarm.velocities) <= swarm.max_velocity * (1 + 1e-12))
+    assert np.all(swarm.best_position >= lower) and np.all(swarm.best_position <= upper)
