@@ -26,6 +26,8 @@ def test_height_step_has_the_natural_frequency_and_damping_of_the_gains():
     kp, kd = ctrl.kp_position[2], ctrl.kd_position[2]
     wn, zeta = np.sqrt(kp), kd / (2 * np.sqrt(kp))
     wd = wn * np.sqrt(1 - zeta**2)
+    pole = ctrl.closed_loop_poles()["z"][0]
+    assert abs(pole) == pytest.approx(wn) and -pole.real / abs(pole) == pytest.approx(zeta)
     t = res.time
     e = res.positions[:, 2] - 1.0
     predicted = 0.01 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * t))
@@ -45,8 +47,8 @@ def test_lateral_step_follows_the_poles_of_the_nested_loop():
     kp, kd = ctrl.kp_position[0], ctrl.kd_position[0]
     kpt, kdt = ctrl.kp_attitude[1], ctrl.kd_attitude[1]
     A = np.array([[0, 1, 0, 0], [0, 0, g, 0], [0, 0, 0, 1], [-kpt * kp / g, -kpt * kd / g, -kpt, -kdt]])
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
-                               np.sort_complex(np.roots([1, kdt, kpt, kpt * kd, kpt * kp])), rtol=1e-9)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)), np.sort_complex(ctrl.closed_loop_poles()["x"]),
+                               rtol=1e-9)
     predicted = np.array([(expm(A * t) @ [0.01, 0, 0, 0])[0] for t in res.time[::50]])
     assert np.abs(res.positions[::50, 0] - predicted).max() < 0.01 * 0.01
 

@@ -83,6 +83,26 @@ class HoverPD(QuadController):
 
         check_reference(self, reference)
 
+    def closed_loop_poles(self) -> dict:
+        """Poles of the hover linearization in closed loop, per channel (complex arrays, 1/s).
+
+        ``x`` and ``y``: the position PD nested around the pitch / roll PD (``x'' = g theta``,
+        ``y'' = -g phi`` at zero yaw), ``s^4 + k_d,att s^3 + k_p,att s^2 + k_p,att k_d s + k_p,att k_p``;
+        ``z`` and ``yaw``: ``s^2 + k_d s + k_p``. With a fast attitude loop the slow pair of ``x``
+        and ``y`` approaches the roots of ``s^2 + k_d s + k_p``.
+
+        Examples
+        --------
+        >>> from flatpilot.vehicles import preset
+        >>> poles = HoverPD(preset("crazyflie")).closed_loop_poles()
+        >>> bool(all((p.real < 0).all() for p in poles.values()))
+        True
+        """
+        kp, kd, ka, kb = self.kp_position, self.kd_position, self.kp_attitude, self.kd_attitude
+        lateral = lambda i, j: np.roots([1.0, kb[j], ka[j], ka[j] * kd[i], ka[j] * kp[i]]).astype(complex)  # noqa: E731
+        return {"x": lateral(0, 1), "y": lateral(1, 0),
+                "z": np.roots([1.0, kd[2], kp[2]]).astype(complex), "yaw": np.roots([1.0, kb[2], ka[2]]).astype(complex)}
+
 
 def prepare_gains(ctrl: QuadController, defaults=None) -> None:
     """Fill a controller's unset gains and check every gain's shape, in place.
