@@ -91,6 +91,8 @@ def test_results_written(small_problem, tmp_path):
     (dict(gains=("kp_position", "k_i")), "unknown gain 'k_i'"),
     (dict(bounds={"kp_position": (5.0, 1.0)}), "low 5.0 >= high 1.0"),
     (dict(bounds={"kp_position": ([], [])}), "kp_position"),
+    (dict(bounds={"kp_position": ("low", 2.0)}), "a number or a list"),
+    (dict(bounds={"kp_position": (1.0,)}), r"expected \(low, high\)"),
     (dict(vehicle="blimp"), "vehicle"),
     (dict(scenario="nowhere"), "scenario"),
     (dict(dt=0.0), "dt"),
@@ -148,3 +150,17 @@ def test_problem_and_settings_together_rejected(small_problem):
 
 def _no_simulation(*args, **kwargs):
     raise AssertionError("simulated before the input was checked")
+
+
+def test_problem_with_bounds_gains_and_decreasing_inertia_survives_the_checkpoint(small_problem, tmp_path):
+    problem = dataclasses.replace(small_problem, controller="se3", gains=("k_x", "k_v"), iterations=4,
+                                  bounds={"k_x": (0.05, 0.5)}, inertia=(0.9, 0.4))
+    assert TuningProblem.from_dict(json.loads(json.dumps(problem.to_dict()))) == problem
+    whole = tune(problem)
+    path = tmp_path / "run.json"
+    with pytest.raises(KeyboardInterrupt):
+        tune(problem, executor=KilledAfter(1), checkpoint=path)
+    resumed = resume(path)
+    np.testing.assert_array_equal(resumed.best_position, whole.best_position)
+    tuned = resumed.controller
+    assert 0.05 <= tuned.k_x <= 0.5 and tuned.k_R == whole.default.k_R      # k_R was not tuned

@@ -136,6 +136,8 @@ class TuningProblem:
             object.__setattr__(self, "gains", tuple(self.gains))
         if isinstance(self.inertia, list):
             object.__setattr__(self, "inertia", tuple(self.inertia))
+        if self.bounds is not None:
+            object.__setattr__(self, "bounds", _normalized_bounds(self.bounds))
 
     def template(self) -> QuadController:
         """The controller with default gains for the vehicle model."""
@@ -181,7 +183,7 @@ class TuningProblem:
         out["gains"] = None if self.gains is None else list(self.gains)
         out["inertia"] = list(self.inertia) if isinstance(self.inertia, tuple) else self.inertia
         if self.bounds is not None:
-            out["bounds"] = {k: [np.asarray(v, dtype=float).tolist() for v in lh] for k, lh in self.bounds.items()}
+            out["bounds"] = {k: [list(v) if isinstance(v, tuple) else v for v in lh] for k, lh in self.bounds.items()}
         return out
 
     @classmethod
@@ -408,6 +410,28 @@ def _write_checkpoint(path, problem, swarm, record):
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data), encoding="utf-8")
     tmp.replace(path)
+
+
+def _normalized_bounds(bounds):
+    """``{gain: (low, high)}`` with floats, or tuples of floats for per-component bounds."""
+    if not isinstance(bounds, dict):
+        raise InvalidInput(f"bounds: expected a dict {{gain: (low, high)}}, got {type(bounds).__name__}")
+    out = {}
+    for name, pair in bounds.items():
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise InvalidInput(f"bounds[{name!r}]: expected (low, high), got {pair!r}")
+        out[name] = tuple(_number_or_numbers(f"bounds[{name!r}]", v) for v in pair)
+    return out
+
+
+def _number_or_numbers(name, value):
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.ndim > 1:
+        raise InvalidInput(f"{name}: expected a number or a list of numbers, got {value!r}")
+    return float(a) if a.ndim == 0 else tuple(a.tolist())
 
 
 def _check_int(name, value, least):
