@@ -120,3 +120,21 @@ def test_mismatched_batch_sizes_are_named():
         simulate(QUAD, [HoverPD(P)] * 2, [Hover([0, 0, 1.0])] * 3, duration=1.0)
     with pytest.raises(InvalidInput, match="kp_position"):
         HoverPD(P, kp_position=[1.0, -1.0, 1.0])
+
+
+def test_a_shared_reference_is_evaluated_once_and_flown_by_all():
+    calls = []
+
+    class Counting:
+        duration = 0.5
+
+        def flat_outputs(self, t):
+            calls.append(len(t))
+            out = np.zeros((len(t), 18))
+            out[:, 2] = 1.0
+            return out
+
+    ref = Counting()
+    res = simulate(QUAD, HoverPD(P), [ref] * 6, dt=0.01)
+    assert calls == [51] and res.refs.shape == (1, 51, 18) and np.array_equal(res.ref_index, np.zeros(6))
+    assert res.references.shape == (51, 6, 18)

@@ -126,21 +126,31 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     if steps < 1:
         raise InvalidInput(f"duration: {duration} s is shorter than one step dt = {dt} s")
     t = np.arange(steps + 1) * dt
-    refs = np.stack([evaluate_reference(r, t) for r in references])
     n_states = 1 if initial_state is None else np.atleast_2d(np.asarray(initial_state)).shape[0]
     n = _batch_size(vehicle=len(vehicles), controller=len(controllers), reference=len(references),
                     initial_state=n_states)
-    x0 = _initial_states(initial_state, vehicles, refs[:, 0], n)
+    refs, ref_index = _distinct_references(references, t, n)
+    x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
     single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
     dist = (disturbances or Disturbances()).sample(t, n)
-    return _run(vehicles, controllers, refs, x0, dist, dt, steps, int(record_every), t, single)
+    return _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, int(record_every), t, single)
+
+
+def _distinct_references(references, t, n):
+    """Each distinct reference object evaluated once on ``t``: ``(R, K, 18)`` and an index (N,)."""
+    slot = {}
+    for r in references:
+        slot.setdefault(id(r), (len(slot), r))
+    refs = np.stack([evaluate_reference(r, t) for _, r in slot.values()])
+    index = np.array([slot[id(r)][0] for r in references], dtype=np.int64)
+    return refs, np.broadcast_to(index, (n,)).copy() if len(index) == 1 else index
 
 
 def _index(count, n):
     return np.arange(n, dtype=np.int64) if count > 1 else np.zeros(n, dtype=np.int64)
 
 
-def _run(vehicles, controllers, refs, x0, dist, dt, steps, stride, t, single):
+def _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, stride, t, single):
     n, dim = x0.shape
     gains = np.stack([c.gains_vector() for c in controllers])
     models = np.stack([c.packed_model() for c in controllers])
@@ -156,7 +166,7 @@ def _run(vehicles, controllers, refs, x0, dist, dt, steps, stride, t, single):
     p0 = vehicles[0].params
     motors = vehicles[0].motor_dynamics
     run_closed_loop(
-        controllers[0].kind, x0, refs, _index(len(refs), n), take(gains), take(models), take(plants),
+        controllers[0].kind, x0, refs, ref_index, take(gains), take(models), take(plants),
         dist["wind"], _index(len(dist["wind"]), n), dist["force"], _index(len(dist["force"]), n),
         dist["torque"], _index(len(dist["torque"]), n), dist["noise"], _index(len(dist["noise"]), n),
         motors, p0.rotor_speed_min or 0.0, p0.rotor_speed_max or 0.0, dt, steps, stride,
@@ -165,6 +175,6 @@ def _run(vehicles, controllers, refs, x0, dist, dt, steps, stride, t, single):
     return SimulationResult(
         time=t[::stride][:rows], states_batch=states.swapaxes(0, 1), control_batch=control.swapaxes(0, 1),
         thrusts_batch=thrusts.swapaxes(0, 1),
-        refs=np.ascontiguousarray(refs[:, ::stride][:, :rows]), ref_index=_index(len(refs), n),
+        refs=np.ascontiguousarray(refs[:, ::stride][:, :rows]), ref_index=ref_index,
         status_codes=status, end_time=end_step * dt, saturated_fraction=sat / steps, dt=dt, single=single,
     )
