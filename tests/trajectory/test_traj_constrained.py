@@ -79,3 +79,16 @@ def test_feasibility_report_locates_violations():
     assert "tilt" in rep.summary()
     slow = feasibility(traj.scaled(4.0), params, max_tilt=0.5, max_speed=3.0)
     assert slow and slow.ok
+
+
+def test_higher_degree_adds_freedom_and_stays_accurate():
+    free = min_derivative(W, T)
+    pp9 = constrained_min_derivative(W, T, degree=9)
+    assert pp9.cost == pytest.approx(free.cost, rel=1e-8)          # extra degree is not used
+    with pytest.raises(InfeasibleProblem):
+        constrained_min_derivative(W, T, max_speed=1.8, samples=20)   # degree 7 cannot
+    pp = constrained_min_derivative(W, T, max_speed=1.8, samples=20, degree=11, continuity=4)
+    s = np.linspace(0, 1, 20)
+    samples = np.concatenate([pp.breakpoints[i] + s * T[i] for i in range(3)])
+    assert np.linalg.norm(pp.evaluate(samples, 1), axis=1).max() <= 1.8 + 1e-6
+    np.testing.assert_allclose(pp.evaluate(pp.breakpoints), W, atol=1e-7)

@@ -2,7 +2,8 @@
 
 The QP of :mod:`flatpilot.trajectory.kkt` (normalized coefficients, fixed knot derivatives,
 continuity) gains constraints at sample points of every segment and is solved by Clarabel
-(an interior-point conic solver):
+(an interior-point conic solver), with each segment written in the Bernstein basis for
+conditioning:
 
 - corridor boxes ``lower_i <= p_i(s) <= upper_i`` per segment (linear),
 - ``|p'(s)| <= max_speed`` and ``|p''(s)| <= max_accel`` (Euclidean norms; second-order cones).
@@ -27,6 +28,8 @@ Examples
 """
 
 from __future__ import annotations
+
+from math import comb
 
 import numpy as np
 import scipy.sparse as sp
@@ -103,10 +106,21 @@ def constrained_min_derivative(waypoints, durations=None, *, times=None, order: 
     for bound, j, name in ((max_speed, 1, "max_speed"), (max_accel, 2, "max_accel")):
         if bound is not None:
             blocks.append(_norm_rows(check_positive(name, bound), j, T, dim, m, s))
-    x = _solve(P, blocks, N * m * dim)
+    S = sp.kron(sp.eye(dim * N), sp.csr_matrix(_bernstein_to_monomial(D)), format="csc")
+    blocks = [(A @ S, rhs, kind, size) for A, rhs, kind, size in blocks]
+    x = S @ _solve((S.T @ P @ S).tocsc(), blocks, N * m * dim)          # solved in the Bernstein basis
     c = x.reshape(dim, N, m).transpose(1, 2, 0)
     cost = float(sum(c[:, :, d].ravel() @ (Q @ c[:, :, d].ravel()) for d in range(dim)))
     return PiecewisePolynomial(T, c, prob.t0, cost, n)
+
+
+def _bernstein_to_monomial(D):
+    """``M`` with monomial coefficients ``c = M b`` of ``sum_j b_j C(D, j) s^j (1 - s)^(D - j)``."""
+    M = np.zeros((D + 1, D + 1))
+    for j in range(D + 1):
+        for k in range(j, D + 1):
+            M[k, j] = comb(D, j) * comb(D - j, k - j) * (-1) ** (k - j)
+    return M
 
 
 def _value_rows(j, s, T_i, m):
@@ -164,6 +178,7 @@ def _solve(P, blocks, nvar):
             cones.extend(clarabel.SecondOrderConeT(size) for _ in range(rhs.size // size))
     settings = clarabel.DefaultSettings()
     settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
     solver = clarabel.DefaultSolver(sp.triu(P, format="csc"), np.zeros(nvar), A, b, cones, settings)
     sol = solver.solve()
     status = sol.status
