@@ -54,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--no-browser", action="store_true", help="only print the viewer's path")
     from flatpilot.cli_tune import add_tune_parser
 
-    add_tune_parser(sub)
+    add_tune_parser(sub, parents=[common])
     return parser
 
 
