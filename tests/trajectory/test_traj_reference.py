@@ -165,3 +165,14 @@ def test_ppoly_and_constant_yaw_round_trip(tmp_path):
     assert back.yaw == 0.7
     np.testing.assert_array_equal(back.flat_outputs(t), traj.flat_outputs(t))
     assert np.all(traj.flat_outputs(t)[:, 15] == 0.7) and np.all(traj.flat_outputs(t)[:, 16:] == 0)
+
+
+def test_fourth_waypoint_column_is_yaw():
+    W = np.array([[0.0, 0, 1, 0.0], [1, 0, 1, 3.0], [1, 1, 1, -3.0]])
+    a = min_snap_trajectory(W, [1.0, 1.0])
+    b = min_snap_trajectory(W[:, :3], [1.0, 1.0], yaw=W[:, 3])
+    t = np.linspace(-0.5, 2.5, 31)
+    np.testing.assert_array_equal(a.flat_outputs(t), b.flat_outputs(t))
+    np.testing.assert_array_equal(a.breakpoints, [0.0, 1.0, 2.0])
+    with pytest.raises(ValueError, match="yaw"):
+        min_snap_trajectory(W, [1.0, 1.0], yaw=0.5)

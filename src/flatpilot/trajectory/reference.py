@@ -79,6 +79,11 @@ class Trajectory:
         return self.position.durations
 
     @property
+    def breakpoints(self) -> np.ndarray:
+        """Knot times of the position spline (s), shape (N + 1,)."""
+        return self.position.breakpoints
+
+    @property
     def cost(self) -> float | None:
         """Optimal cost of the position spline (sum over x, y, z), or None if unknown."""
         return self.position.cost
@@ -109,8 +114,10 @@ class Trajectory:
         if t.ndim != 1:
             raise InvalidInput(f"t: expected shape (K,), got {t.shape}")
         out = np.empty((t.size, FLAT_DIM))
+        seg, s = self.position.locate(t)                    # one search for all five derivatives
         for j in range(5):
-            out[:, 3 * j:3 * j + 3] = self.evaluate(t, j)
+            out[:, 3 * j:3 * j + 3] = self.position.evaluate_segments(seg, s, j)
+        out[self._outside(t), 3:15] = 0.0
         out[:, 15:18] = self.yaw_outputs(t)
         return out
 
@@ -178,8 +185,9 @@ def min_snap_trajectory(waypoints, durations=None, *, times=None, yaw=0.0, order
 
     Parameters
     ----------
-    waypoints : array_like, shape (M, 3)
-        Positions (m), ``M >= 2``.
+    waypoints : array_like, shape (M, 3) or (M, 4)
+        Positions (m), ``M >= 2``; a fourth column gives the headings (rad) at the waypoints,
+        as ``yaw`` would.
     durations : array_like, shape (M - 1,), optional
         Segment durations (s); or give ``times`` (M,).
     yaw : float, "facing" or array_like of shape (M,), optional
@@ -194,7 +202,13 @@ def min_snap_trajectory(waypoints, durations=None, *, times=None, yaw=0.0, order
     -------
     Trajectory
     """
-    W = check_array("waypoints", waypoints, shape=(None, 3))
+    W = check_array("waypoints", waypoints, ndim=2)
+    if W.shape[1] == 4:
+        if not (isinstance(yaw, (int, float)) and yaw == 0.0):
+            raise InvalidInput("yaw: give headings either as the fourth waypoint column or as yaw, not both")
+        W, yaw = W[:, :3], W[:, 3]
+    if W.shape[1] != 3:
+        raise InvalidInput(f"waypoints: expected shape (M, 3) or (M, 4), got {W.shape}")
     pos = min_derivative(W, durations, times=times, order=order, start=start, end=end, fixed=fixed,
                          solver=solver)
     if isinstance(yaw, str):
