@@ -1,13 +1,15 @@
 """Hypothesis properties of the minimum-derivative spline over random waypoints and times."""
 
+from fractions import Fraction
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flatpilot.trajectory import min_derivative, waypoint_problem
 from flatpilot.trajectory.banded import solve_banded
-from flatpilot.trajectory.basis import hermite_inverse
-from flatpilot.trajectory.polynomial import PiecewisePolynomial
+from flatpilot.trajectory.basis import _hermite_cost_exact
 
 from helpers import continuity_error, position_scale, waypoint_error
 
@@ -54,28 +56,23 @@ def test_no_perturbation_of_free_derivatives_lowers_the_cost(case):
     if prob.fixed.all():
         return
     d = sol.knots
-    J0 = _quadrature_cost(d, T, n)
-    assert abs(J0 - sol.cost) <= 1e-8 * sol.cost + 1e-12 * position_scale_of(d)
+    J0 = _exact_cost(d, T, n)
+    assert float(J0) == pytest.approx(sol.cost, rel=1e-12)
     mask = ~prob.fixed
     for _ in range(5):
         delta = np.zeros_like(d)
         size = np.abs(d[mask]).max() * 10.0 ** rng.uniform(-3, 0)
         delta[mask] = rng.normal(size=(int(mask.sum()), prob.dim)) * size
-        assert _quadrature_cost(d + delta, T, n) >= J0 * (1 - 1e-9)   # never lower, up to rounding
+        assert _exact_cost(d + delta, T, n) >= J0                   # never lower
 
 
-def position_scale_of(knots):
-    return float(np.abs(knots[:, 0]).max()) ** 2
-
-
-def _quadrature_cost(knots, T, n):
-    """Integral of the squared n-th derivative of the Hermite segments, by Gauss-Legendre (exact)."""
-    scale = T[:, None] ** np.arange(n)[None, :]
-    u = np.concatenate([knots[:-1] * scale[..., None], knots[1:] * scale[..., None]], axis=1)
-    c = np.einsum("ra,iad->ird", hermite_inverse(n), u)
-    pp = PiecewisePolynomial(T, c)
-    x, w = np.polynomial.legendre.leggauss(n + 1)
-    s = 0.5 * (x + 1)
-    i = np.repeat(np.arange(T.size), s.size)
-    vals = pp.evaluate_segments(i, np.tile(s, T.size), n).reshape(T.size, s.size, -1)
-    return float(np.einsum("q,iqd,i->", 0.5 * w, vals**2, T))
+def _exact_cost(knots, T, n):
+    """The cost of the Hermite segments through ``knots``, in exact rational arithmetic."""
+    K = _hermite_cost_exact(n)
+    total = Fraction(0)
+    for i, Ti in enumerate(T):
+        Ti = Fraction(float(Ti))
+        for d in range(knots.shape[2]):
+            u = [Fraction(float(knots[i + a // n, a % n, d])) * Ti ** (a % n) for a in range(2 * n)]
+            total += Ti ** (1 - 2 * n) * sum(u[a] * K[a][c] * u[c] for a in range(2 * n) for c in range(2 * n))
+    return total
