@@ -197,7 +197,7 @@ def _tree_search(is_valid, lower, upper, start, goal, motion_valid, resolution, 
     if failure is not None:
         return failure
     iterations, deadline = _budget(max_iterations, time_limit)
-    tree = _Tree(prob.start, iterations + 1)
+    tree = _Tree(prob.start, min(iterations + 1, 4096))
     gamma = None if rewire_factor is None else rewire_factor * _gamma_rrt_star(prob)
     name = "RRT" if gamma is None else "RRT*"
     goal_parents = []  # tree nodes with a valid motion to the goal within one step
@@ -232,6 +232,7 @@ class _Tree:
     """Vertices, parents and costs-to-come of a search tree, with child lists for rewiring."""
 
     def __init__(self, root: np.ndarray, capacity: int):
+        """A tree holding only ``root``, with room for ``capacity`` vertices before it grows."""
         self.points = np.empty((capacity, root.size))
         self.points[0] = root
         self.parent = np.full(capacity, -1, np.int64)
@@ -248,6 +249,10 @@ class _Tree:
 
     def add(self, point: np.ndarray, parent: int) -> int:
         node = self.size
+        if node == len(self.points):
+            self.points = np.vstack([self.points, np.empty_like(self.points)])
+            self.parent = np.concatenate([self.parent, np.full(node, -1, np.int64)])
+            self.cost = np.concatenate([self.cost, np.zeros(node)])
         self.points[node] = point
         self.parent[node] = parent
         self.cost[node] = self.cost[parent] + np.linalg.norm(point - self.points[parent])
