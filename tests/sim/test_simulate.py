@@ -138,3 +138,18 @@ def test_a_shared_reference_is_evaluated_once_and_flown_by_all():
     res = simulate(QUAD, HoverPD(P), [ref] * 6, dt=0.01)
     assert calls == [51] and res.refs.shape == (1, 51, 18) and np.array_equal(res.ref_index, np.zeros(6))
     assert res.references.shape == (51, 6, 18)
+
+
+def test_a_reference_without_the_derivatives_a_controller_needs_is_refused():
+    from flatpilot.control import SE3Controller
+
+    class Waypoints:
+        duration = 1.0
+        derivatives = 2  # position, velocity, acceleration only
+
+        def flat_outputs(self, t):
+            return np.zeros((len(t), 18))
+
+    with pytest.raises(InvalidInput, match=r"SE3Controller needs .* up to snap.*missing jerk, snap"):
+        simulate(QUAD, SE3Controller(P), Waypoints())
+    assert simulate(QUAD, HoverPD(P), Waypoints(), dt=0.01).status is ExitStatus.COMPLETE

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
+from flatpilot.control.dispatch import check_reference
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim.closed_loop import run_closed_loop
 from flatpilot.sim.disturbances import Disturbances
@@ -113,6 +114,8 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
         raise InvalidInput("controller: a batch must use one controller class")
     if len({v.motor_dynamics for v in vehicles}) > 1:
         raise InvalidInput("vehicle: a batch must agree on motor_dynamics")
+    for ref in references:
+        check_reference(controllers[0], ref)
     dt = check_positive("dt", dt)
     if not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise InvalidInput(f"record_every: expected a positive integer, got {record_every!r}")
