@@ -11,7 +11,7 @@ from flatpilot.trajectory import min_derivative, waypoint_problem
 from flatpilot.trajectory.banded import solve_banded
 from flatpilot.trajectory.basis import _hermite_cost_exact
 
-from helpers import continuity_error, position_scale, waypoint_error
+from traj_helpers import continuity_error, position_scale, waypoint_error
 
 
 @st.composite

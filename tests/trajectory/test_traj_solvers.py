@@ -9,7 +9,7 @@ from flatpilot.trajectory.banded import solve_banded
 from flatpilot.trajectory.kkt import solve_kkt
 from flatpilot.trajectory.unconstrained import solve_unconstrained
 
-from helpers import continuity_error, random_problem, waypoint_error
+from traj_helpers import continuity_error, random_problem, waypoint_error
 
 
 def _scaled_difference(a, b):

@@ -17,7 +17,7 @@ from flatpilot.trajectory import (
 )
 from flatpilot.vehicles import preset
 
-from helpers import random_problem
+from traj_helpers import random_problem
 
 
 @pytest.mark.parametrize("n,start,end,fixed", [(4, "rest", "rest", False), (3, "free", "rest", True),
