@@ -68,7 +68,25 @@ def astar(grid, start, goal, *, connectivity=None, corner_cutting=False, weight=
 
 
 def dijkstra(grid, start, goal, *, connectivity=None, corner_cutting=False, max_expansions=None) -> GridPath:
-    """Shortest path between two cells with Dijkstra's algorithm; arguments as :func:`astar`."""
+    """Shortest path between two cells with Dijkstra's algorithm (A* with a zero heuristic).
+
+    Parameters
+    ----------
+    grid : GridGraph, OccupancyGrid or array_like of bool (nx, ny) or (nx, ny, nz)
+        As for :func:`astar`.
+    start, goal : sequence of int, length d
+        Cell indices.
+    connectivity : int, optional
+        4/8 (2-D, default 8) or 6/18/26 (3-D, default 26).
+    corner_cutting : bool, optional
+        Allow moves that touch an occupied cell of their bounding box (default False).
+    max_expansions : int, optional
+        Give up with ``BUDGET_EXHAUSTED`` after this many expansions.
+
+    Returns
+    -------
+    GridPath
+    """
     graph = _as_graph(grid, connectivity, corner_cutting)
     return _search(graph, start, goal, 0, 1.0, max_expansions)
 

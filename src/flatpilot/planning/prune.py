@@ -53,5 +53,18 @@ def shortcut(points, segment_free) -> np.ndarray:
 
 
 def prune_path(world, points, radius: float = 0.0) -> np.ndarray:
-    """:func:`shortcut` against a world for a robot ball of ``radius`` (m); see :mod:`flatpilot.world.collision`."""
+    """:func:`shortcut` against a world with exact swept-sphere checks (:mod:`flatpilot.world.collision`).
+
+    Parameters
+    ----------
+    world : World
+    points : array_like, shape (K, d)
+        Waypoints (m).
+    radius : float, optional
+        Robot ball radius (m).
+
+    Returns
+    -------
+    ndarray, shape (L, d)
+    """
     return shortcut(points, lambda a, b: ~segments_collide(world, a, b, radius))

@@ -41,7 +41,20 @@ __all__ = ["prm", "rrt", "rrt_star", "discretized_motion_validator", "world_vali
 
 
 def discretized_motion_validator(is_valid, resolution: float):
-    """A motion validator that tests points at most ``resolution`` (m) apart along each segment."""
+    """A motion validator that tests points at most ``resolution`` apart along each segment.
+
+    Parameters
+    ----------
+    is_valid : callable
+        ``is_valid(points (N, d)) -> (N,) bool``.
+    resolution : float
+        Largest spacing (m) between tested points; both endpoints are tested.
+
+    Returns
+    -------
+    callable
+        ``motion_valid(p0 (M, d), p1 (M, d)) -> (M,) bool``.
+    """
     resolution = check_positive("resolution", resolution)
 
     def motion_valid(p0, p1):
@@ -55,7 +68,19 @@ def discretized_motion_validator(is_valid, resolution: float):
 
 
 def world_validators(world, radius: float = 0.0):
-    """``(is_valid, motion_valid)`` for a ball of ``radius`` (m): exact swept-sphere checks."""
+    """Validity and motion tests for a ball robot in a world (exact swept-sphere checks).
+
+    Parameters
+    ----------
+    world : World
+    radius : float, optional
+        Ball radius (m).
+
+    Returns
+    -------
+    tuple of callable
+        ``is_valid(points (N, d)) -> (N,) bool`` and ``motion_valid(p0 (M, d), p1 (M, d)) -> (M,) bool``.
+    """
     radius = check_positive("radius", radius, allow_zero=True)
     return (lambda p: world.is_free(p, radius)), (lambda a, b: ~segments_collide(world, a, b, radius))
 
@@ -166,9 +191,31 @@ def rrt(is_valid, lower, upper, start, goal, *, motion_valid=None, resolution=No
         goal_bias: float = 0.05, max_iterations: int = 5000, time_limit=None, seed=None) -> SampledPath:
     """Rapidly-exploring random tree; stops at the first connection to the goal.
 
-    Parameters are those of :func:`prm` plus ``step`` (m, the longest extension), ``goal_bias``
-    (probability of sampling the goal) and ``max_iterations``. Out of budget without a path:
-    ``BUDGET_EXHAUSTED``.
+    Parameters
+    ----------
+    is_valid : callable
+        ``is_valid(points (N, d)) -> (N,) bool``.
+    lower, upper : array_like, shape (d,)
+        Sampling box (m).
+    start, goal : array_like, shape (d,)
+    motion_valid : callable, optional
+        ``motion_valid(p0 (M, d), p1 (M, d)) -> (M,) bool``; else discretized at ``resolution``.
+    resolution : float, optional
+        Spacing (m) of the default motion validator.
+    step : float, optional
+        Longest extension (m); the goal is connected from vertices within one step.
+    goal_bias : float, optional
+        Probability of sampling the goal instead of a uniform point.
+    max_iterations : int, optional
+        Samples to draw at most.
+    time_limit : float, optional
+        Seconds; the search stops when they run out.
+    seed : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    SampledPath
+        ``BUDGET_EXHAUSTED`` when the budget ends without a path.
     """
     return _tree_search(is_valid, lower, upper, start, goal, motion_valid, resolution, step, goal_bias,
                         max_iterations, time_limit, seed, rewire_factor=None)
@@ -179,8 +226,34 @@ def rrt_star(is_valid, lower, upper, start, goal, *, motion_valid=None, resoluti
              seed=None) -> SampledPath:
     """RRT* (asymptotically optimal): uses the whole budget and returns the cheapest path found.
 
-    Parameters as :func:`rrt`, plus ``rewire_factor`` (>= 1 keeps the Karaman-Frazzoli
-    guarantee). With the same seed, a larger ``max_iterations`` never returns a costlier path.
+    Parameters
+    ----------
+    is_valid : callable
+        ``is_valid(points (N, d)) -> (N,) bool``.
+    lower, upper : array_like, shape (d,)
+        Sampling box (m).
+    start, goal : array_like, shape (d,)
+    motion_valid : callable, optional
+        ``motion_valid(p0 (M, d), p1 (M, d)) -> (M,) bool``; else discretized at ``resolution``.
+    resolution : float, optional
+        Spacing (m) of the default motion validator.
+    step : float, optional
+        Longest extension (m); the goal is connected from vertices within one step.
+    goal_bias : float, optional
+        Probability of sampling the goal instead of a uniform point.
+    max_iterations : int, optional
+        Samples to draw at most.
+    time_limit : float, optional
+        Seconds; the search stops when they run out.
+    rewire_factor : float, optional
+        Multiplies the Karaman-Frazzoli radius constant; >= 1 keeps their guarantee.
+    seed : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    SampledPath
+        The cheapest path through the tree; with the same seed a larger ``max_iterations``
+        never returns a costlier one.
     """
     rewire_factor = check_positive("rewire_factor", rewire_factor)
     return _tree_search(is_valid, lower, upper, start, goal, motion_valid, resolution, step, goal_bias,

@@ -51,9 +51,20 @@ _TOUCH = 1e-12  # m: rounding slack so that a segment lying on a face counts as 
 
 
 def points_collide(world, points, radius: float = 0.0) -> np.ndarray:
-    """Whether a ball of ``radius`` (m) at each point (N, d) collides -> (N,) bool.
+    """Whether a ball of ``radius`` at each point collides (exact for boxes and bounds,
+    conservative near polytope edges).
 
-    Exact for boxes and bounds, conservative near polytope edges.
+    Parameters
+    ----------
+    world : World
+    points : array_like, shape (N, d)
+        Ball centres (m).
+    radius : float, optional
+        Ball radius (m), default 0.
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
     """
     radius = check_positive("radius", radius, allow_zero=True)
     return ~world.is_free(check_array("points", points, shape=(None, world.dim)), radius)
@@ -86,7 +97,20 @@ def segments_collide(world, p0, p1, radius: float = 0.0) -> np.ndarray:
 
 
 def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
-    """Exact Euclidean distance (m) between each segment (M, d) and each box (B, d) -> (M, B)."""
+    """Exact Euclidean distance between each segment and each axis-aligned box.
+
+    Parameters
+    ----------
+    p0, p1 : array_like, shape (M, d)
+        Segment endpoints (m).
+    lower, upper : array_like, shape (B, d)
+        Box corners (m).
+
+    Returns
+    -------
+    ndarray, shape (M, B)
+        Distances (m), 0 where a segment touches a box.
+    """
     a = check_array("p0", p0, ndim=2)
     b = check_array("p1", p1, shape=a.shape)
     lo = check_array("lower", lower, shape=(None, a.shape[1]))
@@ -95,7 +119,21 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
 
 
 def first_segment_hit(world, points, radius: float = 0.0) -> int:
-    """Index of the first segment of a polyline (K, d) whose swept ball collides, or -1."""
+    """Index of the first segment of a polyline whose swept ball collides.
+
+    Parameters
+    ----------
+    world : World
+    points : array_like, shape (K, d)
+        Polyline vertices (m); a single point is checked as a ball.
+    radius : float, optional
+        Ball radius (m).
+
+    Returns
+    -------
+    int
+        Segment ``i`` (from ``points[i]`` to ``points[i + 1]``), or -1 when the polyline is free.
+    """
     pts = check_array("points", points, shape=(None, world.dim))
     if len(pts) < 2:
         return -1 if len(pts) == 0 or not points_collide(world, pts, radius)[0] else 0

@@ -50,6 +50,14 @@ _FORMAT = "flatpilot-world"
 def read_world(path) -> World:
     """Read a RotorPy JSON, flatpilot JSON or flatpilot TOML (``.toml``) world file.
 
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    World
+
     Raises
     ------
     FileFormatError
@@ -61,6 +69,17 @@ def read_world(path) -> World:
 
 def world_from_dict(data, source="<data>") -> World:
     """Build a world from parsed RotorPy or flatpilot data (a dict as JSON or TOML give it).
+
+    Parameters
+    ----------
+    data : dict
+        The parsed file (see the module docstring for the keys).
+    source : str, optional
+        Named in error messages (a file, or the table of a scenario).
+
+    Returns
+    -------
+    World
 
     Raises
     ------
@@ -103,7 +122,13 @@ def _load_toml(path):
 
 
 def write_world(world: World, path) -> None:
-    """Write a world in flatpilot's JSON format (any obstacles, landmarks)."""
+    """Write a world in flatpilot's JSON format (any obstacles, landmarks).
+
+    Parameters
+    ----------
+    world : World
+    path : str or Path
+    """
     data = {
         "format": _FORMAT, "version": 1, "name": world.name,
         "bounds": world.bounds.extents.tolist(),
@@ -116,6 +141,11 @@ def write_world(world: World, path) -> None:
 
 def write_rotorpy_world(world: World, path) -> None:
     """Write a 3-D world of boxes in RotorPy's JSON format.
+
+    Parameters
+    ----------
+    world : World
+    path : str or Path
 
     Raises
     ------

@@ -132,6 +132,10 @@ def read_map(path) -> OccupancyGrid:
 def read_scen(path) -> Scenarios:
     """Read a MovingAI 2-D ``.scen`` file (``version 1`` or ``version 1.0``).
 
+    Parameters
+    ----------
+    path : str or Path
+
     Returns
     -------
     Scenarios
@@ -164,6 +168,10 @@ def read_scen(path) -> Scenarios:
 def read_3dmap(path) -> OccupancyGrid:
     """Read a MovingAI ``.3dmap`` voxel file.
 
+    Parameters
+    ----------
+    path : str or Path
+
     Returns
     -------
     OccupancyGrid
@@ -191,6 +199,10 @@ def read_3dmap(path) -> OccupancyGrid:
 
 def read_3dscen(path) -> Scenarios:
     """Read a MovingAI ``.3dscen`` file.
+
+    Parameters
+    ----------
+    path : str or Path
 
     Returns
     -------
