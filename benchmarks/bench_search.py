@@ -160,6 +160,20 @@ def bench_2d(pmp_queries: int) -> None:
           f"pmp/JPS min {min(totals['pmp_jps'], default=float('nan')):.0f}")
 
 
+def bench_den312d() -> None:
+    """The map on which the issue quotes Warthog (C++): about 0.4 ms for A*, 15 us for JPS."""
+    path = DATA / "2d" / "den312d.map"
+    grid, scen = read_map(path), read_scen(f"{path}.scen")
+    graph = GridGraph(grid)
+    longest = np.argsort(scen.optimal)[-10:]
+    astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
+    jps(graph, scen.start[longest[0]], scen.goal[longest[0]])
+    t_a = [timed(astar, graph, scen.start[i], scen.goal[i], repeat=REPEAT)[0] for i in longest]
+    t_j = [timed(jps, graph, scen.start[i], scen.goal[i], repeat=REPEAT)[0] for i in longest]
+    print(f"\n## den312d (65 x 81), 10 longest scenarios: A* median {np.median(t_a) * 1e3:.3f} ms, "
+          f"JPS median {np.median(t_j) * 1e6:.0f} us (each including about 25 us of Python argument checks and result building)")
+
+
 def bench_3d() -> None:
     print("\n## 3-D, 26-connected, bounding-box corner rule (median / max ms per query)")
     for name in ("Simple", "Complex"):
@@ -265,6 +279,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"# bench_search on {machine()}")
     bench_2d(args.pmp_queries)
+    bench_den312d()
     bench_3d()
     bench_sampling()
 
