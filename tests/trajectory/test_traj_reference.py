@@ -176,3 +176,16 @@ def test_fourth_waypoint_column_is_yaw():
     np.testing.assert_array_equal(a.breakpoints, [0.0, 1.0, 2.0])
     with pytest.raises(ValueError, match="yaw"):
         min_snap_trajectory(W, [1.0, 1.0], yaw=0.5)
+
+
+def test_reference_protocol_derivatives_attribute():
+    W = np.array([[0.0, 0, 1], [1, 0, 1.2], [1, 1, 1.5], [0, 1, 1]])
+    T = [1.0, 0.8, 1.2]
+    assert min_snap_trajectory(W, T).derivatives == 4
+    assert min_snap_trajectory(W, T, order=3).derivatives == 4          # C^4
+    assert min_snap_trajectory(W, T, order=2).derivatives == 2          # cubic: jerk jumps
+    assert min_snap_trajectory(W, T, order=1).derivatives == 0          # polyline
+    # fixing derivative j at a knot gives up the continuity of derivative 2n - 1 - j there
+    assert min_snap_trajectory(W, T, fixed={(1, 1): [1.0, 0.0, 0.0]}).position.continuity() == 5
+    assert min_snap_trajectory(W, T, fixed={(1, 3): [1.0, 0.0, 0.0]}).derivatives == 3
+    assert Helix().derivatives == 4 and Hover([0, 0, 1]).derivatives == 4

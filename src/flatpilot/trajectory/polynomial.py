@@ -140,6 +140,23 @@ class PiecewisePolynomial:
         i = np.arange(self.n_segments - 1)
         return self.evaluate_segments(i, np.ones(i.size), derivative), self.evaluate_segments(i + 1, np.zeros(i.size), derivative)
 
+    def continuity(self, rtol: float = 1e-7) -> int:
+        """Highest derivative order continuous at every interior knot (``degree`` for one segment).
+
+        A jump counts when it exceeds ``rtol`` times the larger of the one-sided values and
+        ``P / T^j`` (``P`` the largest knot value, ``T`` the shorter adjacent duration).
+        """
+        if self.n_segments < 2:
+            return self.degree
+        T_local = np.minimum(self.durations[:-1], self.durations[1:])[:, None]
+        P = max(float(np.abs(self.evaluate(self.breakpoints)).max()), 1e-300)
+        for j in range(self.degree + 1):
+            left, right = self.knot_derivatives(j)
+            scale = np.maximum(np.maximum(np.abs(left), np.abs(right)), P / T_local**j)
+            if np.any(np.abs(left - right) > rtol * scale):
+                return j - 1
+        return self.degree
+
     # ---- transforms ------------------------------------------------------------------------
     def scaled(self, factor: float) -> "PiecewisePolynomial":
         """The same path flown ``factor`` times slower: durations times ``factor``, same shape.

@@ -31,6 +31,8 @@ class _Analytic:
     """Shared protocol: subclasses define ``_derivatives(t) -> (5, K, 3)`` and ``_yaw(t) -> (3, K)``."""
 
     duration = np.inf
+    #: Highest position derivative provided (reference protocol): analytic through snap.
+    derivatives = 4
 
     def flat_outputs(self, t) -> np.ndarray:
         """Flat outputs at times ``t`` ``(K,)`` (s); shape (K, 18)."""

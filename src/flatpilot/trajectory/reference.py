@@ -61,6 +61,7 @@ class Trajectory:
             yaw = float(check_array("yaw", yaw, shape=()))
         self.position = position
         self.yaw = yaw
+        self._derivatives = None
 
     # ---- reference protocol ----------------------------------------------------------------
     @property
@@ -82,6 +83,16 @@ class Trajectory:
     def breakpoints(self) -> np.ndarray:
         """Knot times of the position spline (s), shape (N + 1,)."""
         return self.position.breakpoints
+
+    @property
+    def derivatives(self) -> int:
+        """Highest position derivative (0..4) the trajectory provides continuously (reference protocol).
+
+        4 for minimum-snap and minimum-jerk splines; 2 for cubic splines (jerk jumps at knots).
+        """
+        if self._derivatives is None:
+            self._derivatives = max(0, min(4, self.position.continuity()))
+        return self._derivatives
 
     @property
     def cost(self) -> float | None:
