@@ -7,7 +7,9 @@ listed in :mod:`flatpilot.control.dispatch`.
 from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
 from flatpilot.control.certificate import LeeCertificate, lee_certificate, reference_force_bound
 from flatpilot.control.dispatch import check_reference, wrench_batch
+from flatpilot.control.ground import AicardiPoseController, FlatPDTracker, SiegwartPoseController
 from flatpilot.control.hover import HoverPD
+from flatpilot.control.linear import LQRResult, lqr, place
 from flatpilot.control.planar import PlanarPD, PlanarQuadrotor, planar_reference
 from flatpilot.control.se3 import SE3Controller
 from flatpilot.control.so3 import SO3Controller
@@ -27,5 +29,11 @@ __all__ = [
     "planar_reference",
     "reference_force_bound",
     "wrench_batch",
-    # ground robots
+    # ground robots and linear systems
+    "AicardiPoseController",
+    "FlatPDTracker",
+    "LQRResult",
+    "SiegwartPoseController",
+    "lqr",
+    "place",
 ]

@@ -1,4 +1,4 @@
-"""Planar quadrotor in the (y, z) plane with roll ``phi`` (seed 000), its hover linearization, nested PD.
+"""Nested PD for the planar quadrotor (seed 000); the model is :mod:`flatpilot.vehicles.planar`.
 
 Model (world z up, roll about the world x axis)::
 
@@ -49,85 +49,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.vehicles.params import QuadrotorParams
+from flatpilot.vehicles.planar import PLANAR_STATE_DIM, PlanarQuadrotor, check_state
 
 __all__ = ["PlanarQuadrotor", "PlanarPD", "planar_reference", "PLANAR_STATE_DIM", "PLANAR_REF_DIM"]
 
-PLANAR_STATE_DIM = 6
 PLANAR_REF_DIM = 8
-
-
-@dataclass(frozen=True)
-class PlanarQuadrotor:
-    """The planar quadrotor of seed 000.
-
-    Parameters
-    ----------
-    mass : float
-        Mass (kg).
-    inertia_xx : float
-        Moment of inertia about the roll axis (kg m^2).
-    gravity : float
-        Gravitational acceleration (m/s^2).
-    """
-
-    mass: float
-    inertia_xx: float
-    gravity: float = 9.81
-
-    def __post_init__(self):
-        for name in ("mass", "inertia_xx", "gravity"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-
-    @classmethod
-    def from_params(cls, params: QuadrotorParams) -> "PlanarQuadrotor":
-        """The (y, z) slice of a 3-D parameter set: its mass, ``J[0, 0]`` and gravity."""
-        if not isinstance(params, QuadrotorParams):
-            raise InvalidInput(f"params: expected QuadrotorParams, got {type(params).__name__}")
-        return cls(params.mass, float(params.inertia[0, 0]), params.gravity)
-
-    @property
-    def hover_input(self) -> np.ndarray:
-        """``[m g, 0]`` (N, N m), shape (2,)."""
-        return np.array([self.mass * self.gravity, 0.0])
-
-    def derivative(self, state, inputs) -> np.ndarray:
-        """Nonlinear dynamics ``x' = f(x, u)``.
-
-        Parameters
-        ----------
-        state : array_like, shape (..., 6)
-        inputs : array_like, shape (..., 2)
-            ``[u1, u2]`` (N, N m).
-
-        Returns
-        -------
-        numpy.ndarray, shape (..., 6)
-        """
-        x, u = _state(state), _inputs(inputs)
-        m, g = self.mass, self.gravity
-        phi = x[..., 2]
-        u1, u2 = u[..., 0], u[..., 1]
-        acc = np.stack(np.broadcast_arrays(-u1 / m * np.sin(phi), -g + u1 / m * np.cos(phi), u2 / self.inertia_xx), -1)
-        return np.concatenate([np.broadcast_to(x[..., 3:6], acc.shape), acc], axis=-1)
-
-    def jacobians(self, state, inputs) -> tuple[np.ndarray, np.ndarray]:
-        """Analytic Jacobians ``df/dx`` (6, 6) and ``df/du`` (6, 2) at one state ``(6,)`` and input ``(2,)``."""
-        x = check_array("state", state, shape=(PLANAR_STATE_DIM,))
-        u = check_array("inputs", inputs, shape=(2,))
-        m = self.mass
-        s, c = np.sin(x[2]), np.cos(x[2])
-        A = np.zeros((6, 6))
-        A[0:3, 3:6] = np.eye(3)
-        A[3, 2] = -u[0] / m * c
-        A[4, 2] = -u[0] / m * s
-        B = np.zeros((6, 2))
-        B[3, 0], B[4, 0], B[5, 1] = -s / m, c / m, 1.0 / self.inertia_xx
-        return A, B
-
-    def linearize(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(A, B)`` of the hover linearization (``x = 0``, ``u = [m g, 0]``): shapes (6, 6), (6, 2)."""
-        return self.jacobians(np.zeros(PLANAR_STATE_DIM), self.hover_input)
 
 
 @dataclass(frozen=True)
@@ -175,7 +101,7 @@ class PlanarPD:
         numpy.ndarray, shape (..., 2)
             ``[u1, u2]`` (N, N m).
         """
-        x = _state(state)
+        x = check_state(state)
         r = check_array("reference", reference)
         if r.shape[-1:] != (PLANAR_REF_DIM,):
             raise InvalidInput(f"reference: expected shape (..., {PLANAR_REF_DIM}), got {r.shape}")
@@ -234,17 +160,3 @@ def planar_reference(flat) -> np.ndarray:
     if f.shape[-1:] != (18,):
         raise InvalidInput(f"flat: expected shape (..., 18), got {f.shape}")
     return f[..., [1, 2, 4, 5, 7, 8, 10, 13]]
-
-
-def _state(state):
-    x = check_array("state", state)
-    if x.shape[-1:] != (PLANAR_STATE_DIM,):
-        raise InvalidInput(f"state: expected shape (..., {PLANAR_STATE_DIM}), got {x.shape}")
-    return x
-
-
-def _inputs(inputs):
-    u = check_array("inputs", inputs)
-    if u.shape[-1:] != (2,):
-        raise InvalidInput(f"inputs: expected shape (..., 2), got {u.shape}")
-    return u

@@ -4,6 +4,7 @@ from flatpilot.vehicles.ground import ChainedSystem, ExtendedUnicycle, Kinematic
 from flatpilot.vehicles.linear import LinearSystem
 from flatpilot.vehicles.mixing import allocate, rotor_thrusts_to_wrench, wrench_to_rotor_thrusts
 from flatpilot.vehicles.params import QuadrotorParams, load_params, preset, preset_names
+from flatpilot.vehicles.planar import PlanarQuadrotor
 from flatpilot.vehicles.quadrotor import Quadrotor
 
 __all__ = [
@@ -11,6 +12,7 @@ __all__ = [
     "ExtendedUnicycle",
     "KinematicCar",
     "LinearSystem",
+    "PlanarQuadrotor",
     "Quadrotor",
     "QuadrotorParams",
     "allocate",

@@ -3,9 +3,10 @@
 ``[F, Mx, My, Mz] = A @ f`` with ``A`` the parameter set's :attr:`~QuadrotorParams.mixing_matrix`
 (``+`` frame: ``M = [d (f2 - f4), d (f3 - f1), c (f1 - f2 + f3 - f4)]``).
 
-Saturation priority (:func:`allocate`): collective thrust first (clipped to ``[4 f_min, 4 f_max]``),
-then roll/pitch moments scaled down together by the largest factor in [0, 1] that fits, then the yaw
-moment likewise in whatever margin remains. Thrust direction and tilt authority are what keep a
+Saturation (:func:`allocate`): the exact inverse whenever it is within the limits; otherwise, by
+priority, collective thrust first (clipped to ``[4 f_min, 4 f_max]``), then roll/pitch moments
+scaled down together by the largest factor in [0, 1] that fits, then the yaw moment likewise in
+whatever margin remains. Thrust direction and tilt authority are what keep a
 vehicle in the air; yaw is the first thing to give.
 
 Examples
@@ -94,6 +95,12 @@ def allocate_one(wrench, A_inv, f_min, f_max, out):
 
     Scalar arithmetic only (no allocation): it runs once per vehicle and step.
     """
+    inside = True
+    for i in range(4):
+        out[i] = A_inv[i, 0] * wrench[0] + A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2] + A_inv[i, 3] * wrench[3]
+        inside = inside and f_min <= out[i] <= f_max
+    if inside:
+        return False
     F = min(max(wrench[0], 4.0 * f_min), 4.0 * f_max)
     beta = 1.0
     for i in range(4):
