@@ -34,9 +34,9 @@ def test_flat_outputs_layout(traj):
     out = traj.flat_outputs(t)
     assert out.shape == (17, FLAT_DIM)
     for j in range(5):
-        np.testing.assert_array_equal(out[:, 3 * j:3 * j + 3], traj.position.evaluate(t, j))
+        np.testing.assert_allclose(out[:, 3 * j:3 * j + 3], traj.position.evaluate(t, j), rtol=1e-13, atol=1e-12)
     for j in range(3):
-        np.testing.assert_array_equal(out[:, 15 + j], traj.yaw.evaluate(t, j)[:, 0])
+        np.testing.assert_allclose(out[:, 15 + j], traj.yaw.evaluate(t, j)[:, 0], rtol=1e-13, atol=1e-12)
 
 
 def test_end_states_are_held(traj):

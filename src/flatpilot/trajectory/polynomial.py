@@ -18,13 +18,43 @@ Examples
 
 from __future__ import annotations
 
+from functools import lru_cache
 from math import factorial
 
+import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
 
 __all__ = ["PiecewisePolynomial"]
+
+
+@lru_cache(maxsize=None)
+def _falling_table(D: int, count: int) -> np.ndarray:
+    """``fall[j, k] = k! / (k - j)!`` (0 for k < j), shape (count, D + 1), read-only."""
+    fall = np.array([[factorial(k) // factorial(k - j) if k >= j else 0 for k in range(D + 1)]
+                     for j in range(count)], dtype=float)
+    fall.flags.writeable = False
+    return fall
+
+
+@nb.njit(cache=True)
+def _evaluate(c, T, breaks, t, first, fall, out):
+    """``out[j, q] = d^(first + j) p / dt^(first + j)`` at the clipped time ``t[q]``."""
+    N, m, dim = c.shape
+    count = out.shape[0]
+    for q in range(t.size):
+        tq = min(max(t[q], breaks[0]), breaks[-1])
+        i = min(max(np.searchsorted(breaks, tq, side="right") - 1, 0), N - 1)
+        s = min(max((tq - breaks[i]) / T[i], 0.0), 1.0)
+        for jj in range(count):
+            j = first + jj
+            scale = T[i] ** (-j)
+            for d in range(dim):
+                acc = 0.0
+                for k in range(m - 1, j - 1, -1):
+                    acc = acc * s + fall[j, k] * c[i, k, d]
+                out[jj, q, d] = acc * scale
 
 
 class PiecewisePolynomial:
@@ -107,8 +137,18 @@ class PiecewisePolynomial:
         j = int(derivative)
         if j < 0:
             raise InvalidInput(f"derivative: must be non-negative, got {derivative}")
-        seg, s = self.locate(t)
-        return self.evaluate_segments(seg, s, j)
+        return self.derivatives_at(t, 1, j)[0]
+
+    def derivatives_at(self, t: np.ndarray, count: int, first: int = 0) -> np.ndarray:
+        """Derivatives ``first .. first+count-1`` at (clipped) times ``t`` ``(K,)``: (count, K, dim).
+
+        Compiled: one segment search per time and Horner's rule in ``s`` for each derivative
+        (``t`` is not validated: the callers have done it).
+        """
+        out = np.empty((count, t.size, self.dim))
+        _evaluate(self.coefficients, self.durations, self.breakpoints, np.ascontiguousarray(t, dtype=float),
+                  first, _falling_table(self.degree, first + count), out)
+        return out
 
     def locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Segment index ``(K,)`` and normalized time ``s`` in [0, 1] ``(K,)`` of (clipped) times ``t``."""

@@ -110,11 +110,13 @@ class Trajectory:
     def yaw_outputs(self, t) -> np.ndarray:
         """``[yaw, yaw_dot, yaw_ddot]`` at times ``t`` ``(K,)``; shape (K, 3), rad, rad/s, rad/s^2."""
         t = np.atleast_1d(check_array("t", t))
+        return self._yaw_rows(t, self._outside(t))
+
+    def _yaw_rows(self, t, outside):
         out = np.zeros((t.size, 3))
         if isinstance(self.yaw, PiecewisePolynomial):
-            for j in range(3):
-                out[:, j] = self.yaw.evaluate(t, j)[:, 0]
-            out[self._outside(t), 1:] = 0.0
+            out[:] = self.yaw.derivatives_at(t, 3)[:, :, 0].T
+            out[outside, 1:] = 0.0
         else:
             out[:, 0] = self.yaw
         return out
@@ -124,12 +126,11 @@ class Trajectory:
         t = np.atleast_1d(check_array("t", t))
         if t.ndim != 1:
             raise InvalidInput(f"t: expected shape (K,), got {t.shape}")
+        outside = self._outside(t)
         out = np.empty((t.size, FLAT_DIM))
-        seg, s = self.position.locate(t)                    # one search for all five derivatives
-        for j in range(5):
-            out[:, 3 * j:3 * j + 3] = self.position.evaluate_segments(seg, s, j)
-        out[self._outside(t), 3:15] = 0.0
-        out[:, 15:18] = self.yaw_outputs(t)
+        out[:, :15] = np.moveaxis(self.position.derivatives_at(t, 5), 0, 1).reshape(t.size, 15)
+        out[outside, 3:15] = 0.0
+        out[:, 15:18] = self._yaw_rows(t, outside)
         return out
 
     def update(self, t: float) -> dict:
