@@ -64,7 +64,7 @@ def rotorpy_single_rate(steps: int) -> float | None:
             u = ctrl.update(k * DT, state, flat)
             state = vehicle.step(state, u, DT)
 
-    return steps / best_of(run, repeats=1)
+    return steps / best_of(run, repeats=2)
 
 
 def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
@@ -97,7 +97,7 @@ def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
             u = ctrl.update(k * DT, state, flat)
             state = vehicle.step(state, u, DT)
 
-    return n_vehicles * steps / best_of(run, repeats=1)
+    return n_vehicles * steps / best_of(run, repeats=2)  # the first repeat warms torch up
 
 
 def main():
@@ -111,7 +111,7 @@ def main():
     for n in (1_000, 10_000):
         print(f"batch of {n:,} vehicles")
         ours = flatpilot_rate(n, 500 if n == 1_000 else 100)
-        peer = rotorpy_batch_rate(n, 20 if n == 1_000 else 5)
+        peer = rotorpy_batch_rate(n, 50 if n == 1_000 else 10)
         print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000)")
         if peer:
             print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x  (target >= 100x)")
