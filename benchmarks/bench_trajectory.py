@@ -16,7 +16,8 @@ Peers (whichever are installed; each skipped with a printed reason otherwise):
 A peer is not run at an N where its time extrapolated quadratically from the previous N (a lower
 bound for these dense solvers) exceeds the budget (``--budget`` seconds); the skip is printed.
 
-Then time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
+Then following a reference (20 segments): ``update(t)`` one time at a time beside RotorPy's
+``MinSnap.update``, and ``flat_outputs`` of 10,000 times at once. And time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
 gradient, from trapezoidal durations at 2 m/s and 2 m/s^2, ``c_tau = 10``) at N = 20 and 1000.
 
 Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120] [--peer NAME]``.
@@ -36,6 +37,7 @@ import numpy as np
 
 from flatpilot.trajectory import (
     PiecewisePolynomial,
+    Trajectory,
     min_derivative,
     optimize_durations,
     trapezoidal_durations,
@@ -237,6 +239,26 @@ def main():
         print(f"\nscaling: time(100,000) / time(10,000) = {times[100_000] / times[10_000]:.2f} on medians, "
               f"{best[100_000] / best[10_000]:.2f} on minima (target < 12)")
     time_allocation(20 if args.quick else 1000)
+    evaluation("rotorpy MinSnap" in peers)
+
+
+def evaluation(with_rotorpy):
+    """Following a reference: one ``update(t)`` at a time, and 10,000 times at once."""
+    W, T = problem(20)
+    traj = Trajectory(min_derivative(W, T))
+    times = np.linspace(0.0, traj.duration, 10_000)
+    t_one = median_time(lambda: [traj.update(t) for t in times[:1000]], 3) / 1000
+    t_all = median_time(lambda: traj.flat_outputs(times), 5)
+    print(f"\nevaluation, 20 segments: flatpilot update(t) {t_one * 1e6:.1f} us, "
+          f"flat_outputs of 10,000 times {t_all * 1e3:.2f} ms")
+    if with_rotorpy:
+        from rotorpy.trajectories.minsnap import MinSnap
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            ref = MinSnap(points=W, v_avg=1.0, v_max=1e9, verbose=False)
+        t_r = median_time(lambda: [ref.update(t) for t in times[:1000]], 3) / 1000
+        print(f"  rotorpy MinSnap.update(t) {t_r * 1e6:.1f} us = {t_r / t_one:.1f}x flatpilot's update; "
+              f"10,000 updates {t_r * 1e4 * 1e3:.1f} ms = {t_r * 1e4 / t_all:.0f}x flatpilot's flat_outputs")
 
 
 def time_allocation(largest):
