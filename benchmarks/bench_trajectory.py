@@ -263,7 +263,7 @@ def evaluation(with_rotorpy):
 
 def time_allocation(largest):
     print("\ntime allocation (optimize_durations, c_tau = 10):")
-    for N in (20, largest):
+    for N in sorted({20, largest}):
         W, _ = problem(N, seed=1)
         T0 = trapezoidal_durations(W, v_max=2.0, a_max=2.0)
         res = optimize_durations(W, T0, time_weight=10.0)
