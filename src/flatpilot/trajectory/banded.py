@@ -4,7 +4,7 @@ Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's c
 form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
 (``H_ab = K0_ab T^(1 - 2n + j_a + j_b)``, :func:`flatpilot.trajectory.basis.hermite_cost`), so
 the Hessian over the free derivatives, ordered knot by knot, is symmetric positive definite with
-half-bandwidth below ``2n``. One compiled pass assembles it, factors it (banded Cholesky), solves
+half-bandwidth below ``2n``. One compiled call assembles it, factors it (banded Cholesky), solves
 for every output at once, and builds the normalized coefficients, the cost (as a sum of squares,
 :func:`~flatpilot.trajectory.basis.hermite_cost_factor`) and the exact gradient
 of the optimal cost with respect to the durations (envelope theorem: the fixed data do not
