@@ -91,7 +91,7 @@ def _cmd_fly(args) -> int:
         print(json.dumps(summary_of(report)))
     verdict = "success" if report.status else f"mission failed ({report.status.value})"
     _say(args, f"{verdict}: {report.message}",
-         f"stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.timings.items()),
+         "stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.timings.items()),
          f"report: {out}  (open {out / 'index.html'} or run: flatpilot view {out})")
     return EXIT_OK if report.status else EXIT_MISSION_FAILED
 

@@ -21,7 +21,6 @@ Examples
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import time
 from contextlib import contextmanager
@@ -29,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatpilot.errors import FlatpilotError, InfeasibleProblem, InvalidInput
+from flatpilot.errors import InfeasibleProblem, InvalidInput
 
 __all__ = ["MissionStatus", "FlightReport", "fly", "plan"]
 
@@ -256,38 +255,18 @@ def _min_snap(waypoints, spec, yaw):
     return min_snap_trajectory(waypoints, durations, yaw="facing" if spec.yaw == "facing" else yaw, order=spec.order)
 
 
-def _first_collision(traj, world, radius, descent_start, landing_world):
-    """Index of the first trajectory segment whose sampled path collides, or None."""
-    from flatpilot.world import check_trajectory
-
-    speed = float(np.linalg.norm(traj.flat_outputs(np.linspace(0, traj.duration, 400))[:, 3:6], axis=1).max()) * 1.2 + 1e-3
-    pos = lambda t: traj.flat_outputs(t)[:, 0:3]  # noqa: E731
-    end = descent_start if descent_start is not None else traj.duration
-    hit = check_trajectory(world, pos, 0.0, end, speed, radius=radius)
-    if not hit.collides and descent_start is not None:
-        hit = check_trajectory(landing_world, pos, descent_start, traj.duration, speed, radius=radius)
-    if not hit.collides:
-        return None
-    bounds = np.concatenate([[0.0], np.cumsum(traj.durations)])
-    return int(np.clip(np.searchsorted(bounds, hit.time, side="right") - 1, 0, len(traj.durations) - 1))
-
-
 def _repair(report, world, waypoints, spec, yaw, radius, land):
-    """Min-snap through ``waypoints``; insert mid-way points into colliding segments until clear."""
-    landing_world = _landing_world(world, radius) if land else None
-    for round_ in range(spec.max_repair_rounds + 1):
-        traj = _min_snap(waypoints, spec, yaw)
-        descent = float(np.sum(traj.durations[:-1])) if land else None
-        seg = _first_collision(traj, world, radius, descent, landing_world)
-        if seg is None:
-            report.metrics["repair_rounds"] = round_
-            return traj, waypoints
-        mid = 0.5 * (waypoints[seg] + waypoints[seg + 1])
-        waypoints = np.insert(waypoints, seg + 1, mid, axis=0)
-    report.status = MissionStatus.REPAIR_FAILED
-    report.message = f"trajectory still collides after {spec.max_repair_rounds} repair rounds (segment {seg})"
-    report.metrics["repair_rounds"] = spec.max_repair_rounds
-    return None, waypoints
+    """Min-snap through ``waypoints``, repaired until collision free (or the round limit)."""
+    from flatpilot.trajectory.repair import collision_free_trajectory
+
+    result = collision_free_trajectory(waypoints, world, radius, plan=lambda w: _min_snap(w, spec, yaw),
+                                       max_rounds=spec.max_repair_rounds,
+                                       final_world=_landing_world(world, radius) if land else None)
+    report.metrics["repair_rounds"] = result.rounds
+    if not result.ok:
+        report.status = MissionStatus.REPAIR_FAILED
+        report.message = f"trajectory still collides after {result.rounds} repair rounds (segment {result.segment})"
+    return result.trajectory, result.waypoints
 
 
 def _feasible(report, traj, params, spec):

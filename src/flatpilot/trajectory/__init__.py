@@ -22,6 +22,7 @@ from flatpilot.trajectory.polynomial import PiecewisePolynomial
 from flatpilot.trajectory.primitives import Circle, Helix, Hover, Lemniscate, Line
 from flatpilot.trajectory.problem import WaypointProblem, waypoint_problem
 from flatpilot.trajectory.reference import Trajectory, min_snap_trajectory
+from flatpilot.trajectory.repair import RepairResult, collision_free_trajectory
 from flatpilot.trajectory.spline import SOLVERS, min_derivative, min_derivative_segment, solve
 from flatpilot.trajectory.timing import (
     TimeAllocation,
@@ -32,9 +33,46 @@ from flatpilot.trajectory.timing import (
     trapezoidal_durations,
 )
 from flatpilot.trajectory.yaw import facing_yaw, yaw_through
-# Ground-robot trajectories: from flatpilot.trajectory.ground import ...
+from flatpilot.trajectory.ground import (
+    BSplineBasis,
+    BasisTrajectory,
+    BezierBasis,
+    Condition,
+    LinearSolution,
+    PolynomialBasis,
+    SplinePath,
+    TimeScaling,
+    TimedPath,
+    car_from_flat,
+    chained_boundary_trajectory,
+    chained_from_flat,
+    fit_basis_trajectory,
+    minimum_duration,
+    pose_boundary_trajectory,
+    solve_conditions,
+    unicycle_from_flat,
+)
 
 __all__ = [
+    # ground robots (flat outputs x, y)
+    "BSplineBasis",
+    "BasisTrajectory",
+    "BezierBasis",
+    "Condition",
+    "LinearSolution",
+    "PolynomialBasis",
+    "SplinePath",
+    "TimeScaling",
+    "TimedPath",
+    "car_from_flat",
+    "chained_boundary_trajectory",
+    "chained_from_flat",
+    "fit_basis_trajectory",
+    "minimum_duration",
+    "pose_boundary_trajectory",
+    "solve_conditions",
+    "unicycle_from_flat",
+    # quadrotors
     "Circle",
     "FeasibilityReport",
     "FlatState",
@@ -43,10 +81,12 @@ __all__ = [
     "Lemniscate",
     "Line",
     "PiecewisePolynomial",
+    "RepairResult",
     "SOLVERS",
     "TimeAllocation",
     "Trajectory",
     "WaypointProblem",
+    "collision_free_trajectory",
     "constrained_min_derivative",
     "cost_and_gradient",
     "facing_yaw",
