@@ -30,8 +30,9 @@ class QuadController:
     """Base of the quadrotor controllers.
 
     Subclasses define ``kind`` (the dispatch index), ``gain_names`` (the order of
-    :meth:`gains_vector`), ``needs`` (the highest reference derivative they use: 2 for
-    acceleration, 4 for snap), and the gain fields themselves.
+    :meth:`gains_vector`), ``gain_length`` (1 for scalar gains, 3 for per-axis gains), ``needs``
+    (the highest reference derivative they use: 2 for acceleration, 4 for snap), the gain fields
+    themselves, and optionally :meth:`default_gains` for gains left ``None``.
 
     Parameters
     ----------
@@ -43,11 +44,13 @@ class QuadController:
     model: QuadrotorParams
     kind: ClassVar[int] = -1
     gain_names: ClassVar[tuple[str, ...]] = ()
+    gain_length: ClassVar[int] = 3
     needs: ClassVar[int] = 2
 
     def __post_init__(self):
         if not isinstance(self.model, QuadrotorParams):
             raise InvalidInput(f"model: expected QuadrotorParams, got {type(self.model).__name__}")
+        self._fill_and_shape_gains()
         for name in self.gain_names:
             g = check_array(name, getattr(self, name))
             if np.any(g <= 0):
@@ -58,10 +61,46 @@ class QuadController:
         """The gains flattened in ``gain_names`` order, shape (G,)."""
         return np.concatenate([np.ravel(np.asarray(getattr(self, n), dtype=float)) for n in self.gain_names])
 
+    @staticmethod
+    def default_gains(model: QuadrotorParams) -> dict:
+        """Gains for ``model`` used where a gain field is ``None`` (none by default)."""
+        return {}
+
+    def _fill_and_shape_gains(self) -> None:
+        """Fill unset gains from :meth:`default_gains`; a scalar fills every axis of a per-axis gain.
+
+        Raises
+        ------
+        InvalidInput
+            Naming the gain, when it is missing, not finite, or of the wrong shape.
+        """
+        fill = self.default_gains(self.model)
+        for name, size in self.gain_sizes().items():
+            value = getattr(self, name)
+            if value is None:
+                value = fill.get(name)
+            if value is None:
+                raise InvalidInput(f"{name}: gain required")
+            g = check_array(name, value)
+            if size == 1 and g.ndim != 0:
+                raise InvalidInput(f"{name}: expected a scalar gain, got shape {g.shape}")
+            if size > 1:
+                if g.ndim == 0:
+                    g = np.full(size, float(g))
+                elif g.shape != (size,):
+                    raise InvalidInput(f"{name}: expected a scalar or shape ({size},), got shape {g.shape}")
+            object.__setattr__(self, name, float(g) if g.ndim == 0 else g.copy())
+
     @classmethod
     def gain_sizes(cls) -> dict[str, int]:
         """Length of each gain in :meth:`gains_vector` (1 for a scalar, 3 for a per-axis gain)."""
-        raise NotImplementedError
+        return {name: cls.gain_length for name in cls.gain_names}
+
+    def check_reference(self, reference) -> None:
+        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks a derivative this controller needs."""
+        from flatpilot.control.dispatch import check_reference
+
+        check_reference(self, reference)
 
     def with_gains_vector(self, vector) -> "QuadController":
         """A copy with gains taken from a vector laid out as :meth:`gains_vector`."""

@@ -28,11 +28,9 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.params import QuadrotorParams
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
-__all__ = ["HoverPD", "prepare_gains"]
+__all__ = ["HoverPD"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,20 +67,6 @@ class HoverPD(QuadController):
     gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
     needs: ClassVar[int] = 2
 
-    def __post_init__(self):
-        prepare_gains(self)
-        super().__post_init__()
-
-    @classmethod
-    def gain_sizes(cls):
-        return {name: 3 for name in cls.gain_names}
-
-    def check_reference(self, reference) -> None:
-        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks acceleration."""
-        from flatpilot.control.dispatch import check_reference
-
-        check_reference(self, reference)
-
     def closed_loop_poles(self) -> dict:
         """Poles of the hover linearization in closed loop, per channel (complex arrays, 1/s).
 
@@ -102,44 +86,6 @@ class HoverPD(QuadController):
         lateral = lambda i, j: np.roots([1.0, kb[j], ka[j], ka[j] * kd[i], ka[j] * kp[i]]).astype(complex)  # noqa: E731
         return {"x": lateral(0, 1), "y": lateral(1, 0),
                 "z": np.roots([1.0, kd[2], kp[2]]).astype(complex), "yaw": np.roots([1.0, kb[2], ka[2]]).astype(complex)}
-
-
-def prepare_gains(ctrl: QuadController, defaults=None) -> None:
-    """Fill a controller's unset gains and check every gain's shape, in place.
-
-    Parameters
-    ----------
-    ctrl : QuadController
-        A controller under construction (its ``__post_init__``); gains that are ``None`` are taken
-        from ``defaults(ctrl.model)``.
-    defaults : callable, optional
-        ``defaults(model) -> dict`` of gain values.
-
-    Raises
-    ------
-    InvalidInput
-        Naming the gain, when it is missing, not finite, or not a scalar (size 1 in
-        :meth:`~QuadController.gain_sizes`) or a scalar / shape ``(n,)`` array (size ``n``).
-        Positivity is checked afterwards by :class:`QuadController`.
-    """
-    if not isinstance(ctrl.model, QuadrotorParams):
-        return  # QuadController.__post_init__ names the bad model
-    fill = defaults(ctrl.model) if defaults is not None else {}
-    for name, size in ctrl.gain_sizes().items():
-        value = getattr(ctrl, name)
-        if value is None:
-            value = fill.get(name)
-        if value is None:
-            raise InvalidInput(f"{name}: gain required")
-        g = check_array(name, value)
-        if size == 1 and g.ndim != 0:
-            raise InvalidInput(f"{name}: expected a scalar gain, got shape {g.shape}")
-        if size > 1:
-            if g.ndim == 0:
-                g = np.full(size, float(g))
-            elif g.shape != (size,):
-                raise InvalidInput(f"{name}: expected a scalar or shape ({size},), got shape {g.shape}")
-        object.__setattr__(ctrl, name, float(g) if g.ndim == 0 else g.copy())
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -56,7 +56,6 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.control.hover import prepare_gains
 from flatpilot.errors import InvalidInput, check_array
 from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
 from flatpilot.vehicles.quadrotor import rotmat_of_state
@@ -99,15 +98,8 @@ class SE3Controller(QuadController):
 
     kind: ClassVar[int] = 2
     gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega")
+    gain_length: ClassVar[int] = 1
     needs: ClassVar[int] = 4
-
-    def __post_init__(self):
-        prepare_gains(self, self.default_gains)
-        super().__post_init__()
-
-    @classmethod
-    def gain_sizes(cls):
-        return {name: 1 for name in cls.gain_names}
 
     @staticmethod
     def default_gains(model) -> dict:
@@ -115,11 +107,6 @@ class SE3Controller(QuadController):
         j = float(np.linalg.eigvalsh(model.inertia).min())
         return {"k_x": model.mass * 9.0, "k_v": model.mass * 5.4, "k_R": j * 625.0, "k_Omega": j * 45.0}
 
-    def check_reference(self, reference) -> None:
-        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks jerk or snap."""
-        from flatpilot.control.dispatch import check_reference
-
-        check_reference(self, reference)
 
     def desired(self, states, refs):
         """The desired attitude and its exact body rates, for analysis and plots.

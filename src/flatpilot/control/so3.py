@@ -43,7 +43,6 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.control.hover import prepare_gains
 from flatpilot.control.se3 import attitude_moment, desired_attitude
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
@@ -79,21 +78,6 @@ class SO3Controller(QuadController):
     kind: ClassVar[int] = 1
     gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
     needs: ClassVar[int] = 4
-
-    def __post_init__(self):
-        prepare_gains(self)
-        super().__post_init__()
-
-    @classmethod
-    def gain_sizes(cls):
-        return {name: 3 for name in cls.gain_names}
-
-    def check_reference(self, reference) -> None:
-        """Raise :class:`~flatpilot.errors.InvalidInput` when ``reference`` lacks jerk or snap."""
-        from flatpilot.control.dispatch import check_reference
-
-        check_reference(self, reference)
-
 
 @nb.njit(cache=True, error_model="numpy")
 def so3_kernel(x, ref, gains, model, out):
