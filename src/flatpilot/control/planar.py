@@ -1,18 +1,8 @@
 """Nested PD for the planar quadrotor (seed 000); the model is :mod:`flatpilot.vehicles.planar`.
 
-Model (world z up, roll about the world x axis)::
-
-    y'' = -(u1 / m) sin phi,   z'' = -g + (u1 / m) cos phi,   phi'' = u2 / I_xx
-
-State ``x = [y, z, phi, y', z', phi']`` (m, m, rad, m/s, m/s, rad/s), input ``u = [u1, u2]``
-(thrust N, moment N m). Sign check against the physics: a positive roll turns the thrust axis
-``R_x(phi) e3 = [0, -sin phi, cos phi]`` toward ``-y``, so accelerating toward ``+y`` takes a negative
-roll. The notes are inconsistent here (one line has ``u2`` in ``y''``, ``phi`` instead of ``phi''``);
-the form above is the one that agrees with :class:`flatpilot.vehicles.Quadrotor`, and the tests
-check it against the 3-D model.
-
-Hover (``phi = 0``, ``u = [m g, 0]``) linearization: ``y'' = -g phi``, ``z'' = -g + u1 / m``,
-``phi'' = u2 / I_xx``.
+The model and its hover linearization (``y'' = -g phi``, ``z'' = -g + u1 / m``,
+``phi'' = u2 / I_xx``; state ``[y, z, phi, y', z', phi']``, input ``[u1, u2]``) are in
+:mod:`flatpilot.vehicles.planar`, re-exported here.
 
 Nested PD (the notes' "control equations", with velocities where the OCR shows accelerations)::
 
@@ -31,13 +21,8 @@ Planar reference, shape ``(8,)`` or ``(K, 8)``: ``[y, z, y', z', y'', z'', y''',
 
 Examples
 --------
->>> import numpy as np
 >>> from flatpilot.control.planar import PlanarQuadrotor, PlanarPD
->>> model = PlanarQuadrotor(mass=0.18, inertia_xx=2.5e-4)
->>> A, B = model.linearize()
->>> float(A[3, 2])                        # y'' = -g phi
--9.81
->>> ctrl = PlanarPD(model)
+>>> ctrl = PlanarPD(PlanarQuadrotor(mass=0.18, inertia_xx=2.5e-4))
 >>> ctrl.gain_conditions()["stable"], ctrl.is_hurwitz()
 (True, True)
 """
