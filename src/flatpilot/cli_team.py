@@ -26,10 +26,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
-
-import numpy as np
 
 __all__ = ["add_team_parser", "run_team"]
 
@@ -102,7 +101,7 @@ def _team(args) -> int:
 
 
 def _verdict(plan, flight, ok) -> str:
-    gap = f"gap {plan.gap:.2%}" if np.isfinite(plan.gap) else "no solution"
+    gap = f"gap {plan.gap:.2%}" if math.isfinite(plan.gap) else "no solution"
     line = f"plan {plan.status.value} in {plan.seconds:.1f} s ({plan.rounds} solve(s), {gap}"
     line += f", snap cost {plan.snap_cost:.4g})" if plan.trajectories is not None else ")"
     if flight is not None:

@@ -68,15 +68,25 @@ def test_trajectories_follow_the_reference_protocol_from_start_to_goal_at_rest()
 
 
 def test_line_swap_separates_at_every_sample_and_after_refinement_between_samples():
-    problem = _line_swap(time_step=0.8)
-    coarse = plan_team(problem, solver="scip", chords=False, max_refinements=0, time_limit=30)
-    # At every knot the boxes are apart by the clearance (boxes of different sizes).
-    gaps = separations(problem, coarse.states[:, :, :3])
+    problem = _line_swap()
+    at_knots = plan_team(problem, solver="scip", chords=False, max_refinements=0, time_limit=30)
+    # At every knot the boxes (of different sizes) are apart by the clearance.
+    gaps = separations(problem, at_knots.states[:, :, :3])
     assert gaps["robots"].min() >= problem.clearance - 1e-6
-    assert coarse.violations                                       # ... but a corner is cut between them
     refined = plan_team(problem, solver="scip", chords=False, time_limit=60)
+    assert refined and not refined.violations
+    _assert_clear_everywhere(refined)
+
+
+def test_refinement_adds_samples_where_a_corner_is_cut_until_clear():
+    problem = _one_robot([Box([1.9, 0.6, 0], [2.1, 1.4, 2])])
+    at_knots = plan_team(problem, solver="highs", chords=False, max_refinements=0, time_limit=30)
+    assert at_knots.violations and not at_knots                    # the knots are clear, a corner is cut
+    assert all(v.kind == "obstacle" and v.separation <= problem.clearance / 2 for v in at_knots.violations)
+    refined = plan_team(problem, solver="highs", chords=False, time_limit=60)
     assert refined and refined.rounds > 1 and not refined.violations
     _assert_clear_everywhere(refined)
+    assert refined.snap_cost >= at_knots.snap_cost * (1 - 1e-6)    # added samples only remove trajectories
 
 
 def test_line_swap_with_chords_is_clear_at_once():

@@ -52,8 +52,10 @@ def test_fly_team_flies_every_robot_in_one_simulation_without_contact(window_pla
 
 def test_fly_team_reports_a_box_meeting_an_obstacle(window_plan):
     problem = window_plan.problem
-    mid = window_plan.positions([problem.horizon / 2])[0, 0]
-    blocked = dataclasses.replace(problem, obstacles=problem.obstacles + (Box(mid - 0.05, mid + 0.05),))
+    t = np.linspace(0, problem.horizon, 801)
+    path = window_plan.positions(t)[0]
+    in_window = path[np.argmin(np.abs(path[:, 0] - 3.0))]         # robot 0 in the window, far from every start
+    blocked = dataclasses.replace(problem, obstacles=problem.obstacles + (Box(in_window - 0.02, in_window + 0.02),))
     flight = fly_team(dataclasses.replace(window_plan, problem=blocked))
     assert not flight and any("meets obstacle 4" in c for c in flight.contacts)
 

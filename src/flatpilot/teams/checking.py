@@ -10,7 +10,7 @@ separations used here are 1-Lipschitz in position (m per m):
 
 :func:`find_violations` samples every step densely enough that no position is farther than
 ``tolerance / 2`` from a sample, using a bound of the speed on the step from its knot state and
-snap, ``|v| + |a| h + |j| h^2/2 + |u| h^3/6`` per axis (doubled for a pair). So if no sample comes
+crackle, ``|v| + |a| h + |j| h^2/2 + |s| h^3/6 + |c| h^4/24`` per axis (doubled for a pair). So if no sample comes
 within ``tolerance`` of zero, the boxes are clear at every time of the horizon.
 
 Examples
@@ -88,19 +88,20 @@ def separations(problem, positions) -> dict:
             "bounds": np.minimum(P - low, high - P).min(axis=2)}
 
 
-def speed_bounds(problem, states, snaps) -> np.ndarray:
+def speed_bounds(problem, states, crackles) -> np.ndarray:
     """An upper bound of each robot's speed on each step (m/s), shape (R, K).
 
-    ``states`` (R, K + 1, 12) are the knot states ``[p, v, a, j]``, ``snaps`` (R, K, 3) the step
-    snaps (m/s^4).
+    ``states`` (R, K + 1, 15) are the knot states ``[p, v, a, j, s]``, ``crackles`` (R, K, 3)
+    the step crackles (m/s^5).
     """
     h = problem.time_step
-    s = np.abs(states[:, :-1])
-    per_axis = s[..., 3:6] + s[..., 6:9] * h + s[..., 9:12] * h ** 2 / 2 + np.abs(snaps) * h ** 3 / 6
+    x = np.abs(states[:, :-1])
+    per_axis = (x[..., 3:6] + x[..., 6:9] * h + x[..., 9:12] * h ** 2 / 2 + x[..., 12:15] * h ** 3 / 6
+                + np.abs(crackles) * h ** 4 / 24)
     return np.linalg.norm(per_axis, axis=2)
 
 
-def find_violations(problem, trajectories, states, snaps, tolerance: float) -> list[Violation]:
+def find_violations(problem, trajectories, states, crackles, tolerance: float) -> list[Violation]:
     """Every (robot or pair, obstacle, step) whose boxes come within ``tolerance`` (m) on that step.
 
     Parameters
@@ -108,8 +109,8 @@ def find_violations(problem, trajectories, states, snaps, tolerance: float) -> l
     problem : TeamProblem
     trajectories : sequence of Trajectory
         One per robot, on the problem's time grid.
-    states, snaps : numpy.ndarray
-        Knot states (R, K + 1, 12) and snaps (R, K, 3) of the same solution (for the speed bound).
+    states, crackles : numpy.ndarray
+        Knot states (R, K + 1, 15) and crackles (R, K, 3) of the same solution (for the speed bound).
     tolerance : float
         Positive margin (m).
 
@@ -120,7 +121,7 @@ def find_violations(problem, trajectories, states, snaps, tolerance: float) -> l
         boxes keep more than ``tolerance / 2`` apart at every time.
     """
     h, K = problem.time_step, problem.n_steps
-    relative_speed = 2.0 * speed_bounds(problem, states, snaps).max(axis=0)           # (K,)
+    relative_speed = 2.0 * speed_bounds(problem, states, crackles).max(axis=0)           # (K,)
     counts = np.ceil(h * relative_speed / tolerance).astype(int) + 2
     times = np.concatenate([k * h + h * np.linspace(0.0, 1.0, n) for k, n in enumerate(counts)])
     steps = np.repeat(np.arange(K), counts)

@@ -1,13 +1,16 @@
 """The mixed-integer program of a team plan (Mellinger, Kushleyev & Kumar, ICRA 2012).
 
-Each robot ``r`` is a chain of four integrators per axis: the state at knot ``k`` is
-``x_rk = [p, v, a, j]`` (m, m/s, m/s^2, m/s^3; 12 numbers) and the snap ``u_rk`` (m/s^4, 3
-numbers) is constant on step ``[t_k, t_k + h]``. Then the position is a quartic on every step,
+Each robot ``r`` is a chain of five integrators per axis: the state at knot ``k`` is
+``x_rk = [p, v, a, j, s]`` (m, m/s, m/s^2, m/s^3, m/s^4; 15 numbers) and the crackle ``c_rk``
+(m/s^5, 3 numbers) is constant on step ``[t_k, t_k + h]``. Then the position is a quintic on
+every step, continuous with its derivatives up to snap (what SE(3) control needs),
 
-    p(t_k + tau) = p_k + tau v_k + tau^2/2 a_k + tau^3/6 j_k + tau^4/24 u_k,
+    p(t_k + tau) = p_k + tau v_k + tau^2/2 a_k + tau^3/6 j_k + tau^4/24 s_k + tau^5/120 c_k,
 
-linear in the unknowns at any time, and the snap cost is exact:
-``integral |snap|^2 dt = h sum_k |u_k|^2`` (MIQP) or ``h sum_k |u_k|_1`` (MILP).
+linear in the unknowns at any time. The snap is linear on each step, so the snap cost is exact,
+``integral |snap|^2 dt = sum_k h/3 (|s_k|^2 + s_k . s_{k+1} + |s_{k+1}|^2)`` (MIQP), and its L1
+form ``h sum_k |s_k|_1`` (MILP) bounds ``integral |snap|_1 dt`` from above (equal when no snap
+component changes sign within a step).
 
 Constraints
 -----------
@@ -62,8 +65,10 @@ from flatpilot.errors import InvalidInput
 __all__ = ["STATE_SIZE", "COSTS", "Samples", "MixedIntegerProgram", "build_program", "default_samples", "layout",
            "split_solution"]
 
-#: Numbers in a robot's knot state ``[p, v, a, j]``.
-STATE_SIZE = 12
+#: Numbers in a robot's knot state ``[p, v, a, j, s]``.
+STATE_SIZE = 15
+#: ``m!`` for ``m = 0 .. 5``.
+_FACTORIALS = np.array([1.0, 1.0, 2.0, 6.0, 24.0, 120.0])
 #: The two cost forms: integral of the squared snap (MIQP) or of its L1 norm (MILP).
 COSTS = ("snap_squared", "snap_l1")
 
@@ -111,12 +116,15 @@ class Samples:
 
 @dataclass(frozen=True, eq=False)
 class MixedIntegerProgram:
-    """``min c . x + sum_i q_i x_i^2`` s.t. ``row_lower <= A x <= row_upper``, ``lower <= x <= upper``.
+    """``min c . x + sum_g x_g' Q_g x_g`` s.t. ``row_lower <= A x <= row_upper``, ``lower <= x <= upper``.
 
     Attributes
     ----------
-    c, q : numpy.ndarray, shape (n,)
-        Linear and diagonal quadratic cost weights.
+    c : numpy.ndarray, shape (n,)
+        Linear cost weights.
+    quadratic : tuple of (numpy.ndarray (m,), numpy.ndarray (m, m))
+        Convex quadratic terms: the variables ``x_g`` of each and its positive semidefinite
+        ``Q_g``; empty for a linear program.
     A : scipy.sparse.csr_matrix, shape (m, n)
     row_lower, row_upper : numpy.ndarray, shape (m,)
         Row bounds; every row is an equality or one-sided (the other side infinite).
@@ -125,11 +133,11 @@ class MixedIntegerProgram:
     integrality : numpy.ndarray of int, shape (n,)
         1 for binaries, 0 for continuous variables.
     n_states : int
-        Variables ``[0, n_states)`` hold the robots' knot states and snaps (see :func:`layout`).
+        Variables ``[0, n_states)`` hold the robots' knot states and crackles (see :func:`layout`).
     """
 
     c: np.ndarray
-    q: np.ndarray
+    quadratic: tuple
     A: sp.csr_matrix
     row_lower: np.ndarray
     row_upper: np.ndarray
@@ -165,8 +173,8 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
     problem : TeamProblem
     samples : Samples
     cost : {"snap_squared", "snap_l1"}
-        Integral of ``|snap|^2`` (a convex quadratic: MIQP) or of ``|snap|_1`` (linear: MILP,
-        through one extra variable per snap component).
+        Integral of ``|snap|^2`` (a convex quadratic: MIQP) or ``h sum_k |s_k|_1`` (linear:
+        MILP, through one extra variable per knot snap component).
 
     Returns
     -------
@@ -189,18 +197,18 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
 
 
 def layout(problem) -> tuple[int, int]:
-    """``(per_robot, first_snap)``: variables per robot and the offset of its snaps in that block."""
+    """``(per_robot, first_input)``: variables per robot and the offset of its crackles in that block."""
     K = problem.n_steps
     return (K + 1) * STATE_SIZE + 3 * K, (K + 1) * STATE_SIZE
 
 
 def split_solution(problem, x) -> tuple[np.ndarray, np.ndarray]:
-    """Knot states ``(R, K + 1, 12)`` and step snaps ``(R, K, 3)`` from a solution vector."""
-    per_robot, first_snap = layout(problem)
+    """Knot states ``(R, K + 1, 15)`` and step crackles ``(R, K, 3)`` from a solution vector."""
+    per_robot, first_input = layout(problem)
     K = problem.n_steps
     blocks = np.asarray(x[:per_robot * problem.n_robots]).reshape(problem.n_robots, per_robot)
-    return (blocks[:, :first_snap].reshape(-1, K + 1, STATE_SIZE),
-            blocks[:, first_snap:].reshape(-1, K, 3))
+    return (blocks[:, :first_input].reshape(-1, K + 1, STATE_SIZE),
+            blocks[:, first_input:].reshape(-1, K, 3))
 
 
 class _Builder:
@@ -210,7 +218,7 @@ class _Builder:
         self.problem = problem
         self.h = problem.time_step
         self.K = problem.n_steps
-        self.per_robot, self.first_snap = layout(problem)
+        self.per_robot, self.first_input = layout(problem)
         self.n = self.per_robot * problem.n_robots
         self.n_states = self.n
         self.lower, self.upper, self.integer = [], [], []
@@ -220,8 +228,8 @@ class _Builder:
     def state(self, r, k, c):
         return r * self.per_robot + k * STATE_SIZE + c
 
-    def snap(self, r, k, d):
-        return r * self.per_robot + self.first_snap + 3 * k + d
+    def crackle(self, r, k, d):
+        return r * self.per_robot + self.first_input + 3 * k + d
 
     def new_binaries(self, count) -> np.ndarray:
         idx = np.arange(self.n, self.n + count)
@@ -247,8 +255,8 @@ class _Builder:
             return [self.state(r, k, d)], np.ones(1)
         if k == self.K:
             k, tau = self.K - 1, t - (self.K - 1) * self.h
-        cols = [self.state(r, k, 3 * m + d) for m in range(4)] + [self.snap(r, k, d)]
-        return cols, tau ** np.arange(5) / np.array([1.0, 1.0, 2.0, 6.0, 24.0])
+        cols = [self.state(r, k, 3 * m + d) for m in range(5)] + [self.crackle(r, k, d)]
+        return cols, tau ** np.arange(6) / _FACTORIALS
 
     def is_knot(self, t) -> bool:
         steps = t / self.h
@@ -257,14 +265,14 @@ class _Builder:
     # ---- constraints ---------------------------------------------------------------------
     def add_dynamics(self) -> None:
         h, K, p = self.h, self.K, self.problem
-        powers = h ** np.arange(5) / np.array([1.0, 1.0, 2.0, 6.0, 24.0])   # h^m / m!
+        powers = h ** np.arange(6) / _FACTORIALS                              # h^m / m!
         for r, robot in enumerate(p.robots):
             for k in range(K):
                 for d in range(3):
-                    for m in range(4):                       # derivative m of the state
-                        cols = [self.state(r, k + 1, 3 * m + d)] + [self.state(r, k, 3 * i + d) for i in range(m, 4)]
-                        cols.append(self.snap(r, k, d))
-                        vals = np.concatenate([[1.0], -powers[:4 - m], [-powers[4 - m]]])
+                    for m in range(5):                       # derivative m of the state
+                        cols = [self.state(r, k + 1, 3 * m + d)] + [self.state(r, k, 3 * i + d) for i in range(m, 5)]
+                        cols.append(self.crackle(r, k, d))
+                        vals = np.concatenate([[1.0], -powers[:5 - m], [-powers[5 - m]]])
                         self.add_row(cols, vals, 0.0, 0.0)
             self.add_knot_bounds(r, robot)
 
@@ -278,10 +286,10 @@ class _Builder:
         lower[:, 6:9], upper[:, 6:9] = -p.max_acceleration, p.max_acceleration
         lower[:, 9:], upper[:, 9:] = -np.inf, np.inf
         for k, position in ((0, robot.start), (self.K, robot.goal)):
-            lower[k] = upper[k] = np.concatenate([position, np.zeros(9)])
-        free_snaps = np.full(3 * self.K, np.inf)
-        self.lower.append(np.concatenate([lower.ravel(), -free_snaps]))
-        self.upper.append(np.concatenate([upper.ravel(), free_snaps]))
+            lower[k] = upper[k] = np.concatenate([position, np.zeros(STATE_SIZE - 3)])
+        free_inputs = np.full(3 * self.K, np.inf)
+        self.lower.append(np.concatenate([lower.ravel(), -free_inputs]))
+        self.upper.append(np.concatenate([upper.ravel(), free_inputs]))
         self.integer.append(np.zeros(self.per_robot, dtype=int))
 
     def hull_of_reach(self, r, times) -> tuple[np.ndarray, np.ndarray]:
@@ -345,32 +353,36 @@ class _Builder:
 
     # ---- assembly ------------------------------------------------------------------------
     def finish(self, cost) -> MixedIntegerProgram:
-        n = self.n
-        c, q = np.zeros(n), np.zeros(n)
-        snaps = np.array([self.snap(r, k, d) for r in range(self.problem.n_robots)
-                          for k in range(self.K) for d in range(3)])
+        snaps = np.array([[[self.state(r, k, 12 + d) for d in range(3)] for k in range(self.K + 1)]
+                          for r in range(self.problem.n_robots)])                 # (R, K + 1, 3)
         if cost == "snap_squared":
-            q[snaps] = self.h
+            c, quadratic = np.zeros(self.n), self.snap_squared(snaps)
         else:
-            c, q = self.add_l1_cost(snaps)
+            c, quadratic = self.add_l1_cost(snaps[:, 1:-1].ravel()), ()
         lower, upper, integer = (np.concatenate(v) for v in (self.lower, self.upper, self.integer))
         A = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
                           shape=(len(self.row_lower), self.n))
-        return MixedIntegerProgram(c, q, A, np.array(self.row_lower), np.array(self.row_upper),
+        return MixedIntegerProgram(c, quadratic, A, np.array(self.row_lower), np.array(self.row_upper),
                                    lower, upper, integer, self.n_states)
 
-    def add_l1_cost(self, snaps) -> tuple[np.ndarray, np.ndarray]:
+    def snap_squared(self, snaps) -> tuple:
+        """``h/3 (s_k^2 + s_k s_{k+1} + s_{k+1}^2)`` per robot, step and axis: the exact integral."""
+        weight = self.h / 3.0 * np.array([[1.0, 0.5], [0.5, 1.0]])
+        pairs = np.stack([snaps[:, :-1], snaps[:, 1:]], axis=-1).reshape(-1, 2)
+        return tuple((cols, weight) for cols in pairs)
+
+    def add_l1_cost(self, snaps) -> np.ndarray:
         first = self.n
         self.n += snaps.size
         self.lower.append(np.zeros(snaps.size))
         self.upper.append(np.full(snaps.size, np.inf))
         self.integer.append(np.zeros(snaps.size, dtype=int))
-        for w, u in zip(range(first, self.n), snaps):               # w >= |u|
+        for w, u in zip(range(first, self.n), snaps):               # w >= |s|
             self.add_row([w, u], [1.0, -1.0], 0.0, np.inf)
             self.add_row([w, u], [1.0, 1.0], 0.0, np.inf)
         c = np.zeros(self.n)
         c[first:] = self.h
-        return c, np.zeros(self.n)
+        return c
 
 
 def _satisfiable_faces(A, b, lo, hi) -> np.ndarray:

@@ -52,13 +52,14 @@ class TeamPlan:
     trajectories : tuple of Trajectory or None
         One per robot (reference protocol: ``duration``, ``flat_outputs(t) -> (K, 18)``); the
         incumbent on a time-out; None when no solution was found.
-    states : numpy.ndarray, shape (R, K + 1, 12) or None
-        Knot states ``[p, v, a, j]`` (m, m/s, m/s^2, m/s^3).
-    snaps : numpy.ndarray, shape (R, K, 3) or None
-        Snap on each step (m/s^4).
+    states : numpy.ndarray, shape (R, K + 1, 15) or None
+        Knot states ``[p, v, a, j, s]`` (m, m/s, m/s^2, m/s^3, m/s^4).
+    crackles : numpy.ndarray, shape (R, K, 3) or None
+        Crackle (fifth derivative) on each step (m/s^5).
     cost : float
         The solver's objective: ``integral |snap|^2 dt`` (m^2/s^7, SCIP) or
-        ``integral |snap|_1 dt`` (m/s^3, HiGHS), summed over robots.
+        ``h sum_k |s_k|_1`` (m/s^3, HiGHS, an upper bound of ``integral |snap|_1 dt``), summed
+        over robots.
     snap_cost : float
         ``integral |snap|^2 dt`` summed over robots whatever the solver (m^2/s^7).
     gap : float
@@ -78,7 +79,7 @@ class TeamPlan:
     status: TeamStatus
     trajectories: tuple | None
     states: np.ndarray | None
-    snaps: np.ndarray | None
+    crackles: np.ndarray | None
     cost: float
     snap_cost: float
     gap: float
@@ -163,11 +164,11 @@ def _plan_from(problem, outcome, program, seconds, rounds) -> TeamPlan:
     if outcome.x is None:
         return TeamPlan(problem, outcome.status, None, None, None, np.inf, np.inf, outcome.gap, outcome.solver,
                         seconds, rounds, n_binaries)
-    states, snaps = split_solution(problem, outcome.x)
-    trajectories = tuple(_trajectory(problem, s, u) for s, u in zip(states, snaps))
-    violations = find_violations(problem, trajectories, states, snaps, tolerance=_tolerance(problem))
-    snap_cost = float(problem.time_step * np.sum(snaps ** 2))
-    return TeamPlan(problem, outcome.status, trajectories, states, snaps, outcome.objective, snap_cost,
+    states, crackles = split_solution(problem, outcome.x)
+    trajectories = tuple(_trajectory(problem, s, c) for s, c in zip(states, crackles))
+    violations = find_violations(problem, trajectories, states, crackles, tolerance=_tolerance(problem))
+    snap_cost = sum(traj.cost for traj in trajectories)
+    return TeamPlan(problem, outcome.status, trajectories, states, crackles, outcome.objective, snap_cost,
                     outcome.gap, outcome.solver, seconds, rounds, n_binaries, tuple(violations))
 
 
@@ -175,17 +176,16 @@ def _tolerance(problem) -> float:
     return problem.clearance / 2 if problem.clearance > 0 else 1e-3
 
 
-def _trajectory(problem, states, snaps):
-    """The piecewise quartic of one robot: ``p_k + h v_k s + h^2 a_k/2 s^2 + h^3 j_k/6 s^3 + h^4 u_k/24 s^4``."""
+def _trajectory(problem, states, crackles):
+    """One robot's piecewise quintic, ``sum_m h^m x^(m)_k / m! s^m`` on step ``k`` (``x^(5)`` the crackle)."""
     from flatpilot.trajectory import PiecewisePolynomial, Trajectory
 
     h, K = problem.time_step, problem.n_steps
-    scale = (h ** np.arange(4) / np.array([1.0, 1.0, 2.0, 6.0]))[None, :, None]
-    coefficients = np.empty((K, 5, 3))
-    coefficients[:, :4] = states[:-1].reshape(K, 4, 3) * scale
-    coefficients[:, 4] = snaps * h ** 4 / 24.0
-    cost = float(h * np.sum(snaps ** 2))
-    return Trajectory(PiecewisePolynomial(np.full(K, h), coefficients, cost=cost, order=4))
+    scale = (h ** np.arange(6) / np.array([1.0, 1.0, 2.0, 6.0, 24.0, 120.0]))[None, :, None]
+    derivatives = np.concatenate([states[:-1].reshape(K, 5, 3), crackles[:, None, :]], axis=1)   # (K, 6, 3)
+    snap = states[:, 12:15]
+    cost = float(h / 3 * np.sum(snap[:-1] ** 2 + snap[:-1] * snap[1:] + snap[1:] ** 2))
+    return Trajectory(PiecewisePolynomial(np.full(K, h), derivatives * scale, cost=cost, order=4))
 
 
 def _add_samples(samples: Samples, violations) -> None:

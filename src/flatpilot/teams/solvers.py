@@ -5,14 +5,15 @@ relative MIP gap, and return a :class:`SolverOutcome` whose :class:`TeamStatus` 
 search ended. On a time limit the best solution found so far (the incumbent) is returned when
 there is one.
 
-SCIP handles the quadratic cost through epigraph variables ``z_i >= x_i^2`` (its objective must
-be linear); HiGHS's MIP solver is linear only, so it takes programs without quadratic terms.
+SCIP handles the quadratic cost through one epigraph variable per term, ``z_g >= x_g' Q_g x_g``
+(its objective must be linear), with its NLP-based heuristics off (:data:`NLP_HEURISTICS`); HiGHS's MIP solver is
+linear only, so it takes programs without quadratic terms.
 
 Examples
 --------
 >>> import numpy as np, scipy.sparse as sp
 >>> from flatpilot.teams.formulation import MixedIntegerProgram
->>> one_of_two = MixedIntegerProgram(c=np.array([1.0, 2.0]), q=np.zeros(2),
+>>> one_of_two = MixedIntegerProgram(c=np.array([1.0, 2.0]), quadratic=(),
 ...     A=sp.csr_matrix([[1.0, 1.0]]), row_lower=np.array([1.0]), row_upper=np.array([np.inf]),
 ...     lower=np.zeros(2), upper=np.ones(2), integrality=np.array([1, 1]), n_states=0)
 >>> outcome = solve_program(one_of_two, "highs")
@@ -39,6 +40,9 @@ __all__ = ["TeamStatus", "SolverOutcome", "solve_program", "SOLVERS", "OPTIMAL_G
 SOLVERS = ("scip", "highs")
 #: A relative gap at or below this counts as proven optimal.
 OPTIMAL_GAP = 1e-4
+#: SCIP heuristics that call the Ipopt NLP solver; switched off (the cost is a convex quadratic
+#: under linear constraints, and Ipopt's bundled sparse solver can stall a long search).
+NLP_HEURISTICS = ("subnlp", "nlpdiving", "mpec")
 
 
 class TeamStatus(enum.Enum):
@@ -116,7 +120,7 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
         raise InvalidInput(f"solver: expected one of {SOLVERS}, got {solver!r}")
     time_limit = check_positive("time_limit", time_limit)
     mip_gap = check_positive("mip_gap", mip_gap, allow_zero=True)
-    if solver == "highs" and np.any(program.q):
+    if solver == "highs" and program.quadratic:
         raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
     run = _solve_scip if solver == "scip" else _solve_highs
     return run(program, time_limit, mip_gap, verbose)
@@ -166,6 +170,8 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
         _scip_objective(model, program, x, pyscipopt.quicksum)
         model.setParam("limits/time", max(time_limit - (time.perf_counter() - start), 1e-3))
         model.setParam("limits/gap", mip_gap)
+        for heuristic in NLP_HEURISTICS:
+            model.setParam(f"heuristics/{heuristic}/freq", -1)
         model.optimize()
     seconds = time.perf_counter() - start
     status = model.getStatus()
@@ -208,10 +214,11 @@ def _scip_rows(model, program, x, quicksum) -> None:
 
 def _scip_objective(model, program, x, quicksum) -> None:
     terms = [float(c) * x[i] for i, c in enumerate(program.c) if c]
-    for i in np.flatnonzero(program.q):
+    for cols, weight in program.quadratic:
         epigraph = model.addVar(vtype="C", lb=0.0)
-        model.addCons(x[i] * x[i] <= epigraph)
-        terms.append(float(program.q[i]) * epigraph)
+        model.addCons(quicksum(float(weight[a, b]) * x[cols[a]] * x[cols[b]]
+                               for a in range(len(cols)) for b in range(len(cols)) if weight[a, b]) <= epigraph)
+        terms.append(epigraph)
     model.setObjective(quicksum(terms), "minimize")
 
 
