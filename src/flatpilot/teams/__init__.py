@@ -4,8 +4,9 @@ After Mellinger, Kushleyev & Kumar, "Mixed-integer quadratic program trajectory 
 heterogeneous quadrotor teams" (ICRA 2012). Each robot is an axis-aligned box; each obstacle a
 convex polyhedron known by its faces. On every time step a binary per robot, obstacle and face
 switches that face's separating inequality off (big-M from the bounds), and at least one face
-must separate; every pair of robots keeps one of six separating half-spaces. The snap is
-piecewise constant, so the trajectories are piecewise quartics with an exact snap cost.
+must separate; every pair of robots keeps one of six separating half-spaces. The crackle (fifth
+derivative) is piecewise constant, so the trajectories are piecewise quintics continuous up to
+snap (what SE(3) control feeds forward), with an exact snap cost.
 
 - :class:`TeamRobot`, :class:`TeamProblem` (validated before any solve), :class:`ConvexPolyhedron`;
 - :func:`plan_team` -> :class:`TeamPlan` with a :class:`TeamStatus`: MIQP by SCIP (PySCIPOpt) or

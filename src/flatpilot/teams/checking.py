@@ -19,7 +19,7 @@ Examples
 >>> from flatpilot.world import Bounds, Box
 >>> from flatpilot.teams.problem import TeamRobot, TeamProblem
 >>> problem = TeamProblem(Bounds([0, 0, 0], [4, 2, 2]), [Box([1.8, 0, 0], [2.2, 2, 0.5])],
-...                       [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1])], horizon=4.0, time_step=1.0)
+...                       [TeamRobot("a", [0.5, 1, 1], [3.5, 1, 1])], horizon=4.0, time_step=0.5)
 >>> gaps = separations(problem, np.array([[[2.0, 1.0, 0.7], [2.0, 1.0, 0.6]]]))
 >>> gaps["obstacles"].round(3).tolist()       # 0.7 m is 0.05 m above the box plus 0.15 m half height
 [[[0.05, -0.05]]]

@@ -153,6 +153,7 @@ class MixedIntegerProgram:
 
     @property
     def n_variables(self) -> int:
+        """Number of variables ``n``."""
         return self.c.size
 
 

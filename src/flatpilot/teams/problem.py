@@ -30,7 +30,11 @@ import numpy as np
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.teams.polyhedra import as_polyhedra
 
-__all__ = ["TeamRobot", "TeamProblem", "DEFAULT_HALF_SIZE"]
+__all__ = ["TeamRobot", "TeamProblem", "DEFAULT_HALF_SIZE", "MIN_STEPS"]
+
+#: Fewest time steps of a horizon: the trajectories (:mod:`flatpilot.teams.formulation`) keep
+#: ``n_steps - 5`` free inputs per axis between rest at the start and rest at the goal.
+MIN_STEPS = 6
 
 #: Half widths (m) of the default robot box: a Crazyflie (0.046 m arms) with its rotors and room
 #: to tilt, taller than wide where a neighbour's downwash would reach.
@@ -102,7 +106,8 @@ class TeamProblem:
     Raises
     ------
     InvalidInput
-        For a time step that does not divide the horizon, a goal out of reach at ``max_speed``
+        For a time step that does not divide the horizon (or leaves fewer than
+        :data:`MIN_STEPS` steps), a goal out of reach at ``max_speed``
         within the horizon, a start or goal outside the bounds, a
         start or goal box meeting an obstacle, overlapping start (or goal) boxes, duplicate
         names, non-positive limits, or obstacles that are not convex 3-D polyhedra.
@@ -128,6 +133,9 @@ class TeamProblem:
         set_(self, "horizon", check_positive("horizon", self.horizon))
         set_(self, "time_step", check_positive("time_step", self.time_step))
         _check_divides(self.horizon, self.time_step)
+        if self.n_steps < MIN_STEPS:
+            raise InvalidInput(f"time_step: {self.n_steps} steps over the horizon; at least {MIN_STEPS} are needed (a "
+                               f"rest-to-rest chain of five integrators has n_steps - 5 free inputs per axis)")
         set_(self, "max_speed", check_positive("max_speed", self.max_speed))
         set_(self, "max_acceleration", check_positive("max_acceleration", self.max_acceleration))
         set_(self, "clearance", check_positive("clearance", self.clearance, allow_zero=True))

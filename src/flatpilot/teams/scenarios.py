@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from flatpilot.errors import InvalidInput
-from flatpilot.teams.problem import TeamProblem, TeamRobot
+from flatpilot.teams.problem import MIN_STEPS, TeamProblem, TeamRobot
 
 __all__ = ["team_scenario", "team_scenario_names", "MAX_ROBOTS"]
 
@@ -72,8 +72,8 @@ def team_scenario(name: str = "window_swap", n_robots: int = 4, *, n_steps: int 
         raise InvalidInput(f"team scenario: unknown name {name!r}; known: {sorted(_DESCRIPTIONS)}")
     if not isinstance(n_robots, (int, np.integer)) or not 2 <= n_robots <= MAX_ROBOTS:
         raise InvalidInput(f"n_robots: expected an integer from 2 to {MAX_ROBOTS}, got {n_robots!r}")
-    if n_steps is not None and (not isinstance(n_steps, (int, np.integer)) or n_steps < 2):
-        raise InvalidInput(f"n_steps: expected an integer of at least 2, got {n_steps!r}")
+    if n_steps is not None and (not isinstance(n_steps, (int, np.integer)) or n_steps < MIN_STEPS):
+        raise InvalidInput(f"n_steps: expected an integer of at least {MIN_STEPS}, got {n_steps!r}")
     steps = 20 if n_steps is None else int(n_steps)
     if name == "window_swap":
         return _window_swap(int(n_robots), steps, 6.0 + n_robots if horizon is None else horizon)
