@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flatpilot.control.ground import AicardiPoseController, FlatPDTracker
@@ -118,7 +118,9 @@ def test_inflation_blocks_exactly_the_cells_within_the_radius(seed, radius, bord
     rng = np.random.default_rng(seed)
     grid = OccupancyGrid(rng.random((10, 8)) < 0.1, resolution=0.2)
     centres = grid.cell_to_world(np.argwhere(np.ones(grid.shape, bool)))
-    near = brute_force_distance(grid, centres, border_is_wall) < radius
+    distance = brute_force_distance(grid, centres, border_is_wall)
+    assume(np.abs(distance - radius).min() > 1e-9)  # a centre exactly at the radius is a rounding tie
+    near = distance < radius
     expected = (near | grid.occupied.ravel()).reshape(grid.shape)
     np.testing.assert_array_equal(inflate(grid, radius, border_is_wall=border_is_wall).occupied, expected)
 
