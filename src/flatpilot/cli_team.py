@@ -55,8 +55,8 @@ def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                               description="Plan a quadrotor team by mixed-integer programming and fly it.")
     p.add_argument("scenario", nargs="?", default="window_swap",
                    help="built-in team scenario: window_swap (default) or cluttered_field")
-    p.add_argument("--robots", type=int, default=3, metavar="N", help="team size, 2 to 6 (default: 3)")
-    p.add_argument("--steps", type=int, default=12, metavar="K", help="time steps over the horizon (default: 12)")
+    p.add_argument("--robots", type=int, default=2, metavar="N", help="team size, 2 to 6 (default: 2)")
+    p.add_argument("--steps", type=int, default=10, metavar="K", help="time steps over the horizon (default: 10)")
     p.add_argument("--solver", choices=("scip", "highs"), default="scip",
                    help="scip: MIQP, squared snap (default); highs: MILP, L1 snap")
     p.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="seconds for the solver (default: 60)")
@@ -106,7 +106,7 @@ def _verdict(plan, flight, ok) -> str:
     line += f", snap cost {plan.snap_cost:.4g})" if plan.trajectories is not None else ")"
     if flight is not None:
         line += (f"; flight {'clear' if flight else 'failed'}: closest obstacle {flight.min_obstacle_gap:.3f} m, "
-                 f"closest robots {flight.min_robot_gap:.3f} m, tracking error <= {flight.max_tracking_error:.3f} m")
+                 f"closest robots {flight.min_robot_gap:.3f} m, tracking error <= {flight.max_tracking_error:.2g} m")
     if not ok:
         reasons = list(flight.contacts) if flight is not None else [f"no trajectories ({plan.status.value})"]
         reasons += [f"{len(plan.violations)} corner(s) still cut"] if plan.violations else []
