@@ -52,9 +52,11 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", parents=[common], help="open a report's interactive viewer")
     view.add_argument("report_dir")
     view.add_argument("--no-browser", action="store_true", help="only print the viewer's path")
+    from flatpilot.cli_team import add_team_parser
     from flatpilot.cli_tune import add_tune_parser
 
     add_tune_parser(sub, parents=[common])
+    add_team_parser(sub, parents=[common])
     return parser
 
 
