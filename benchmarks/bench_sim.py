@@ -150,7 +150,8 @@ def main():
         peer = rotorpy_batch_rate(n, 50 if n == 1_000 else 10)
         print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000; hover PD in this run: {hover:,.0f})")
         if peer:
-            print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x")
+            print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x "
+                  f"(hover PD {hover / peer:,.0f}x; target >= 100x)")
 
 
 if __name__ == "__main__":

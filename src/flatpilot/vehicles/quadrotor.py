@@ -55,16 +55,16 @@ def pack_plant(params: QuadrotorParams) -> np.ndarray:
 
 @nb.njit(cache=True, error_model="numpy")
 def rotmat_of_state(x):
-    """Rotation matrix of the (normalized) quaternion ``x[6:10]`` as a row-major 9-tuple.
+    """Rotation matrix of the quaternion ``x[6:10]`` (any non-zero norm) as a row-major 9-tuple.
 
-    A tuple, not an array, so kernels that call it once per step allocate nothing.
+    Uses ``s = 2 / |q|^2`` instead of normalizing (exact for any norm, no square root), and a
+    tuple, not an array, so kernels that call it every step allocate nothing.
     """
     qx, qy, qz, qw = x[6], x[7], x[8], x[9]
-    inv = 1.0 / np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    qx, qy, qz, qw = qx * inv, qy * inv, qz * inv, qw * inv
-    return (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw),
-            2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw),
-            2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy))
+    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
+    return (1 - s * (qy * qy + qz * qz), s * (qx * qy - qz * qw), s * (qx * qz + qy * qw),
+            s * (qx * qy + qz * qw), 1 - s * (qx * qx + qz * qz), s * (qy * qz - qx * qw),
+            s * (qx * qz - qy * qw), s * (qy * qz + qx * qw), 1 - s * (qx * qx + qy * qy))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -76,8 +76,7 @@ def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
     body-frame external torque (N m). Writes ``out`` like ``x``.
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotmat_of_state(x)
-    inv = 1.0 / np.sqrt(x[6] ** 2 + x[7] ** 2 + x[8] ** 2 + x[9] ** 2)
-    qx, qy, qz, qw = x[6] * inv, x[7] * inv, x[8] * inv, x[9] * inv
+    qx, qy, qz, qw = x[6], x[7], x[8], x[9]  # q' = 1/2 q (x) w keeps |q| constant: no normalizing
     if motors:
         kt, tau = plant[_KT], plant[_TAU]
         f0, f1, f2, f3 = kt * x[13] ** 2, kt * x[14] ** 2, kt * x[15] ** 2, kt * x[16] ** 2
