@@ -1,14 +1,8 @@
-"""Scenes for the visualization tests (a rubble field, a flight through it, a landing pad); makes the
-headless-browser helper ``viz_browser`` importable in importlib mode."""
-
-import sys
-from pathlib import Path
+"""Scenes for the visualization tests (a rubble field, a flight through it, a landing pad)."""
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-
-sys.path.insert(0, str(Path(__file__).parent))
 
 
 def make_scene(n_boxes=280, n_samples=5000, seed=3):
