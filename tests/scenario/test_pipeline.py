@@ -106,3 +106,28 @@ def test_gains_inline_and_from_a_tuned_gains_file(tmp_path):
         build_controller(ControllerSpec(kind="pd", gains_file=str(path)), params)
     with pytest.raises(InvalidInput, match="unknown gain 'kq'"):
         build_controller(ControllerSpec(kind="se3", gains={"kq": 1.0}), params)
+
+
+def test_inline_polytopes_are_obstacles_and_flat_ones_are_refused():
+    slab = "[[4, 0, 0], [5, 0, 0], [4, 4, 0], [5, 4, 0], [4.5, 0, 3], [5.5, 0, 3], [4.5, 4, 3], [5.5, 4, 3]]"
+    text = f"""
+[world]
+bounds = [0, 10, 0, 4, 0, 3]
+polytopes = [{slab}]
+[vehicle]
+preset = "crazyflie"
+radius = 0.1
+[mission]
+start = [1.0, 2.0, 1.5]
+goal = [9.0, 2.0, 1.5]
+"""
+    with pytest.raises(InvalidInput, match="goal.*inside an obstacle"):
+        plan(parse_scenario(text.replace("goal = [9.0, 2.0, 1.5]", "goal = [4.8, 2.0, 1.5]")))
+    report = plan(parse_scenario(text.replace("bounds = [0, 10, 0, 4, 0, 3]", "bounds = [0, 10, -2, 6, 0, 3]")))
+    assert report.trajectory is not None, report.message
+    t = np.linspace(0, report.trajectory.duration, 4000)
+    p = report.trajectory.flat_outputs(t)[:, 0:3]
+    assert report.world.distance(p).min() > 0.1 and (p[:, 1].max() > 4.0 or p[:, 1].min() < 0.0)  # went around
+    flat = "[[4, 0, 1], [5, 0, 1], [4, 4, 1], [5, 4, 1]]"
+    with pytest.raises(InvalidInput, match=r"world.polytopes\[0\]: not a solid convex hull"):
+        plan(parse_scenario(text.replace(slab, flat)))

@@ -32,7 +32,7 @@ def test_defaults_fill_what_a_file_leaves_out():
         ("[simulation]\nsteps = 3\n", r"\[simulation\] unknown key 'steps'"),
         ("[wheather]\nwind = 1\n", r"unknown key 'wheather'"),
         ("[world]\nbuiltin = 'window'\nfile = 'w.json'\n", r"\[world\] give one of builtin, file"),
-        ("[world]\nboxes = [[0, 1, 0, 1, 0, 1]]\nbuiltin = 'x'\n", r"\[world\] bounds: inline boxes need bounds"),
+        ("[world]\nboxes = [[0, 1, 0, 1, 0, 1]]\nbuiltin = 'x'\n", r"\[world\] bounds: inline obstacles need bounds"),
         ("[disturbances]\nwind = [1, 2]\n", r"\[disturbances\] wind: expected a list of 3 numbers"),
         ("[vehicle]\nmotor_dynamics = 1\n", r"\[vehicle\] motor_dynamics: expected true or false"),
     ],

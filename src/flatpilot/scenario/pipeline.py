@@ -118,14 +118,19 @@ class _Stages:
 # ---------------------------------------------------------------------------------------------
 def build_world(spec):
     """The :class:`~flatpilot.world.World` a :class:`WorldSpec` names."""
-    from flatpilot.world import Bounds, Box, World, builtin_world, read_world
+    from flatpilot.world import Bounds, Box, Polytope, World, builtin_world, read_world
 
     if spec.file:
         return read_world(spec.file)
     if spec.bounds is not None:
         b = np.array(spec.bounds)
-        boxes = [Box(np.array(e)[[0, 2, 4]], np.array(e)[[1, 3, 5]]) for e in spec.boxes]
-        return World(Bounds(b[[0, 2, 4]], b[[1, 3, 5]]), boxes, name="inline")
+        obstacles = [Box(np.array(e)[[0, 2, 4]], np.array(e)[[1, 3, 5]]) for e in spec.boxes]
+        for i, vertices in enumerate(spec.polytopes):
+            try:
+                obstacles.append(Polytope.from_points(np.array(vertices)))
+            except Exception as exc:  # scipy's QhullError for flat or degenerate vertex sets
+                raise InvalidInput(f"world.polytopes[{i}]: not a solid convex hull ({type(exc).__name__})") from None
+        return World(Bounds(b[[0, 2, 4]], b[[1, 3, 5]]), obstacles, name="inline")
     return builtin_world(spec.builtin or "rubble", seed=spec.seed)
 
 

@@ -55,6 +55,7 @@ class WorldSpec:
     map_resolution: float = 1.0          # m per cell of the map file
     bounds: tuple | None = None          # (xmin, xmax, ymin, ymax, zmin, zmax), with inline boxes
     boxes: tuple = ()                    # ((xmin, xmax, ymin, ymax, zmin, zmax), ...)
+    polytopes: tuple = ()                # (((x, y, z), ...), ...): convex hulls of vertex lists
     seed: int = 0                        # layout seed of the random built-in worlds
 
 
@@ -239,15 +240,20 @@ def _world(w, d):
             if not isinstance(value, list):
                 w.fail(key, f"expected a list of [xmin, xmax, ymin, ymax, zmin, zmax], got {value!r}")
             out[key] = tuple(_vector(w, f"boxes[{i}]", b, 6) for i, b in enumerate(value))
+        elif key == "polytopes":
+            if not isinstance(value, list) or not all(isinstance(v, list) and len(v) >= 4 for v in value):
+                w.fail(key, "expected a list of vertex lists, each at least 4 points [x, y, z]")
+            out[key] = tuple(tuple(_vector(w, f"polytopes[{i}][{j}]", v, 3) for j, v in enumerate(poly))
+                             for i, poly in enumerate(value))
         elif key == "seed":
             out[key] = int(_number(w, key, value, non_negative=True, integer=True))
-    given = [k for k in ("builtin", "file", "map") if k in out] + (["boxes"] if "bounds" in out else [])
+    given = [k for k in ("builtin", "file", "map") if k in out] + (["bounds"] if "bounds" in out else [])
     if len(given) > 1:
-        w.fail(None, f"give one of builtin, file, map or bounds + boxes, not {' and '.join(given)}")
+        w.fail(None, f"give one of builtin, file, map or bounds (+ boxes, polytopes), not {' and '.join(given)}")
     if given and given[0] != "builtin":
         out.setdefault("builtin", None)
-    if "boxes" in out and "bounds" not in out:
-        w.fail("bounds", "inline boxes need bounds = [xmin, xmax, ymin, ymax, zmin, zmax]")
+    if ("boxes" in out or "polytopes" in out) and "bounds" not in out:
+        w.fail("bounds", "inline obstacles need bounds = [xmin, xmax, ymin, ymax, zmin, zmax]")
     return out
 
 
