@@ -14,8 +14,8 @@ Examples
 --------
 >>> from flatpilot.scenario import builtin_scenario
 >>> from flatpilot.scenario.pipeline import fly
->>> report = fly(builtin_scenario("window"))            # doctest: +SKIP
->>> report.status.name, report.metrics["goal_error"] < 0.1  # doctest: +SKIP
+>>> report = fly(builtin_scenario("window"))
+>>> report.status.name, report.metrics["goal_error"] < 0.1
 ('SUCCESS', True)
 """
 
