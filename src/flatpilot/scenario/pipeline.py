@@ -416,6 +416,13 @@ def _judge(report):
         report.message = f"ended {report.metrics['goal_error']:.3f} m from the goal (tolerance {s.mission.landing_tolerance} m)"
     else:
         what = "landed" if s.mission.land else "reached the goal"
-        report.message = (f"{what} {100 * report.metrics['goal_error']:.1f} cm from the target after "
-                          f"{res.time[-1]:.1f} s, tracking RMSE {100 * report.metrics['position_rmse']:.1f} cm, "
+        report.message = (f"{what} {_length(report.metrics['goal_error'])} from the target after "
+                          f"{res.time[-1]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, "
                           f"no collision")
+
+
+def _length(metres: float) -> str:
+    """A short human reading of a small length: cm, mm below 1 cm, "under 1 um" below that."""
+    if metres < 1e-6:
+        return "under 1 um"
+    return f"{1000 * metres:.2g} mm" if metres < 0.01 else f"{100 * metres:.1f} cm"
