@@ -48,11 +48,9 @@ def test_goal_in_an_obstacle_exits_2_with_one_line_naming_the_goal(tmp_path):
     assert not (tmp_path / "r").exists()
 
 
-def test_unreachable_goal_exits_1_with_no_path_and_a_report(tmp_path):
-    walls = "[4, 6, 4, 6, 0, 0.5], [4, 6, 4, 6, 2.5, 3], [4, 4.5, 4, 6, 0, 3], [5.5, 6, 4, 6, 0, 3], [4, 6, 4, 4.5, 0, 3], [4, 6, 5.5, 6, 0, 3]"
+def test_unreachable_goal_exits_1_with_no_path_and_a_report(tmp_path, enclosed_goal_toml):
     scen = tmp_path / "closed.toml"
-    scen.write_text(f"[world]\nbounds = [0, 10, 0, 10, 0, 3]\nboxes = [{walls}]\n[vehicle]\nradius = 0.1\n"
-                    "[mission]\nstart = [1.0, 1.0, 1.0]\ngoal = [5.0, 5.0, 1.5]\n")
+    scen.write_text(enclosed_goal_toml)
     code, stdout, stderr = run("fly", str(scen), "--out", str(tmp_path / "r"))
     assert code == 1 and "no path" in stdout
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())

@@ -34,27 +34,8 @@ def test_rubble_lands_on_the_pad():
     assert report.metrics["collision_time"] is None
 
 
-def _enclosed_goal_scenario():
-    walls = [[4, 6, 4, 6, 0, 0.5], [4, 6, 4, 6, 2.5, 3], [4, 4.5, 4, 6, 0, 3], [5.5, 6, 4, 6, 0, 3],
-             [4, 6, 4, 4.5, 0, 3], [4, 6, 5.5, 6, 0, 3]]
-    boxes = ", ".join(str(w) for w in walls)
-    return parse_scenario(f"""
-[world]
-bounds = [0, 10, 0, 10, 0, 3]
-boxes = [{boxes}]
-[vehicle]
-preset = "crazyflie"
-radius = 0.1
-[mission]
-start = [1.0, 1.0, 1.0]
-goal = [5.0, 5.0, 1.5]
-[planner]
-resolution = 0.1
-""", source="enclosed.toml")
-
-
-def test_unreachable_goal_reports_no_path_without_a_trajectory():
-    report = fly(_enclosed_goal_scenario())
+def test_unreachable_goal_reports_no_path_without_a_trajectory(enclosed_goal_toml):
+    report = fly(parse_scenario(enclosed_goal_toml, source="enclosed.toml"))
     assert report.status is MissionStatus.NO_PATH and not report.status
     assert "no path" in report.message and report.trajectory is None and report.result is None
 

@@ -147,7 +147,9 @@ class QuadController:
         if r.shape[-1] != FLAT_DIM:
             raise InvalidInput(f"refs: expected last dimension {FLAT_DIM}, got {r.shape}")
         r = np.ascontiguousarray(np.broadcast_to(r, (x.shape[0], FLAT_DIM)))
-        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (x.shape[0], self.gains_vector().size)))
-        out = np.empty((x.shape[0], CONTROL_OUT_DIM))
-        controller_batch(self.kind, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, self.packed_model(), out)
+        n = x.shape[0]
+        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, self.gains_vector().size)))
+        models = np.ascontiguousarray(np.broadcast_to(self.packed_model(), (n, self.packed_model().size)))
+        out = np.empty((n, CONTROL_OUT_DIM))
+        controller_batch(self.kind, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, models, out)
         return out[0] if single else out

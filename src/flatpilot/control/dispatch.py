@@ -122,7 +122,7 @@ def wrench_batch(controllers, states, refs):
     gains = np.stack([c.gains_vector() for c in controllers])
     models = np.stack([c.packed_model() for c in controllers])
     out = np.empty((n, CONTROL_OUT_DIM))
-    _batch_per_vehicle(controllers[0].kind, np.ascontiguousarray(x[:, :13]), r, gains, models, out)
+    controller_batch(controllers[0].kind, np.ascontiguousarray(x[:, :13]), r, gains, models, out)
     return out
 
 
@@ -140,13 +140,7 @@ def controller_kernel(kind, x, ref, gains, model, out):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def controller_batch(kind, states, refs, gains, model, out):
-    """:func:`controller_kernel` over a batch: ``states`` (N, 13), ``refs`` (N, 18), ``gains`` (N, G)."""
-    for n in range(states.shape[0]):
-        controller_kernel(kind, states[n], refs[n], gains[n], model, out[n])
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _batch_per_vehicle(kind, states, refs, gains, models, out):
+def controller_batch(kind, states, refs, gains, models, out):
+    """:func:`controller_kernel` over a batch: ``states`` (N, 13), ``refs`` (N, 18), ``gains`` (N, G), ``models`` (N, P)."""
     for n in range(states.shape[0]):
         controller_kernel(kind, states[n], refs[n], gains[n], models[n], out[n])
