@@ -9,6 +9,8 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
 
@@ -84,3 +86,25 @@ def test_weighted_astar_is_bounded_suboptimal():
         assert exact.cost <= greedy.cost + 1e-9 <= 2.0 * truth[g] + 1e-9
         fewer += greedy.expansions <= exact.expansions
     assert fewer >= 25
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=st.sampled_from(CASES), density=st.floats(0.0, 0.45), seed=st.integers(0, 2**32 - 1))
+def test_any_grid_optimal_paths_are_legal_and_cost_what_they_claim(case, density, seed, path_cost):
+    """The bucket queue takes nodes up to 1/64 cell out of order and re-expands what improves;
+    over random grids the costs still equal the oracle's and each path is a legal walk of that cost."""
+    dim, connectivity, corner_cutting = case
+    rng = np.random.default_rng(seed)
+    occupied = rng.random((25, 20) if dim == 2 else (9, 8, 7)) < density
+    oracle, cells, _ = oracle_graph(occupied, connectivity, corner_cutting)
+    if len(cells) < 2:
+        return
+    s, g = rng.choice(len(cells), 2, replace=False)
+    expected = csgraph_dijkstra(oracle, indices=[s])[0, g]
+    search = GridGraph(occupied, connectivity, corner_cutting)
+    for planner in (astar, dijkstra):
+        result = planner(search, cells[s], cells[g])
+        assert bool(result) == np.isfinite(expected)
+        if result:
+            assert result.cost == pytest.approx(expected, abs=1e-9)
+            assert path_cost(occupied, result.cells, corner_cutting) == pytest.approx(result.cost, abs=1e-9)

@@ -1,10 +1,18 @@
 """A*, weighted A* and Dijkstra on 2-D and 3-D occupancy grids, compiled with numba.
 
-The search keeps a binary heap of ``(f, h)`` (ties go to the deeper node), pushes a node again
-when its cost improves and skips stale entries. With ``weight = 1`` the heuristic (see
-:mod:`flatpilot.planning.grid_graph`) is consistent and the returned cost is the exact optimum;
-``weight = w > 1`` returns a path at most ``w`` times the optimum, usually after fewer
-expansions. Dijkstra is the same loop with a zero heuristic.
+With ``weight = 1`` the heuristic (see :mod:`flatpilot.planning.grid_graph`) is consistent, so
+the search takes nodes in non-decreasing ``f`` and its open list is a bucket queue
+(:mod:`flatpilot.planning._buckets`): O(1) per push and pop. Inside a bucket (1/64 cell of ``f``)
+the order is last in, first out, which follows ties in ``f`` depth first, towards the goal; a
+node reached again more cheaply is queued again, even if it was expanded; and once the goal is
+reached the search finishes the goal's bucket, expanding only nodes with ``f`` below the goal's
+cost. The returned cost is therefore the exact optimum (improvements below 1e-9 cell are
+ignored, so that sums of 1, sqrt 2 and sqrt 3 taken in another order do not count as better).
+Dijkstra is the same loop with a zero heuristic.
+
+``weight = w > 1`` makes the heuristic inconsistent; that search keeps a binary heap of
+``(f, h)`` (ties to the deeper node), expands each node once and returns a path at most ``w``
+times the optimum, usually after fewer expansions.
 
 Examples
 --------
@@ -14,7 +22,7 @@ Examples
 >>> result = astar(occupied, (0, 0), (4, 0))
 >>> result.status.name, round(result.cost, 4), len(result.cells)
 ('FOUND', 10.8284, 11)
->>> dijkstra(occupied, (0, 0), (4, 0)).cost == result.cost
+>>> abs(dijkstra(occupied, (0, 0), (4, 0)).cost - result.cost) < 1e-9   # equal up to rounding
 True
 >>> astar(occupied, (0, 0), (2, 0)).status.name
 'INVALID_GOAL'
@@ -22,10 +30,13 @@ True
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 from numba import njit
 
 from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.planning._buckets import RING, bucket_of, queue_grown, queue_new, queue_pop, queue_push, queue_room
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
 from flatpilot.planning.grid_graph import GridGraph
 from flatpilot.planning.result import GridPath, PlanStatus
@@ -34,6 +45,7 @@ __all__ = ["astar", "dijkstra"]
 
 _SQRT2, _SQRT3 = np.sqrt(2.0), np.sqrt(3.0)
 _FOUND, _NO_PATH, _BUDGET = 0, 1, 2
+_IMPROVEMENT = 1e-9  # cells: a smaller decrease of g is rounding, not a better path
 
 
 def astar(grid, start, goal, *, connectivity=None, corner_cutting=False, weight=1.0, max_expansions=None) -> GridPath:
@@ -99,16 +111,24 @@ def validate_endpoints(graph: GridGraph, start, goal):
     """Flat indices of start and goal, or the failure result that explains why not."""
     cells = []
     for name, cell, status in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
-        c = np.asarray(cell)
-        if c.shape != (graph.dim,) or not np.issubdtype(c.dtype, np.integer):
-            raise InvalidInput(f"{name}: expected {graph.dim} integer cell indices, got {cell!r}")
-        index = tuple(int(v) for v in c)
+        index = _cell_index(name, cell, graph.dim)
         if not all(0 <= v < n for v, n in zip(index, graph.grid.shape)):
             return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is outside the grid {graph.grid.shape}")
         if graph.grid.occupied[index]:
             return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is an occupied cell")
         cells.append(graph.flat_index(index))
     return cells, None
+
+
+def _cell_index(name: str, cell, dim: int) -> tuple:
+    """``cell`` as a tuple of ``dim`` Python ints; integers only (a float index is an error)."""
+    try:
+        index = tuple(operator.index(v) for v in cell)
+    except TypeError:
+        index = ()
+    if len(index) != dim or isinstance(cell, (str, bytes)):
+        raise InvalidInput(f"{name}: expected {dim} integer cell indices, got {cell!r}")
+    return index
 
 
 def max_expansions_value(max_expansions) -> int:
@@ -137,10 +157,12 @@ def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, m
     if failure is not None:
         return failure
     g, parent, state = graph.buffers()
-    code, expansions, cost, path = _astar_kernel(
-        graph.move_mask, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind, weight,
-        flat[0], flat[1], budget, g, parent, state, graph.next_query(),
-    )
+    moves = (graph.move_mask, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind)
+    if weight == 1.0:
+        code, expansions, cost, path = _exact_kernel(*moves, flat[0], flat[1], budget, g, parent, state, graph.next_query())
+    else:
+        code, expansions, cost, path = _weighted_kernel(*moves, weight, flat[0], flat[1], budget, g, parent, state,
+                                                        graph.next_query())
     return finish(graph, code, expansions, cost, path, "dijkstra" if heuristic_kind == 0 else "A*")
 
 
@@ -151,13 +173,9 @@ def free_distance(kind, ax, ay, az):
         return 0.0
     if kind == 1:
         return float(ax + ay + az)
-    d1, d2, d3 = ax, ay, az
-    if d1 < d2:
-        d1, d2 = d2, d1
-    if d2 < d3:
-        d2, d3 = d3, d2
-    if d1 < d2:
-        d1, d2 = d2, d1
+    d1 = max(ax, ay, az)  # sorted without branches: d1 >= d2 >= d3
+    d3 = min(ax, ay, az)
+    d2 = ax + ay + az - d1 - d3
     if kind == 2:
         return d1 + (_SQRT2 - 1.0) * d2 + (_SQRT3 - _SQRT2) * d3
     if d1 >= d2 + d3:
@@ -182,8 +200,75 @@ def trace_back(parent, start, goal):
     return path
 
 
+@njit(cache=True, inline="always")
+def cell_of(node, s0, s1, inv0, inv1):
+    """Cell indices ``(x, y, z)`` of a flat index, for strides ``s0, s1`` (and ``inv = 1 / s``):
+    a multiplication instead of two integer divisions; exact while ``node < 2**50``."""
+    x = np.int64((node + 0.5) * inv0)
+    rest = node - x * s0
+    y = np.int64((rest + 0.5) * inv1)
+    return x, y, rest - y * s1
+
+
 @njit(cache=True)
-def _astar_kernel(move_mask, strides, offsets, deltas, costs, kind, weight, start, goal, budget, g, parent, state, query):
+def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, start, goal, budget, g, parent, state, query):
+    s0, s1 = strides[0], strides[1]
+    inv0, inv1 = 1.0 / s0, 1.0 / s1
+    gx, gy, gz = cell_of(goal, s0, s1, inv0, inv1)
+    reached = 2 * query
+    head, entries, entry_g, counters = queue_new(4096)
+    g[start] = 0.0
+    parent[start] = start
+    state[start] = reached
+    x0, y0, z0 = cell_of(start, s0, s1, inv0, inv1)
+    bucket = bucket_of(free_distance(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz)))
+    queue_push(head, entries, entry_g, counters, bucket, start, 0.0)
+    best = np.inf  # the goal's cost once reached; the search then finishes the goal's bucket
+    expansions = 0
+    n_moves = offsets.size
+    while counters[2] > 0:
+        if head[bucket & (RING - 1)] < 0:
+            if best < np.inf:
+                break
+            bucket += 1
+            continue
+        node, g_node = queue_pop(head, entries, entry_g, counters, bucket)
+        if g_node != g[node]:
+            continue  # reached again more cheaply since this entry was queued
+        x0, y0, z0 = cell_of(node, s0, s1, inv0, inv1)
+        if best < np.inf and g_node + free_distance(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz)) >= best - _IMPROVEMENT:
+            continue
+        if node == goal:
+            best = g_node
+            continue
+        if expansions == budget:
+            return _BUDGET, expansions, np.inf, np.empty(0, np.int64)
+        expansions += 1
+        if queue_room(entries, counters) < n_moves:
+            entries, entry_g = queue_grown(entries, entry_g)
+        bits = move_mask[node]
+        for m in range(n_moves):
+            if not (bits >> m) & 1:
+                continue
+            nb = node + offsets[m]
+            g_new = g_node + costs[m]
+            if state[nb] == reached and g_new >= g[nb] - _IMPROVEMENT:
+                continue
+            state[nb] = reached
+            g[nb] = g_new
+            parent[nb] = node
+            f = g_new + free_distance(kind, abs(x0 + deltas[m, 0] - gx), abs(y0 + deltas[m, 1] - gy),
+                                      abs(z0 + deltas[m, 2] - gz))
+            # f >= the popped node's f in exact arithmetic; max() keeps rounding from wrapping the ring
+            queue_push(head, entries, entry_g, counters, max(bucket_of(f), bucket), nb, g_new)
+    if best < np.inf:
+        return _FOUND, expansions, best, trace_back(parent, start, goal)
+    return _NO_PATH, expansions, np.inf, np.empty(0, np.int64)
+
+
+@njit(cache=True)
+def _weighted_kernel(move_mask, strides, offsets, deltas, costs, kind, weight, start, goal, budget, g, parent, state,
+                     query):
     s0, s1 = strides[0], strides[1]
     gx = goal // s0
     gy = (goal - gx * s0) // s1

@@ -14,8 +14,8 @@ Without corner cutting (the default, MovingAI's rule) a move is legal only if ev
 bounding box is free: a 2-D diagonal needs both side cells, a 3-D corner move the 6 cells between.
 With ``corner_cutting=True`` a move only needs its target free. Cells outside the grid are
 blocked. The heuristics are the obstacle-free distances of the same move set (octile and its
-3-D analogue), hence consistent: A* returns exact optima (up to the open list's rounding of
-priorities to 2**-24 cell, see :mod:`flatpilot.planning._heap`).
+3-D analogue), hence consistent: A* returns exact optima (improvements below 1e-9 cell are
+ignored, see :mod:`flatpilot.planning.astar`).
 
 Examples
 --------
@@ -124,8 +124,7 @@ class GridGraph:
 
     def cells_from_flat(self, flat: np.ndarray) -> np.ndarray:
         """Cell indices (K, d) of flat indices (K,)."""
-        coords = np.stack([flat // self.strides[0], (flat % self.strides[0]) // self.strides[1], flat % self.strides[1]], axis=1)
-        return coords[:, : self.dim] - 1
+        return _cells_of(flat, self.strides[0], self.strides[1], self.dim)
 
     def next_query(self) -> int:
         """A fresh stamp for the search buffers: during query ``q`` a cell's state is ``2 q`` once
@@ -163,6 +162,20 @@ def _legal_move_masks(free, offsets, required, required_count, mask):
                 bits |= 1 << m
         mask[node] = bits
     return mask
+
+
+@njit(cache=True)
+def _cells_of(flat, s0, s1, dim):
+    """Unpadded cell indices (K, dim) of padded flat indices (K,) with strides ``s0, s1, 1``."""
+    cells = np.empty((flat.size, dim), np.int64)
+    for k in range(flat.size):
+        x = flat[k] // s0
+        y = (flat[k] - x * s0) // s1
+        cells[k, 0] = x - 1
+        cells[k, 1] = y - 1
+        if dim == 3:
+            cells[k, 2] = flat[k] - x * s0 - y * s1 - 1
+    return cells
 
 
 def _padded_free(occupied: np.ndarray) -> np.ndarray:

@@ -7,9 +7,12 @@ neighbours, and a straight scan stops at a cell whose side neighbour is free whi
 that neighbour is blocked. Between jump points the path is one straight or diagonal run, so its
 cost is the octile distance.
 
-Straight scans are answered in O(1) from a table built once per graph (:func:`straight_tables`,
-O(cells)): for each cell and direction, the distance to the next cell with a forced neighbour or
-the length of the free run; the goal is checked against the run at query time.
+Scans are answered in O(1) from tables built once per graph (:func:`jump_tables`, O(cells)), as
+in JPS+ (Harabor & Grastien, ICAPS 2014): for each cell and straight direction, the distance to
+the next cell with a forced neighbour or the length of the free run; for each cell and diagonal
+direction, the distance to the next diagonal cell whose straight scans find such a cell, or the
+length of the diagonal run. The goal is checked against the runs at query time: it can only lie
+on a straight run from the one diagonal cell in its row or the one in its column.
 
 Examples
 --------
@@ -29,14 +32,13 @@ from numba import njit
 
 from flatpilot.errors import InvalidInput
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
-from flatpilot.planning.astar import finish, max_expansions_value, validate_endpoints
+from flatpilot.planning.astar import cell_of, finish, max_expansions_value, validate_endpoints
 from flatpilot.planning.grid_graph import GridGraph
 
 __all__ = ["jps"]
 
 _SQRT2 = np.sqrt(2.0)
 _FOUND, _NO_PATH, _BUDGET = 0, 1, 2
-_NONE = -1
 
 
 def jps(grid, start, goal, *, max_expansions=None):
@@ -67,23 +69,22 @@ def jps(grid, start, goal, *, max_expansions=None):
     if failure is not None:
         return failure
     if graph.jump_tables is None:
-        graph.jump_tables = straight_tables(graph.free, graph.strides[0])
+        graph.jump_tables = jump_tables(graph.free, graph.strides[0])
     g, parent, state = graph.buffers()
     code, expansions, cost, path = _jps_kernel(graph.free, *graph.jump_tables, graph.strides[0], flat[0], flat[1],
                                                budget, g, parent, state, graph.next_query())
     return finish(graph, code, expansions, cost, path, "JPS")
 
 
-@njit(cache=True)
-def _octile(a, b, sx):
-    ax, ay = a // sx, a % sx
-    bx, by = b // sx, b % sx
-    dx, dy = abs(ax - bx), abs(ay - by)
-    return max(dx, dy) + (_SQRT2 - 1.0) * min(dx, dy)
+def jump_tables(free, sx):
+    """The straight and diagonal scan tables of a padded 2-D grid (``free`` flattened with row
+    stride ``sx``), each of shape (cells, 4); see :func:`straight_table`, :func:`diagonal_table`."""
+    straight = straight_table(free, sx)
+    return straight, diagonal_table(free, straight, sx)
 
 
 @njit(cache=True)
-def straight_tables(free, sx):
+def straight_table(free, sx):
     """Where straight scans stop, per cell and direction ``k`` (+x, -x, +y, -y), shape (cells, 4).
 
     ``table[c, k] = f > 0`` when the first cell ahead with a forced neighbour is ``f`` steps away;
@@ -107,55 +108,97 @@ def straight_tables(free, sx):
                 table[c, k] = table[ahead, k] + 1
             else:
                 table[c, k] = table[ahead, k] - 1
-    return (table,)
+    return table
 
 
 @njit(cache=True)
-def _jump_straight(table, node, x, y, dx, dy, gx, gy, sx):
-    """First jump point scanning from ``node`` (cell ``x, y``) along ``(dx, dy)``, one of them 0,
-    or -1: the goal ``(gx, gy)`` if it lies on the free run before any forced cell, else the
-    first forced cell."""
+def diagonal_table(free, straight, sx):
+    """Where diagonal scans stop, per cell and direction ``k`` ((+x, +y), (+x, -y), (-x, +y),
+    (-x, -y)), shape (cells, 4).
+
+    ``table[c, k] = f > 0`` when the ``f``-th cell along the diagonal is the first whose straight
+    scans (along the diagonal's two components) meet a forced neighbour; otherwise ``-r``, with
+    ``r`` the number of diagonal steps possible (each needs its two side cells free, MovingAI's
+    rule). Built like :func:`straight_table`, one reverse sweep per direction; a free cell's
+    neighbours are inside the padded grid, so only free cells are looked at.
+    """
+    n = free.size
+    table = np.zeros((n, 4), np.int32)
+    for k in range(4):
+        dx, dy = (1, 1, -1, -1)[k], (1, -1, 1, -1)[k]
+        kx, ky = _straight_index(dx, 0), _straight_index(0, dy)
+        step = dx * sx + dy
+        first, last, inc = (n - 1, -1, -1) if step > 0 else (0, n, 1)
+        for c in range(first, last, inc):
+            ahead = c + step
+            if free[c] == 0 or free[ahead] == 0 or free[c + dx * sx] == 0 or free[c + dy] == 0:
+                continue
+            if straight[ahead, kx] > 0 or straight[ahead, ky] > 0:
+                table[c, k] = 1
+            elif table[ahead, k] > 0:
+                table[c, k] = table[ahead, k] + 1
+            else:
+                table[c, k] = table[ahead, k] - 1
+    return table
+
+
+@njit(cache=True, inline="always")
+def _straight_index(dx, dy):
+    """Column of direction ``(dx, dy)`` (one of them 0) in the straight table."""
+    if dy == 0:
+        return 0 if dx > 0 else 1
+    return 2 if dy > 0 else 3
+
+
+@njit(cache=True)
+def _jump_straight(table, node, x, y, dx, dy, gx, gy):
+    """Steps from ``node`` (cell ``x, y``) along ``(dx, dy)``, one of them 0, to the first jump
+    point, or 0 for none: the goal ``(gx, gy)`` if it lies on the free run before any forced
+    cell, else the first forced cell."""
     if dy == 0:
         value = table[node, 0 if dx > 0 else 1]
         ahead = (gx - x) * dx if y == gy else 0
-        step = dx * sx
     else:
         value = table[node, 2 if dy > 0 else 3]
         ahead = (gy - y) * dy if x == gx else 0
-        step = dy
     reach = value if value > 0 else -value
     if 1 <= ahead <= reach:
-        return node + ahead * step
-    if value > 0:
-        return node + value * step
-    return _NONE
+        return ahead
+    return value if value > 0 else 0
 
 
 @njit(cache=True)
-def _jump_diagonal(free, table, node, dx, dy, gx, gy, sx):
-    """Scan diagonally; stops where a straight scan finds a jump point. The first jump point, or -1."""
-    step_x, step_y = dx * sx, dy
-    x, y = node // sx, node % sx
-    while True:
-        if free[node + step_x] == 0 or free[node + step_y] == 0:
-            return _NONE
-        node += step_x + step_y
-        x += dx
-        y += dy
-        if free[node] == 0:
-            return _NONE
-        if x == gx and y == gy:
-            return node
-        if (_jump_straight(table, node, x, y, dx, 0, gx, gy, sx) != _NONE
-                or _jump_straight(table, node, x, y, 0, dy, gx, gy, sx) != _NONE):
-            return node
+def _jump_diagonal(straight, diagonal, node, x, y, dx, dy, gx, gy, sx):
+    """Diagonal steps from ``node`` (cell ``x, y``) along ``(dx, dy)`` to the first jump point, or
+    0 for none: the earliest of the table's stop, the goal on the diagonal, and the diagonal cell in the
+    goal's column (row) if the goal lies on its straight run along y (x) before a forced cell."""
+    value = diagonal[node, (0 if dy > 0 else 1) if dx > 0 else (2 if dy > 0 else 3)]
+    run = value if value > 0 else -value
+    stop = value if value > 0 else run + 1  # run + 1: no stop
+    step = dx * sx + dy
+    to_column, to_row = (gx - x) * dx, (gy - y) * dy  # diagonal steps to the goal's column / row
+    if 1 <= to_column < stop:
+        if to_column == to_row:
+            stop = to_column  # the goal itself
+        else:
+            cell = node + to_column * step
+            reach = straight[cell, _straight_index(0, dy)]
+            if 1 <= to_row - to_column <= (reach if reach > 0 else -reach):
+                stop = to_column
+    if 1 <= to_row < stop and to_row != to_column:
+        cell = node + to_row * step
+        reach = straight[cell, _straight_index(dx, 0)]
+        if 1 <= to_column - to_row <= (reach if reach > 0 else -reach):
+            stop = to_row
+    return stop if stop <= run else 0
 
 
 @njit(cache=True)
-def _jump(free, table, node, dx, dy, gx, gy, sx):
+def _jump(straight, diagonal, node, x, y, dx, dy, gx, gy, sx):
+    """Steps to the first jump point from ``node`` (cell ``x, y``) along ``(dx, dy)``; 0: none."""
     if dx != 0 and dy != 0:
-        return _jump_diagonal(free, table, node, dx, dy, gx, gy, sx)
-    return _jump_straight(table, node, node // sx, node % sx, dx, dy, gx, gy, sx)
+        return _jump_diagonal(straight, diagonal, node, x, y, dx, dy, gx, gy, sx)
+    return _jump_straight(straight, node, x, y, dx, dy, gx, gy)
 
 
 @njit(cache=True)
@@ -190,9 +233,10 @@ def _successor_directions(free, node, px, py, sx, out):
 
 
 @njit(cache=True)
-def _jps_kernel(free, table, sx, start, goal, budget, g, parent, state, query):
+def _jps_kernel(free, straight, diagonal, sx, start, goal, budget, g, parent, state, query):
     reached, expanded = 2 * query, 2 * query + 1
-    gx, gy = goal // sx, goal % sx
+    inv = 1.0 / sx
+    gx, gy, _ = cell_of(goal, sx, 1, inv, 1.0)
     heap = heap_new(1024)
     directions = np.empty((8, 2), np.int64)
     g[start] = 0.0
@@ -210,23 +254,25 @@ def _jps_kernel(free, table, sx, start, goal, budget, g, parent, state, query):
         if expansions == budget:
             return _BUDGET, expansions, np.inf, np.empty(0, np.int64)
         expansions += 1
-        px = py = 0
-        if node != start:
-            delta_x = node // sx - parent[node] // sx
-            delta_y = node % sx - parent[node] % sx
-            px, py = np.sign(delta_x), np.sign(delta_y)
-        count = _successor_directions(free, node, px, py, sx, directions)
+        x, y, _ = cell_of(node, sx, 1, inv, 1.0)
+        px, py, _ = cell_of(parent[node], sx, 1, inv, 1.0)
+        count = _successor_directions(free, node, np.sign(x - px), np.sign(y - py), sx, directions)
         for k in range(count):
-            jp = _jump(free, table, node, directions[k, 0], directions[k, 1], gx, gy, sx)
-            if jp == _NONE or state[jp] == expanded:
+            dx, dy = directions[k, 0], directions[k, 1]
+            steps = _jump(straight, diagonal, node, x, y, dx, dy, gx, gy, sx)
+            if steps == 0:
                 continue
-            g_new = g[node] + _octile(node, jp, sx)
+            jp = node + steps * (dx * sx + dy)
+            if state[jp] == expanded:
+                continue
+            g_new = g[node] + steps * (_SQRT2 if dx != 0 and dy != 0 else 1.0)
             if state[jp] == reached and g_new >= g[jp]:
                 continue
             state[jp] = reached
             g[jp] = g_new
             parent[jp] = node
-            h = _octile(jp, goal, sx)
+            ax, ay = abs(x + steps * dx - gx), abs(y + steps * dy - gy)
+            h = max(ax, ay) + (_SQRT2 - 1.0) * min(ax, ay)
             if size == heap.shape[0]:
                 heap = heap_grow(heap)
             size = heap_push(heap, size, priority(g_new + h, h), jp)
