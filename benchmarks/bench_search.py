@@ -1,5 +1,6 @@
-"""Grid search speed, side by side with peers in one process: flatpilot A* / JPS / Dijkstra,
-pyastar2d (C++), python-motion-planning's A* and scipy.sparse.csgraph.dijkstra.
+"""Grid search speed, side by side with peers in one process: flatpilot A* (plain and with 8
+landmarks) / JPS / Dijkstra, pyastar2d (C++), python-motion-planning's A* and
+scipy.sparse.csgraph.dijkstra.
 
 2-D: every 512 x 512 MovingAI map in ../shared/data/movingai/2d, its 10 longest scenarios.
 3-D: the Warframe maps Simple and Complex (10 longest scenarios each), and a synthetic
@@ -10,7 +11,8 @@ pyastar2d uses other movement rules (diagonal moves of cost 1 through any corner
 reported with whether its path is legal under MovingAI's rules (no corner cutting) and its length
 under MovingAI costs. Each query's time is the best of 3 runs (python-motion-planning: 1 run);
 tables show the median over the queries, after one warm-up query (numba compilation is cached
-and excluded).
+and excluded). Building a graph (move masks, dead ends; for "A*+L" also 8 landmarks, 8 Dijkstras
+over the map) happens once per map and is reported apart.
 
 Run: ``/work/venv/bin/python benchmarks/bench_search.py [--pmp-queries N]``.
 """
@@ -100,26 +102,31 @@ def bench_2d(pmp_queries: int) -> None:
     except ImportError:
         PmpAStar = None
     print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query)")
-    print(f"{'map':16s} {'A*':>7s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s} {'pyastar2d':>9s} {'pmp A*':>9s}"
-          f"  {'A*/pya':>6s} {'A*/JPS':>6s} {'pmp/A*':>7s} {'pmp/JPS':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
-    totals = {"astar": [], "jps": [], "pya": [], "pmp_ratio": [], "pmp_jps": []}
+    print(f"{'map':16s} {'build':>6s} {'+L':>5s} {'A*':>7s} {'A*+L':>6s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s}"
+          f" {'pyastar2d':>9s} {'pmp A*':>9s}  {'A*/pya':>6s} {'A*+L/pya':>8s} {'A*/JPS':>6s} {'pmp/A*':>7s}"
+          f" {'pmp/JPS':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
+    totals = {"astar": [], "landmarks": [], "jps": [], "pya": [], "pmp_ratio": [], "pmp_jps": []}
     for path in sorted((DATA / "2d").glob("*.map")):
         grid = read_map(path)
         if grid.shape != (512, 512):
             continue
         scen = read_scen(f"{path}.scen")
         longest = np.argsort(scen.optimal)[-10:]
-        graph = GridGraph(grid)
+        build, graph = timed(GridGraph, grid)
+        build_landmarks, guided = timed(GridGraph, grid, landmarks=8)
         astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
         jps(graph, scen.start[longest[0]], scen.goal[longest[0]])
         weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
         sparse = csgraph_of(grid.occupied)
-        t_a, t_j, t_d, t_c, t_p, legal, ratio = [], [], [], [], [], [], []
+        t_a, t_l, t_j, t_d, t_c, t_p, legal, ratio = [], [], [], [], [], [], [], []
         for i in longest:
             s, g, opt = scen.start[i], scen.goal[i], scen.optimal[i]
             dt, res = timed(astar, graph, s, g, repeat=REPEAT)
             assert abs(res.cost - opt) <= scen.tolerance[i]
             t_a.append(dt)
+            dt, res = timed(astar, guided, s, g, repeat=REPEAT)
+            assert abs(res.cost - opt) <= scen.tolerance[i]
+            t_l.append(dt)
             dt, res = timed(jps, graph, s, g, repeat=REPEAT)
             assert abs(res.cost - opt) <= scen.tolerance[i]
             t_j.append(dt)
@@ -140,23 +147,25 @@ def bench_2d(pmp_queries: int) -> None:
             for i in longest[::-1][:pmp_queries]:
                 dt, _ = timed(PmpAStar(map_=pmp_grid, start=tuple(map(int, scen.start[i])), goal=tuple(map(int, scen.goal[i]))).plan)
                 t_pmp.append(dt)
-        med = {k: float(np.median(v)) * 1e3 for k, v in (("a", t_a), ("j", t_j), ("d", t_d), ("c", t_c), ("p", t_p))}
+        med = {k: float(np.median(v)) * 1e3 for k, v in (("a", t_a), ("l", t_l), ("j", t_j), ("d", t_d), ("c", t_c), ("p", t_p))}
         pmp_ms = float(np.median(t_pmp)) * 1e3 if t_pmp else float("nan")
         # pmp ran on the longest queries only: compare with our A* on the same ones.
         ours_same = float(np.median(np.array(t_a)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
         jps_same = float(np.median(np.array(t_j)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
-        print(f"{path.stem:16s} {med['a']:7.2f} {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
-              f"  {med['a'] / med['p']:6.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f} {pmp_ms / jps_same:7.0f} "
-              f"{sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
+        print(f"{path.stem:16s} {build * 1e3:6.0f} {(build_landmarks - build) * 1e3:5.0f} {med['a']:7.2f} {med['l']:6.2f}"
+              f" {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
+              f"  {med['a'] / med['p']:6.2f} {med['l'] / med['p']:8.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f}"
+              f" {pmp_ms / jps_same:7.0f} {sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
         totals["astar"] += t_a
+        totals["landmarks"] += t_l
         totals["jps"] += t_j
         totals["pya"] += t_p
         if t_pmp:
             totals["pmp_ratio"].append(pmp_ms / ours_same)
             totals["pmp_jps"].append(pmp_ms / jps_same)
-    a, j, p = (float(np.sum(totals[k])) for k in ("astar", "jps", "pya"))
-    print(f"all 512 maps: sum A* {a * 1e3:.1f} ms, JPS {j * 1e3:.1f} ms, pyastar2d {p * 1e3:.1f} ms; "
-          f"A*/pyastar2d {a / p:.2f}, A*/JPS {a / j:.1f}, pmp/A* min {min(totals['pmp_ratio'], default=float('nan')):.0f}, "
+    a, L, j, p = (float(np.sum(totals[k])) for k in ("astar", "landmarks", "jps", "pya"))
+    print(f"all 512 maps: sum A* {a * 1e3:.1f} ms, A*+L {L * 1e3:.1f} ms, JPS {j * 1e3:.1f} ms, pyastar2d {p * 1e3:.1f} ms; "
+          f"A*/pyastar2d {a / p:.2f}, A*+L/pyastar2d {L / p:.2f}, A*/JPS {a / j:.1f}, pmp/A* min {min(totals['pmp_ratio'], default=float('nan')):.0f}, "
           f"pmp/JPS min {min(totals['pmp_jps'], default=float('nan')):.0f}")
 
 

@@ -80,3 +80,19 @@ def test_corner_cutting_changes_the_answer_on_3d(movingai_dir, sample):
     optimal = scen.optimal[sample(len(scen), 100)]
     assert np.all(costs <= optimal + 1e-6)
     assert np.any(costs < optimal - 1e-3)
+
+
+@pytest.mark.parametrize("name", ["random512-40-0", "8room_000"])
+def test_landmarks_keep_the_optima_and_cut_expansions(movingai_dir, name, sample):
+    """Maps where walls make paths much longer than the octile distance: 8 landmarks must keep
+    every sampled optimum and at least halve A*'s expansions over the sample."""
+    path = movingai_dir / "2d" / f"{name}.map"
+    grid, scen = read_map(path), read_scen(f"{path}.scen")
+    plain, guided = GridGraph(grid), GridGraph(grid, landmarks=8)
+    expansions = np.zeros(2)
+    for i in sample(len(scen), 60):
+        for k, graph in enumerate((plain, guided)):
+            result = astar(graph, scen.start[i], scen.goal[i])
+            assert abs(result.cost - scen.optimal[i]) <= scen.tolerance[i], (i, k, result.cost, scen.optimal[i])
+            expansions[k] += result.expansions
+    assert expansions[1] <= 0.5 * expansions[0], expansions

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
 
-from flatpilot.planning import GridGraph, PlanStatus, astar, dijkstra, jps
+from flatpilot.errors import InvalidInput
+from flatpilot.planning import GridGraph, PlanStatus, astar, dijkstra, distances, jps
 
 CASES = [(2, 4, False), (2, 8, False), (2, 8, True), (3, 6, False), (3, 18, False), (3, 18, True),
          (3, 26, False), (3, 26, True)]
@@ -88,23 +89,82 @@ def test_weighted_astar_is_bounded_suboptimal():
     assert fewer >= 25
 
 
-@settings(max_examples=60, deadline=None)
-@given(case=st.sampled_from(CASES), density=st.floats(0.0, 0.45), seed=st.integers(0, 2**32 - 1))
-def test_any_grid_optimal_paths_are_legal_and_cost_what_they_claim(case, density, seed, path_cost):
+@settings(max_examples=80, deadline=None)
+@given(case=st.sampled_from(CASES), density=st.floats(0.0, 0.45), seed=st.integers(0, 2**32 - 1),
+       prune=st.booleans(), landmarks=st.sampled_from([0, 3]))
+def test_any_grid_optimal_paths_are_legal_and_cost_what_they_claim(case, density, seed, prune, landmarks, path_cost):
     """The bucket queue takes nodes up to 1/64 cell out of order and re-expands what improves;
-    over random grids the costs still equal the oracle's and each path is a legal walk of that cost."""
+    dead ends are walked, not searched; landmarks raise the heuristic. Over random grids the costs
+    still equal the oracle's and each path is a legal walk of that cost."""
     dim, connectivity, corner_cutting = case
     rng = np.random.default_rng(seed)
     occupied = rng.random((25, 20) if dim == 2 else (9, 8, 7)) < density
     oracle, cells, _ = oracle_graph(occupied, connectivity, corner_cutting)
     if len(cells) < 2:
         return
-    s, g = rng.choice(len(cells), 2, replace=False)
-    expected = csgraph_dijkstra(oracle, indices=[s])[0, g]
-    search = GridGraph(occupied, connectivity, corner_cutting)
-    for planner in (astar, dijkstra):
-        result = planner(search, cells[s], cells[g])
-        assert bool(result) == np.isfinite(expected)
-        if result:
-            assert result.cost == pytest.approx(expected, abs=1e-9)
-            assert path_cost(occupied, result.cells, corner_cutting) == pytest.approx(result.cost, abs=1e-9)
+    search = GridGraph(occupied, connectivity, corner_cutting, prune_dead_ends=prune, landmarks=landmarks)
+    starts = rng.choice(len(cells), 2, replace=False)
+    truth = csgraph_dijkstra(oracle, indices=starts)
+    for row, s in enumerate(starts):
+        for g in rng.choice(len(cells), 4):
+            expected = truth[row, g]
+            for planner in (astar, dijkstra):
+                result = planner(search, cells[s], cells[g])
+                assert bool(result) == np.isfinite(expected)
+                if result:
+                    assert result.cost == pytest.approx(expected, abs=1e-9)
+                    assert path_cost(occupied, result.cells, corner_cutting) == pytest.approx(result.cost, abs=1e-9)
+                    assert (result.cells[0] == cells[s]).all() and (result.cells[-1] == cells[g]).all()
+
+
+@pytest.mark.parametrize("dim,connectivity,corner_cutting", [(2, 8, False), (3, 26, False)])
+def test_distances_match_csgraph(dim, connectivity, corner_cutting):
+    rng = np.random.default_rng(dim)
+    occupied = rng.random((30, 25) if dim == 2 else (10, 9, 8)) < 0.3
+    oracle, cells, index = oracle_graph(occupied, connectivity, corner_cutting)
+    source = cells[len(cells) // 2]
+    expected = np.full(occupied.shape, np.inf)
+    expected[tuple(cells.T)] = csgraph_dijkstra(oracle, indices=index[tuple(source)])
+    found = distances(occupied, source, connectivity=connectivity, corner_cutting=corner_cutting)
+    assert np.array_equal(np.isinf(found), np.isinf(expected))
+    assert np.allclose(found[np.isfinite(found)], expected[np.isfinite(expected)], atol=1e-9)
+
+
+def test_landmark_tables_are_exact_distances_placed_farthest_first():
+    rng = np.random.default_rng(3)
+    occupied = rng.random((40, 40)) < 0.25
+    graph = GridGraph(occupied, landmarks=4)
+    oracle, cells, index = oracle_graph(occupied, 8, False)
+    core = graph.cells_from_flat(np.flatnonzero(graph.core_moves))
+    table = graph.landmark_distances[np.flatnonzero(graph.core_moves)]  # (core cells, 4)
+    landmarks = [core[np.flatnonzero(table[:, k] == 0)[0]] for k in range(4)]
+    truth = csgraph_dijkstra(oracle, indices=[index[tuple(c)] for c in landmarks])[:, index[tuple(core.T)]]
+    assert np.allclose(table.T, truth, atol=1e-9)
+    for k in range(1, 4):  # each landmark is a core cell farthest from the ones before it
+        nearest = np.min(np.where(np.isfinite(truth[:k]), truth[:k], -1.0), axis=0)
+        assert nearest[np.flatnonzero(table[:, k] == 0)[0]] == pytest.approx(nearest.max())
+
+
+def test_dead_end_trees_are_walked_not_searched():
+    occupied = np.ones((7, 9), bool)
+    occupied[1:6, 1] = False                       # a corridor (a tree) ...
+    occupied[3, 1:8] = False                       # ... crossing another: no cycle anywhere
+    graph = GridGraph(occupied, connectivity=4)
+    assert not graph.core_moves.any()
+    result = astar(graph, (1, 1), (3, 7))
+    assert result.expansions == 0 and result.cost == pytest.approx(2 + 6)
+    plain = astar(GridGraph(occupied, connectivity=4, prune_dead_ends=False), (1, 1), (3, 7))
+    assert plain.cost == result.cost and plain.expansions > 0
+
+
+def test_bad_landmarks_and_sources_raise():
+    with pytest.raises(InvalidInput, match="landmarks"):
+        GridGraph(np.zeros((5, 5), bool), landmarks=-1)
+    with pytest.raises(InvalidInput, match="landmarks"):
+        GridGraph(np.zeros((5, 5), bool), landmarks=1.5)
+    occupied = np.zeros((5, 5), bool)
+    occupied[2, 2] = True
+    with pytest.raises(InvalidInput, match="source .* occupied"):
+        distances(occupied, (2, 2))
+    with pytest.raises(InvalidInput, match="outside"):
+        distances(occupied, (5, 0))

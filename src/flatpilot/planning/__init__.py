@@ -1,7 +1,8 @@
 """Geometric path search: A*, Dijkstra and JPS on grids, PRM / RRT / RRT* in continuous space, pruning.
 
 See :mod:`flatpilot.planning.grid_graph` (moves, corner rule, heuristics),
-:mod:`flatpilot.planning.astar`, :mod:`flatpilot.planning.jps`, :mod:`flatpilot.planning.sampling`,
+:mod:`flatpilot.planning.astar`, :mod:`flatpilot.planning.dead_ends`, :mod:`flatpilot.planning.landmarks`,
+:mod:`flatpilot.planning.jps`, :mod:`flatpilot.planning.sampling`,
 :mod:`flatpilot.planning.prune`, :mod:`flatpilot.planning.on_world` and
 :mod:`flatpilot.planning.ompl_adapter` (OMPL, when installed). Every planner returns a
 result whose ``status`` is a :class:`PlanStatus`; it is truthy only when a path was found.
@@ -17,7 +18,7 @@ Examples
 ('FOUND', 3)
 """
 
-from flatpilot.planning.astar import astar, dijkstra
+from flatpilot.planning.astar import astar, dijkstra, distances
 from flatpilot.planning.grid_graph import GridGraph
 from flatpilot.planning.jps import jps
 from flatpilot.planning.ompl_adapter import plan_with_ompl
@@ -28,7 +29,7 @@ from flatpilot.planning.sampling import discretized_motion_validator, prm, rrt, 
 
 __all__ = [
     "PlanStatus", "GridPath", "SampledPath", "GridGraph",
-    "astar", "dijkstra", "jps", "plan_path",
+    "astar", "dijkstra", "distances", "jps", "plan_path",
     "prm", "rrt", "rrt_star", "plan_with_ompl", "discretized_motion_validator", "world_validators",
     "shortcut", "prune_path",
 ]

@@ -38,10 +38,11 @@ from numba import njit
 from flatpilot.errors import InvalidInput, check_positive
 from flatpilot.planning._buckets import RING, bucket_of, queue_grown, queue_new, queue_pop, queue_push, queue_room
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
+from flatpilot.planning.dead_ends import tree_walks, walk_length
 from flatpilot.planning.grid_graph import GridGraph
 from flatpilot.planning.result import GridPath, PlanStatus
 
-__all__ = ["astar", "dijkstra"]
+__all__ = ["astar", "dijkstra", "distances"]
 
 _SQRT2, _SQRT3 = np.sqrt(2.0), np.sqrt(3.0)
 _FOUND, _NO_PATH, _BUDGET = 0, 1, 2
@@ -103,6 +104,54 @@ def dijkstra(grid, start, goal, *, connectivity=None, corner_cutting=False, max_
     return _search(graph, start, goal, 0, 1.0, max_expansions)
 
 
+def distances(grid, source, *, connectivity=None, corner_cutting=False) -> np.ndarray:
+    """Shortest-path distance from one cell to every cell (Dijkstra over the whole graph).
+
+    Parameters
+    ----------
+    grid : GridGraph, OccupancyGrid or array_like of bool (nx, ny) or (nx, ny, nz)
+        As for :func:`astar`.
+    source : sequence of int, length d
+        A free cell.
+    connectivity : int, optional
+        4/8 (2-D, default 8) or 6/18/26 (3-D, default 26).
+    corner_cutting : bool, optional
+        Allow moves that touch an occupied cell of their bounding box (default False).
+
+    Returns
+    -------
+    ndarray of float, shape of the grid
+        Distances (m); ``inf`` for occupied and unreachable cells.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> occupied = np.zeros((3, 4), bool)
+    >>> occupied[1, :3] = True
+    >>> distances(occupied, (0, 0), connectivity=4)
+    array([[ 0.,  1.,  2.,  3.],
+           [inf, inf, inf,  4.],
+           [ 8.,  7.,  6.,  5.]])
+    """
+    graph = _as_graph(grid, connectivity, corner_cutting)
+    flat, why = _free_cell(graph, "source", source)
+    if why:
+        raise InvalidInput(why)
+    padded = flat_distances(graph, graph.move_mask, flat).reshape(tuple(s + 2 for s in graph.grid.shape))
+    inner = padded[(slice(1, -1),) * graph.dim]
+    return inner * graph.grid.resolution
+
+
+def flat_distances(graph: GridGraph, moves: np.ndarray, source: int) -> np.ndarray:
+    """Distances (cells) from flat cell ``source`` to every padded cell over ``moves`` (a move
+    mask of ``graph``); ``inf`` where unreachable."""
+    g, parent, state = graph.buffers()
+    query = graph.next_query()
+    _exact_kernel(moves, graph.strides, graph.offsets, graph.deltas, graph.costs, 0, graph.landmark_distances[:, :0],
+                  source, -1, -1, g, parent, state, query)
+    return np.where(state == 2 * query, g, np.inf)
+
+
 def _as_graph(grid, connectivity, corner_cutting) -> GridGraph:
     return grid if isinstance(grid, GridGraph) else GridGraph(grid, connectivity, corner_cutting)
 
@@ -111,13 +160,21 @@ def validate_endpoints(graph: GridGraph, start, goal):
     """Flat indices of start and goal, or the failure result that explains why not."""
     cells = []
     for name, cell, status in (("start", start, PlanStatus.INVALID_START), ("goal", goal, PlanStatus.INVALID_GOAL)):
-        index = _cell_index(name, cell, graph.dim)
-        if not all(0 <= v < n for v, n in zip(index, graph.grid.shape)):
-            return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is outside the grid {graph.grid.shape}")
-        if graph.grid.occupied[index]:
-            return None, GridPath.failure(status, graph.dim, f"{name} {list(index)} is an occupied cell")
-        cells.append(graph.flat_index(index))
+        flat, why = _free_cell(graph, name, cell)
+        if why:
+            return None, GridPath.failure(status, graph.dim, why)
+        cells.append(flat)
     return cells, None
+
+
+def _free_cell(graph: GridGraph, name: str, cell) -> tuple[int, str]:
+    """The flat index of a cell and ``""``, or ``-1`` and why it is not a free cell of the grid."""
+    index = _cell_index(name, cell, graph.dim)
+    if not all(0 <= v < n for v, n in zip(index, graph.grid.shape)):
+        return -1, f"{name} {list(index)} is outside the grid {graph.grid.shape}"
+    if graph.grid.occupied[index]:
+        return -1, f"{name} {list(index)} is an occupied cell"
+    return graph.flat_index(index), ""
 
 
 def _cell_index(name: str, cell, dim: int) -> tuple:
@@ -156,14 +213,29 @@ def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, m
     flat, failure = validate_endpoints(graph, start, goal)
     if failure is not None:
         return failure
+    what = "dijkstra" if heuristic_kind == 0 else "A*"
+    up_start, up_goal, met = tree_walks(graph.exit, graph.depth, flat[0], flat[1])
+    if met:  # both in one dead-end tree: its path is the only simple one
+        return _found(graph, np.concatenate((up_start, up_goal[-2::-1])), 0, what)
+    top_start, top_goal = up_start[-1], up_goal[-1]
+    if graph.core_moves[top_start] == 0 or graph.core_moves[top_goal] == 0:
+        return finish(graph, _NO_PATH, 0, np.inf, np.empty(0, np.int64), what)  # a tree of its own
     g, parent, state = graph.buffers()
-    moves = (graph.move_mask, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind)
+    moves = (graph.core_moves, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind)
+    query = graph.next_query()
     if weight == 1.0:
-        code, expansions, cost, path = _exact_kernel(*moves, flat[0], flat[1], budget, g, parent, state, graph.next_query())
+        landmarks = graph.landmark_distances if heuristic_kind else graph.landmark_distances[:, :0]
+        code, expansions, _, core = _exact_kernel(*moves, landmarks, top_start, top_goal, budget, g, parent, state, query)
     else:
-        code, expansions, cost, path = _weighted_kernel(*moves, weight, flat[0], flat[1], budget, g, parent, state,
-                                                        graph.next_query())
-    return finish(graph, code, expansions, cost, path, "dijkstra" if heuristic_kind == 0 else "A*")
+        code, expansions, _, core = _weighted_kernel(*moves, weight, top_start, top_goal, budget, g, parent, state, query)
+    if code != _FOUND:
+        return finish(graph, code, expansions, np.inf, core, what)
+    return _found(graph, np.concatenate((up_start[:-1], core, up_goal[-2::-1])), expansions, what)
+
+
+def _found(graph: GridGraph, flat_path: np.ndarray, expansions: int, what: str) -> GridPath:
+    cost = walk_length(flat_path, graph.strides[0], graph.strides[1])
+    return finish(graph, _FOUND, expansions, cost, flat_path, what)
 
 
 @njit(cache=True)
@@ -182,6 +254,27 @@ def free_distance(kind, ax, ay, az):
         return _SQRT2 * (d2 + d3) + (d1 - d2 - d3)
     total = d1 + d2 + d3
     return _SQRT2 * (total // 2) + total % 2
+
+
+@njit(cache=True)
+def landmark_columns(landmarks, goal):
+    """The landmarks that reach ``goal`` (columns of ``landmarks``) and their distances to it."""
+    if goal < 0 or landmarks.shape[1] == 0:
+        return np.empty(0, np.int64), np.empty(0)
+    row = landmarks[goal]
+    columns = np.flatnonzero(row < np.inf)
+    return columns, row[columns]
+
+
+@njit(cache=True, inline="always")
+def heuristic(kind, ax, ay, az, landmarks, node, columns, to_goal):
+    """Lower bound on the cost to the goal (cells): the obstacle-free distance for absolute index
+    differences ``ax, ay, az``, raised by the landmarks' triangle inequality
+    ``|d(L, goal) - d(L, node)|`` (consistent, as each term is)."""
+    h = free_distance(kind, ax, ay, az)
+    for k in range(columns.size):
+        h = max(h, abs(to_goal[k] - landmarks[node, columns[k]]))
+    return h
 
 
 @njit(cache=True)
@@ -211,17 +304,20 @@ def cell_of(node, s0, s1, inv0, inv1):
 
 
 @njit(cache=True)
-def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, start, goal, budget, g, parent, state, query):
+def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, landmarks, start, goal, budget, g, parent, state,
+                  query):
     s0, s1 = strides[0], strides[1]
     inv0, inv1 = 1.0 / s0, 1.0 / s1
     gx, gy, gz = cell_of(goal, s0, s1, inv0, inv1)
+    columns, to_goal = landmark_columns(landmarks, goal)
     reached = 2 * query
     head, entries, entry_g, counters = queue_new(4096)
     g[start] = 0.0
     parent[start] = start
     state[start] = reached
     x0, y0, z0 = cell_of(start, s0, s1, inv0, inv1)
-    bucket = bucket_of(free_distance(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz)))
+    h = heuristic(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz), landmarks, start, columns, to_goal)
+    bucket = bucket_of(h)
     queue_push(head, entries, entry_g, counters, bucket, start, 0.0)
     best = np.inf  # the goal's cost once reached; the search then finishes the goal's bucket
     expansions = 0
@@ -236,7 +332,8 @@ def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, start, goal,
         if g_node != g[node]:
             continue  # reached again more cheaply since this entry was queued
         x0, y0, z0 = cell_of(node, s0, s1, inv0, inv1)
-        if best < np.inf and g_node + free_distance(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz)) >= best - _IMPROVEMENT:
+        if best < np.inf and g_node + heuristic(kind, abs(x0 - gx), abs(y0 - gy), abs(z0 - gz), landmarks, node,
+                                                columns, to_goal) >= best - _IMPROVEMENT:
             continue
         if node == goal:
             best = g_node
@@ -257,8 +354,8 @@ def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, start, goal,
             state[nb] = reached
             g[nb] = g_new
             parent[nb] = node
-            f = g_new + free_distance(kind, abs(x0 + deltas[m, 0] - gx), abs(y0 + deltas[m, 1] - gy),
-                                      abs(z0 + deltas[m, 2] - gz))
+            f = g_new + heuristic(kind, abs(x0 + deltas[m, 0] - gx), abs(y0 + deltas[m, 1] - gy),
+                                  abs(z0 + deltas[m, 2] - gz), landmarks, nb, columns, to_goal)
             # f >= the popped node's f in exact arithmetic; max() keeps rounding from wrapping the ring
             queue_push(head, entries, entry_g, counters, max(bucket_of(f), bucket), nb, g_new)
     if best < np.inf:

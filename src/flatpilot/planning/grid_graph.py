@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from flatpilot.errors import InvalidInput
+from flatpilot.planning.dead_ends import peel
 from flatpilot.world.grid import OccupancyGrid
 
 __all__ = ["GridGraph"]
@@ -54,13 +55,33 @@ class GridGraph:
         4 or 8 in 2-D (default 8); 6, 18 or 26 in 3-D (default 26).
     corner_cutting : bool, optional
         Allow moves whose bounding box touches an occupied cell (default False).
+    prune_dead_ends : bool, optional
+        Find the dead-end trees once (:mod:`flatpilot.planning.dead_ends`) so that searches
+        walk them instead of expanding them (default True). Costs are the same either way; set
+        False to see textbook expansion counts.
+    landmarks : int, optional
+        Number of landmarks for A*'s heuristic (default 0: the obstacle-free distance alone).
+        Each costs one Dijkstra over the map when the graph is built and 8 bytes per cell; on
+        maps where obstacles make paths much longer than the obstacle-free distance, 8
+        landmarks cut A*'s expansions several times (see :mod:`flatpilot.planning.landmarks`).
+
+    Attributes
+    ----------
+    move_mask : ndarray of uint, shape (padded cells,)
+        Bit ``m`` set when move ``m`` is legal from the cell.
+    core_moves, exit, depth : ndarray, shape (padded cells,)
+        The moves searched and the dead-end trees (see :func:`~flatpilot.planning.dead_ends.peel`);
+        without pruning ``core_moves`` is ``move_mask`` and there are no trees.
+    landmark_distances : ndarray of float, shape (padded cells, landmarks)
+        Distance (cells) from each landmark to each core cell, ``inf`` where unreachable.
 
     Notes
     -----
     The buffers make repeated queries cheap; one graph must not serve two searches at once.
     """
 
-    def __init__(self, grid, connectivity: int | None = None, corner_cutting: bool = False):
+    def __init__(self, grid, connectivity: int | None = None, corner_cutting: bool = False,
+                 prune_dead_ends: bool = True, landmarks: int = 0):
         self.grid = grid if isinstance(grid, OccupancyGrid) else OccupancyGrid(grid)
         dim = self.grid.dim
         connectivity = (8 if dim == 2 else 26) if connectivity is None else int(connectivity)
@@ -77,11 +98,22 @@ class GridGraph:
         mask_type = np.uint8 if self.move_count <= 8 else np.uint32
         self.move_mask = _legal_move_masks(self.free, self.offsets, self.required, self.required_count,
                                            np.zeros(self.free.size, mask_type))
+        if prune_dead_ends:
+            self.core_moves, self.exit, self.depth = peel(self.move_mask, self.offsets)
+        else:
+            self.core_moves = self.move_mask
+            self.exit = np.full(self.free.size, -1, np.int64)
+            self.depth = np.zeros(self.free.size, np.int32)
         self._g = np.empty(self.free.size)
         self._parent = np.empty(self.free.size, np.int32 if self.free.size < 2**31 else np.int64)
         self._state = np.zeros(self.free.size, np.int32)
         self._query = 0
         self.jump_tables = None  # built by the first Jump Point Search on this graph
+        self.landmark_distances = np.zeros((self.free.size, 0))
+        if landmarks:
+            from flatpilot.planning.landmarks import farthest_landmarks  # it searches this graph
+
+            self.landmark_distances = farthest_landmarks(self, landmarks)
 
     @property
     def move_count(self) -> int:
