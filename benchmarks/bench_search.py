@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from flatpilot.planning import GridGraph, astar, dijkstra, jps
+from flatpilot.planning.landmarks import farthest_landmarks
 from flatpilot.world import read_3dmap, read_3dscen, read_map, read_scen
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "movingai"
@@ -101,7 +102,8 @@ def bench_2d(pmp_queries: int) -> None:
         from python_motion_planning.path_planner import AStar as PmpAStar
     except ImportError:
         PmpAStar = None
-    print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query)")
+    GridGraph(np.zeros((4, 4), bool), landmarks=1)  # loads the compiled kernels before timing builds
+    print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query; build, +L: ms per map)")
     print(f"{'map':16s} {'build':>6s} {'+L':>5s} {'A*':>7s} {'A*+L':>6s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s}"
           f" {'pyastar2d':>9s} {'pmp A*':>9s}  {'A*/pya':>6s} {'A*+L/pya':>8s} {'A*/JPS':>6s} {'pmp/A*':>7s}"
           f" {'pmp/JPS':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
@@ -113,7 +115,8 @@ def bench_2d(pmp_queries: int) -> None:
         scen = read_scen(f"{path}.scen")
         longest = np.argsort(scen.optimal)[-10:]
         build, graph = timed(GridGraph, grid)
-        build_landmarks, guided = timed(GridGraph, grid, landmarks=8)
+        guided = GridGraph(grid)
+        build_landmarks, guided.landmark_distances = timed(farthest_landmarks, guided, 8)
         astar(graph, scen.start[longest[0]], scen.goal[longest[0]])
         jps(graph, scen.start[longest[0]], scen.goal[longest[0]])
         weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
@@ -152,7 +155,7 @@ def bench_2d(pmp_queries: int) -> None:
         # pmp ran on the longest queries only: compare with our A* on the same ones.
         ours_same = float(np.median(np.array(t_a)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
         jps_same = float(np.median(np.array(t_j)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
-        print(f"{path.stem:16s} {build * 1e3:6.0f} {(build_landmarks - build) * 1e3:5.0f} {med['a']:7.2f} {med['l']:6.2f}"
+        print(f"{path.stem:16s} {build * 1e3:6.0f} {build_landmarks * 1e3:5.0f} {med['a']:7.2f} {med['l']:6.2f}"
               f" {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
               f"  {med['a'] / med['p']:6.2f} {med['l'] / med['p']:8.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f}"
               f" {pmp_ms / jps_same:7.0f} {sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
@@ -209,7 +212,23 @@ def bench_3d() -> None:
     dd, _ = timed(dijkstra, graph, (0, 0, 0), (99, 99, 99), repeat=REPEAT)
     print(f"random 100^3 (20 % blocked): graph {build * 1e3:.0f} ms, corner-to-corner A* {dt * 1e3:.1f} ms "
           f"({res.expansions} expansions, cost {res.cost:.2f}), Dijkstra {dd * 1e3:.0f} ms")
+    bench_3d_landmarks(graph, occupied, rng)
     bench_3d_csgraph(rng)
+
+
+def bench_3d_landmarks(graph: GridGraph, occupied: np.ndarray, rng) -> None:
+    """A* with and without 8 landmarks on 20 random pairs of free cells (the corners would be
+    the best case: the farthest-first landmarks sit there)."""
+    free = np.argwhere(~occupied)
+    pairs = free[rng.choice(len(free), (20, 2))]
+    plain = [timed(astar, graph, s, g, repeat=REPEAT) for s, g in pairs]
+    build, graph.landmark_distances = timed(farthest_landmarks, graph, 8)
+    guided = [timed(astar, graph, s, g, repeat=REPEAT) for s, g in pairs]
+    graph.landmark_distances = graph.landmark_distances[:, :0]
+    assert all(abs(a[1].cost - b[1].cost) < 1e-9 for a, b in zip(plain, guided))
+    print(f"random 100^3, 20 random pairs: A* median {np.median([t for t, _ in plain]) * 1e3:.1f} ms "
+          f"({int(np.median([r.expansions for _, r in plain]))} expansions); with 8 landmarks (built in {build:.1f} s) "
+          f"{np.median([t for t, _ in guided]) * 1e3:.2f} ms ({int(np.median([r.expansions for _, r in guided]))} expansions)")
 
 
 def csgraph_of_3d(occupied: np.ndarray):

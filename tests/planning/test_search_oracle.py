@@ -94,8 +94,8 @@ def test_weighted_astar_is_bounded_suboptimal():
        prune=st.booleans(), landmarks=st.sampled_from([0, 3]))
 def test_any_grid_optimal_paths_are_legal_and_cost_what_they_claim(case, density, seed, prune, landmarks, path_cost):
     """The bucket queue takes nodes up to 1/64 cell out of order and re-expands what improves;
-    dead ends are walked, not searched; landmarks raise the heuristic. Over random grids the costs
-    still equal the oracle's and each path is a legal walk of that cost."""
+    dead ends are walked, not searched (by JPS too); landmarks raise the heuristic. Over random
+    grids the costs still equal the oracle's and each path is a legal walk of that cost."""
     dim, connectivity, corner_cutting = case
     rng = np.random.default_rng(seed)
     occupied = rng.random((25, 20) if dim == 2 else (9, 8, 7)) < density
@@ -108,7 +108,7 @@ def test_any_grid_optimal_paths_are_legal_and_cost_what_they_claim(case, density
     for row, s in enumerate(starts):
         for g in rng.choice(len(cells), 4):
             expected = truth[row, g]
-            for planner in (astar, dijkstra):
+            for planner in (astar, dijkstra, jps) if case == (2, 8, False) else (astar, dijkstra):
                 result = planner(search, cells[s], cells[g])
                 assert bool(result) == np.isfinite(expected)
                 if result:

@@ -213,21 +213,35 @@ def _search(graph: GridGraph, start, goal, heuristic_kind: int, weight: float, m
     flat, failure = validate_endpoints(graph, start, goal)
     if failure is not None:
         return failure
-    what = "dijkstra" if heuristic_kind == 0 else "A*"
-    up_start, up_goal, met = tree_walks(graph.exit, graph.depth, flat[0], flat[1])
+
+    def core_search(top_start, top_goal):
+        g, parent, state = graph.buffers()
+        moves = (graph.core_moves, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind)
+        if weight == 1.0:
+            landmarks = graph.landmark_distances if heuristic_kind else graph.landmark_distances[:, :0]
+            code, expansions, _, path = _exact_kernel(*moves, landmarks, top_start, top_goal, budget, g, parent, state,
+                                                      graph.next_query())
+        else:
+            code, expansions, _, path = _weighted_kernel(*moves, weight, top_start, top_goal, budget, g, parent, state,
+                                                         graph.next_query())
+        return code, expansions, path
+
+    return search_through_core(graph, flat[0], flat[1], core_search, "dijkstra" if heuristic_kind == 0 else "A*")
+
+
+def search_through_core(graph: GridGraph, start: int, goal: int, core_search, what: str) -> GridPath:
+    """Walk start and goal up their dead-end trees and search the core between the tops.
+
+    ``core_search(top_start, top_goal)`` returns ``(code, expansions, flat path)`` of a search
+    on the graph's core; it is not called when the path lies within one tree or cannot exist.
+    """
+    up_start, up_goal, met = tree_walks(graph.exit, graph.depth, start, goal)
     if met:  # both in one dead-end tree: its path is the only simple one
         return _found(graph, np.concatenate((up_start, up_goal[-2::-1])), 0, what)
     top_start, top_goal = up_start[-1], up_goal[-1]
     if graph.core_moves[top_start] == 0 or graph.core_moves[top_goal] == 0:
         return finish(graph, _NO_PATH, 0, np.inf, np.empty(0, np.int64), what)  # a tree of its own
-    g, parent, state = graph.buffers()
-    moves = (graph.core_moves, graph.strides, graph.offsets, graph.deltas, graph.costs, heuristic_kind)
-    query = graph.next_query()
-    if weight == 1.0:
-        landmarks = graph.landmark_distances if heuristic_kind else graph.landmark_distances[:, :0]
-        code, expansions, _, core = _exact_kernel(*moves, landmarks, top_start, top_goal, budget, g, parent, state, query)
-    else:
-        code, expansions, _, core = _weighted_kernel(*moves, weight, top_start, top_goal, budget, g, parent, state, query)
+    code, expansions, core = core_search(top_start, top_goal)
     if code != _FOUND:
         return finish(graph, code, expansions, np.inf, core, what)
     return _found(graph, np.concatenate((up_start[:-1], core, up_goal[-2::-1])), expansions, what)

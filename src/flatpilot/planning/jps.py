@@ -32,7 +32,7 @@ from numba import njit
 
 from flatpilot.errors import InvalidInput
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
-from flatpilot.planning.astar import cell_of, finish, max_expansions_value, validate_endpoints
+from flatpilot.planning.astar import cell_of, max_expansions_value, search_through_core, validate_endpoints
 from flatpilot.planning.grid_graph import GridGraph
 
 __all__ = ["jps"]
@@ -58,6 +58,13 @@ def jps(grid, start, goal, *, max_expansions=None):
     GridPath
         Same cost as :func:`astar`; ``cells`` is the full cell path, ``expansions`` counts jump
         points.
+
+    Notes
+    -----
+    Like :func:`astar`, JPS walks the graph's dead-end trees and searches only its core: the
+    jump tables are those of the grid whose free cells are the core's. In 2-D without corner
+    cutting that grid has the same moves between core cells (a free side cell of a diagonal
+    move between two core cells has two neighbours that stay, so it is in the core too).
     """
     if not isinstance(grid, GridGraph) and np.ndim(getattr(grid, "occupied", grid)) != 2:
         raise InvalidInput("jps: needs an 8-connected 2-D grid without corner cutting")
@@ -69,11 +76,16 @@ def jps(grid, start, goal, *, max_expansions=None):
     if failure is not None:
         return failure
     if graph.jump_tables is None:
-        graph.jump_tables = jump_tables(graph.free, graph.strides[0])
-    g, parent, state = graph.buffers()
-    code, expansions, cost, path = _jps_kernel(graph.free, *graph.jump_tables, graph.strides[0], flat[0], flat[1],
-                                               budget, g, parent, state, graph.next_query())
-    return finish(graph, code, expansions, cost, path, "JPS")
+        core_free = (graph.core_moves != 0).view(np.uint8)
+        graph.jump_tables = (core_free, *jump_tables(core_free, graph.strides[0]))
+
+    def core_search(top_start, top_goal):
+        g, parent, state = graph.buffers()
+        code, expansions, _, path = _jps_kernel(*graph.jump_tables, graph.strides[0], top_start, top_goal, budget, g,
+                                                parent, state, graph.next_query())
+        return code, expansions, path
+
+    return search_through_core(graph, flat[0], flat[1], core_search, "JPS")
 
 
 def jump_tables(free, sx):
