@@ -183,7 +183,7 @@ def bench_den312d() -> None:
     t_a = [timed(astar, graph, scen.start[i], scen.goal[i], repeat=REPEAT)[0] for i in longest]
     t_j = [timed(jps, graph, scen.start[i], scen.goal[i], repeat=REPEAT)[0] for i in longest]
     print(f"\n## den312d (65 x 81), 10 longest scenarios: A* median {np.median(t_a) * 1e3:.3f} ms, "
-          f"JPS median {np.median(t_j) * 1e6:.0f} us (each including about 25 us of Python argument checks and result building)")
+          f"JPS median {np.median(t_j) * 1e6:.0f} us (each including about 14 us of Python argument checks and result building)")
 
 
 def bench_3d() -> None:

@@ -114,12 +114,8 @@ def straight_table(free, sx):
             ahead = c + step
             if ahead < 0 or ahead >= n or free[ahead] == 0:
                 continue
-            if (free[ahead + side] and not free[c + side]) or (free[ahead - side] and not free[c - side]):
-                table[c, k] = 1
-            elif table[ahead, k] > 0:
-                table[c, k] = table[ahead, k] + 1
-            else:
-                table[c, k] = table[ahead, k] - 1
+            forced = (free[ahead + side] and not free[c + side]) or (free[ahead - side] and not free[c - side])
+            table[c, k] = _one_step_back(table[ahead, k], forced)
     return table
 
 
@@ -145,13 +141,17 @@ def diagonal_table(free, straight, sx):
             ahead = c + step
             if free[c] == 0 or free[ahead] == 0 or free[c + dx * sx] == 0 or free[c + dy] == 0:
                 continue
-            if straight[ahead, kx] > 0 or straight[ahead, ky] > 0:
-                table[c, k] = 1
-            elif table[ahead, k] > 0:
-                table[c, k] = table[ahead, k] + 1
-            else:
-                table[c, k] = table[ahead, k] - 1
+            table[c, k] = _one_step_back(table[ahead, k], straight[ahead, kx] > 0 or straight[ahead, ky] > 0)
     return table
+
+
+@njit(cache=True, inline="always")
+def _one_step_back(ahead_value, stop_ahead):
+    """A scan table's value one step before a cell with value ``ahead_value``: 1 if the scan
+    stops at that cell, else one step more to the same stop (``f + 1``) or run (``-(r + 1)``)."""
+    if stop_ahead:
+        return 1
+    return ahead_value + 1 if ahead_value > 0 else ahead_value - 1
 
 
 @njit(cache=True, inline="always")
