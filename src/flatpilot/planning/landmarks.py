@@ -42,18 +42,18 @@ def farthest_landmarks(graph, count: int) -> np.ndarray:
     ----------
     graph : GridGraph
     count : int
-        Number of landmarks, >= 0. A graph whose core is empty (every cell in a dead-end tree,
-        as in a perfect maze) needs none and gets none.
+        Number of landmarks, >= 0; at most one per core cell is placed. A graph whose core is
+        empty (every cell in a dead-end tree, as in a perfect maze) needs none and gets none.
 
     Returns
     -------
-    ndarray of float, shape (padded cells, count) or (padded cells, 0)
+    ndarray of float, shape (padded cells, min(count, core cells))
         ``d(L_k, cell)`` in cells, ``inf`` where unreachable.
     """
     if isinstance(count, bool) or int(count) != count or count < 0:
         raise InvalidInput(f"landmarks: expected a non-negative integer, got {count!r}")
     core = np.flatnonzero(graph.core_moves)
-    table = np.empty((graph.free.size, int(count) if core.size else 0))
+    table = np.empty((graph.free.size, min(int(count), core.size)))
     nearest = flat_distances(graph, graph.core_moves, core[0]) if core.size else None
     for k in range(table.shape[1]):
         landmark = int(np.argmax(np.where(np.isfinite(nearest), nearest, -1.0)))
