@@ -10,6 +10,11 @@ cost. The returned cost is therefore the exact optimum (improvements below 1e-9 
 ignored, so that sums of 1, sqrt 2 and sqrt 3 taken in another order do not count as better).
 Dijkstra is the same loop with a zero heuristic.
 
+Every search first walks start and goal up their dead-end trees
+(:mod:`flatpilot.planning.dead_ends`) and searches only the graph's core between the tops; a
+:class:`GridGraph` built with ``landmarks`` raises A*'s heuristic with stored distances
+(:mod:`flatpilot.planning.landmarks`), still consistent, so still exact.
+
 ``weight = w > 1`` makes the heuristic inconsistent; that search keeps a binary heap of
 ``(f, h)`` (ties to the deeper node), expands each node once and returns a path at most ``w``
 times the optimum, usually after fewer expansions.
