@@ -42,8 +42,11 @@ def bucket_of(f):
 def queue_new(capacity):
     """An empty queue: ``(head, entries, entry_g, counters)``."""
     capacity = max(capacity, 16)
-    return (np.full(RING, -1, np.int64), np.empty((capacity, 2), np.int64), np.empty(capacity),
-            np.array([0, -1, 0], np.int64))
+    head = np.empty(RING, np.int64)
+    head[:] = -1
+    counters = np.zeros(3, np.int64)
+    counters[_FREE] = -1
+    return head, np.empty((capacity, 2), np.int64), np.empty(capacity), counters
 
 
 @njit(cache=True, inline="always")
@@ -57,8 +60,10 @@ def queue_grown(entries, entry_g):
     """``(entries, entry_g)`` of twice the capacity, holding the same rows."""
     rows = entries.shape[0]
     bigger, bigger_g = np.empty((2 * rows, 2), np.int64), np.empty(2 * rows)
-    bigger[:rows] = entries
-    bigger_g[:rows] = entry_g
+    for row in range(rows):  # element loops: slice assignment would take seconds to compile
+        bigger[row, 0] = entries[row, 0]
+        bigger[row, 1] = entries[row, 1]
+        bigger_g[row] = entry_g[row]
     return bigger, bigger_g
 
 

@@ -40,7 +40,9 @@ def heap_new(capacity):
 def heap_grow(heap):
     """A heap of twice the capacity holding the same entries."""
     bigger = np.empty((2 * heap.shape[0], 2), np.int64)
-    bigger[: heap.shape[0]] = heap
+    for row in range(heap.shape[0]):  # element loops: slice assignment would take seconds to compile
+        bigger[row, 0] = heap[row, 0]
+        bigger[row, 1] = heap[row, 1]
     return bigger
 
 

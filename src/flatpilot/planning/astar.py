@@ -278,11 +278,13 @@ def free_distance(kind, ax, ay, az):
 @njit(cache=True)
 def landmark_columns(landmarks, goal):
     """The landmarks that reach ``goal`` (columns of ``landmarks``) and their distances to it."""
-    if goal < 0 or landmarks.shape[1] == 0:
-        return np.empty(0, np.int64), np.empty(0)
-    row = landmarks[goal]
-    columns = np.flatnonzero(row < np.inf)
-    return columns, row[columns]
+    columns, to_goal = np.empty(landmarks.shape[1], np.int64), np.empty(landmarks.shape[1])
+    count = 0
+    for k in range(landmarks.shape[1] if goal >= 0 else 0):
+        if landmarks[goal, k] < np.inf:
+            columns[count], to_goal[count] = k, landmarks[goal, k]
+            count += 1
+    return columns[:count], to_goal[:count]
 
 
 @njit(cache=True, inline="always")

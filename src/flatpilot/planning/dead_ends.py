@@ -57,11 +57,13 @@ def peel(move_mask, offsets):
     """
     n, n_moves = move_mask.size, offsets.size
     degree = np.zeros(n, np.int32)
-    for c in range(n):
+    alive = np.zeros(n, np.bool_)
+    exit = np.empty(n, np.int64)
+    for c in range(n):  # element loops throughout: array expressions take long to compile
         for m in range(n_moves):
             degree[c] += (move_mask[c] >> m) & 1
-    alive = move_mask != 0
-    exit = np.full(n, -1, np.int64)
+        alive[c] = move_mask[c] != 0
+        exit[c] = -1
     order = np.empty(n, np.int64)  # removed cells, in removal order (a stack of dead ends first)
     removed = 0
     stack = np.empty(n, np.int64)
@@ -91,8 +93,9 @@ def peel(move_mask, offsets):
         c = order[k]
         if exit[c] >= 0:
             depth[c] = depth[exit[c]] + 1
-    core_moves = np.zeros_like(move_mask)
+    core_moves = np.empty_like(move_mask)
     for c in range(n):
+        core_moves[c] = 0
         if alive[c]:
             bits = 0
             for m in range(n_moves):
