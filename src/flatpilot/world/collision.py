@@ -221,7 +221,9 @@ def _segments(world, p0, p1, radius):
 def _segment_box_sqdist(a, b, lo, hi):
     """Exact squared distance between segment a->b and box [lo, hi] (any dimension)."""
     dim = a.size
-    d = b - a
+    d = np.empty(dim)
+    for i in range(dim):
+        d[i] = b[i] - a[i]
     cuts = np.empty(2 * dim + 2)
     cuts[0], cuts[1] = 0.0, 1.0
     n = 2
@@ -232,7 +234,7 @@ def _segment_box_sqdist(a, b, lo, hi):
                 if 0.0 < t < 1.0:
                     cuts[n] = t
                     n += 1
-    cuts = np.sort(cuts[:n])
+    _insertion_sort(cuts, n)
     best = np.inf
     for k in range(n - 1):
         t0, t1 = cuts[k], cuts[k + 1]
@@ -257,6 +259,19 @@ def _segment_box_sqdist(a, b, lo, hi):
             value += gap * gap
         best = min(best, value)
     return best
+
+
+@njit(cache=True)
+def _insertion_sort(values, n):
+    """Sort ``values[:n]`` in place; for the few cut parameters of one segment (numba's np.sort
+    would add more than a second of compilation)."""
+    for k in range(1, n):
+        v = values[k]
+        j = k - 1
+        while j >= 0 and values[j] > v:
+            values[j + 1] = values[j]
+            j -= 1
+        values[j + 1] = v
 
 
 @njit(cache=True)
