@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["BUCKETS_PER_CELL", "RING", "queue_new", "queue_room", "queue_grown", "queue_push", "queue_pop", "bucket_of"]
+__all__ = ["BUCKETS_PER_CELL", "RING", "queue_new", "queue_length", "bucket_empty", "queue_room", "queue_grown",
+           "queue_push", "queue_pop", "bucket_of"]
 
 BUCKETS_PER_CELL = 64.0
 RING = 256  # > 2 sqrt(3) * BUCKETS_PER_CELL: the widest priority range of open nodes in 3-D
@@ -47,6 +48,18 @@ def queue_new(capacity):
     counters = np.zeros(3, np.int64)
     counters[_FREE] = -1
     return head, np.empty((capacity, 2), np.int64), np.empty(capacity), counters
+
+
+@njit(cache=True, inline="always")
+def queue_length(counters):
+    """Entries queued (stale ones included)."""
+    return counters[_QUEUED]
+
+
+@njit(cache=True, inline="always")
+def bucket_empty(head, bucket):
+    """Whether ``bucket`` holds no entry."""
+    return head[bucket & (RING - 1)] < 0
 
 
 @njit(cache=True, inline="always")

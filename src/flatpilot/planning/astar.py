@@ -41,7 +41,8 @@ import numpy as np
 from numba import njit
 
 from flatpilot.errors import InvalidInput, check_positive
-from flatpilot.planning._buckets import RING, bucket_of, queue_grown, queue_new, queue_pop, queue_push, queue_room
+from flatpilot.planning._buckets import (bucket_empty, bucket_of, queue_grown, queue_length, queue_new, queue_pop,
+                                        queue_push, queue_room)
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
 from flatpilot.planning.dead_ends import tree_walks, walk_length
 from flatpilot.planning.grid_graph import GridGraph
@@ -343,8 +344,8 @@ def _exact_kernel(move_mask, strides, offsets, deltas, costs, kind, landmarks, s
     best = np.inf  # the goal's cost once reached; the search then finishes the goal's bucket
     expansions = 0
     n_moves = offsets.size
-    while counters[2] > 0:
-        if head[bucket & (RING - 1)] < 0:
+    while queue_length(counters) > 0:
+        if bucket_empty(head, bucket):
             if best < np.inf:
                 break
             bucket += 1
