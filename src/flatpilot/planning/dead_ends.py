@@ -35,7 +35,7 @@ __all__ = ["peel", "tree_walks", "walk_length"]
 
 
 @njit(cache=True)
-def peel(move_mask, offsets):
+def peel(move_mask, offsets, exit):
     """Remove dead ends until none is left.
 
     Parameters
@@ -44,29 +44,31 @@ def peel(move_mask, offsets):
         Bit ``m`` set when move ``m`` (``offsets[m]`` flat steps) from the cell is legal; the
         move graph must be symmetric (a legal move is legal backwards), as grid moves are.
     offsets : ndarray of int64, shape (moves,)
+    exit : ndarray of int32 or int64, shape (cells,)
+        Filled: for a removed cell the neighbour it leaves its tree by, -1 for a tree's root
+        and for core and blocked cells. Its type also serves for the cell lists used meanwhile
+        (int32 halves the memory of large 3-D grids).
 
     Returns
     -------
     core_moves : ndarray like ``move_mask``
-        The legal moves between core cells; 0 for every other cell.
-    exit : ndarray of int64, shape (cells,)
-        For a removed cell the neighbour it leaves its tree by, -1 for a tree's root and for
-        core and blocked cells.
+        The legal moves between core cells, 0 for every other cell; ``move_mask`` itself when
+        there is no dead end.
+    exit : the argument
     depth : ndarray of int32, shape (cells,)
         Steps along exits to the tree's top (a core cell or a root); 0 off the trees.
     """
     n, n_moves = move_mask.size, offsets.size
-    degree = np.zeros(n, np.int32)
+    degree = np.zeros(n, np.uint8)
     alive = np.zeros(n, np.bool_)
-    exit = np.empty(n, np.int64)
     for c in range(n):  # element loops throughout: array expressions take long to compile
         for m in range(n_moves):
             degree[c] += (move_mask[c] >> m) & 1
         alive[c] = move_mask[c] != 0
         exit[c] = -1
-    order = np.empty(n, np.int64)  # removed cells, in removal order (a stack of dead ends first)
+    order = np.empty_like(exit)  # removed cells, in removal order (a stack of dead ends first)
     removed = 0
-    stack = np.empty(n, np.int64)
+    stack = np.empty_like(exit)
     top = 0
     for c in range(n):
         if alive[c] and degree[c] <= 1:
@@ -89,6 +91,8 @@ def peel(move_mask, offsets):
                     stack[top] = nb
                     top += 1
     depth = np.zeros(n, np.int32)
+    if removed == 0:
+        return move_mask, exit, depth
     for k in range(removed - 1, -1, -1):  # a cell's exit was removed after it, or is in the core
         c = order[k]
         if exit[c] >= 0:

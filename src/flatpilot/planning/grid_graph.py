@@ -98,14 +98,14 @@ class GridGraph:
         mask_type = np.uint8 if self.move_count <= 8 else np.uint32
         self.move_mask = _legal_move_masks(self.free, self.offsets, self.required, self.required_count,
                                            np.zeros(self.free.size, mask_type))
+        index_type = np.int32 if self.free.size < 2**31 else np.int64
+        self.exit = np.full(self.free.size, -1, index_type)
         if prune_dead_ends:
-            self.core_moves, self.exit, self.depth = peel(self.move_mask, self.offsets)
+            self.core_moves, self.exit, self.depth = peel(self.move_mask, self.offsets, self.exit)
         else:
-            self.core_moves = self.move_mask
-            self.exit = np.full(self.free.size, -1, np.int64)
-            self.depth = np.zeros(self.free.size, np.int32)
+            self.core_moves, self.depth = self.move_mask, np.zeros(self.free.size, np.int32)
         self._g = np.empty(self.free.size)
-        self._parent = np.empty(self.free.size, np.int32 if self.free.size < 2**31 else np.int64)
+        self._parent = np.empty(self.free.size, index_type)
         self._state = np.zeros(self.free.size, np.int32)
         self._query = 0
         self.jump_tables = None  # built by the first Jump Point Search on this graph
