@@ -44,8 +44,8 @@ from flatpilot.errors import InvalidInput, check_positive
 from flatpilot.planning._buckets import (bucket_empty, bucket_of, queue_grown, queue_length, queue_new, queue_pop,
                                         queue_push, queue_room)
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
-from flatpilot.planning.dead_ends import tree_walks, walk_length
-from flatpilot.planning.grid_graph import GridGraph
+from flatpilot.planning.dead_ends import tree_walks
+from flatpilot.planning.grid_graph import GridGraph, cell_of, walk_length
 from flatpilot.planning.result import GridPath, PlanStatus
 
 __all__ = ["astar", "dijkstra", "distances"]
@@ -313,16 +313,6 @@ def trace_back(parent, start, goal):
         path[i] = node
         node = parent[node]
     return path
-
-
-@njit(cache=True, inline="always")
-def cell_of(node, s0, s1, inv0, inv1):
-    """Cell indices ``(x, y, z)`` of a flat index, for strides ``s0, s1`` (and ``inv = 1 / s``):
-    a multiplication instead of two integer divisions; exact while ``node < 2**50``."""
-    x = np.int64((node + 0.5) * inv0)
-    rest = node - x * s0
-    y = np.int64((rest + 0.5) * inv1)
-    return x, y, rest - y * s1
 
 
 @njit(cache=True)

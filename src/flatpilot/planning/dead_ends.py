@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["peel", "tree_walks", "walk_length"]
+__all__ = ["peel", "tree_walks"]
 
 
 @njit(cache=True)
@@ -140,17 +140,3 @@ def tree_walks(exit, depth, start, goal):
         j += 1
         up_start[i], up_goal[j] = a, b
     return up_start[: i + 1], up_goal[: j + 1], a == b
-
-
-@njit(cache=True)
-def walk_length(flat, s0, s1):
-    """Length (cells) of a walk of neighbouring flat cells, strides ``s0, s1, 1``: each step
-    costs the square root of the number of axes it changes."""
-    total = 0.0
-    for k in range(1, flat.size):
-        a, b = flat[k - 1], flat[k]
-        ax, bx = a // s0, b // s0
-        ay, by = (a - ax * s0) // s1, (b - bx * s0) // s1
-        axes = (ax != bx) + (ay != by) + (a - ax * s0 - ay * s1 != b - bx * s0 - by * s1)
-        total += np.sqrt(axes)
-    return total

@@ -196,18 +196,40 @@ def _legal_move_masks(free, offsets, required, required_count, mask):
     return mask
 
 
+@njit(cache=True, inline="always")
+def cell_of(node, s0, s1, inv0, inv1):
+    """Cell indices ``(x, y, z)`` of a flat index, for strides ``s0, s1`` (and ``inv = 1 / s``):
+    a multiplication instead of two integer divisions; exact while ``node < 2**50``."""
+    x = np.int64((node + 0.5) * inv0)
+    rest = node - x * s0
+    y = np.int64((rest + 0.5) * inv1)
+    return x, y, rest - y * s1
+
+
 @njit(cache=True)
 def _cells_of(flat, s0, s1, dim):
     """Unpadded cell indices (K, dim) of padded flat indices (K,) with strides ``s0, s1, 1``."""
     cells = np.empty((flat.size, dim), np.int64)
+    inv0, inv1 = 1.0 / s0, 1.0 / s1
     for k in range(flat.size):
-        x = flat[k] // s0
-        y = (flat[k] - x * s0) // s1
-        cells[k, 0] = x - 1
-        cells[k, 1] = y - 1
+        x, y, z = cell_of(flat[k], s0, s1, inv0, inv1)
+        cells[k, 0], cells[k, 1] = x - 1, y - 1
         if dim == 3:
-            cells[k, 2] = flat[k] - x * s0 - y * s1 - 1
+            cells[k, 2] = z - 1
     return cells
+
+
+@njit(cache=True)
+def walk_length(flat, s0, s1):
+    """Length (cells) of a walk of neighbouring flat cells, strides ``s0, s1, 1``: each step
+    costs the square root of the number of axes it changes."""
+    inv0, inv1 = 1.0 / s0, 1.0 / s1
+    total = 0.0
+    for k in range(1, flat.size):
+        ax, ay, az = cell_of(flat[k - 1], s0, s1, inv0, inv1)
+        bx, by, bz = cell_of(flat[k], s0, s1, inv0, inv1)
+        total += np.sqrt((ax != bx) + (ay != by) + (az != bz))
+    return total
 
 
 def _padded_free(occupied: np.ndarray) -> np.ndarray:

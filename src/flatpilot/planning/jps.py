@@ -32,8 +32,8 @@ from numba import njit
 
 from flatpilot.errors import InvalidInput
 from flatpilot.planning._heap import heap_grow, heap_new, heap_pop, heap_push, priority
-from flatpilot.planning.astar import cell_of, max_expansions_value, search_through_core, validate_endpoints
-from flatpilot.planning.grid_graph import GridGraph
+from flatpilot.planning.astar import max_expansions_value, search_through_core, validate_endpoints
+from flatpilot.planning.grid_graph import GridGraph, cell_of
 
 __all__ = ["jps"]
 
@@ -132,8 +132,8 @@ def diagonal_table(free, straight, sx):
     """
     n = free.size
     table = np.zeros((n, 4), np.int32)
-    for k in range(4):
-        dx, dy = (1, 1, -1, -1)[k], (1, -1, 1, -1)[k]
+    for dx, dy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        k = _diagonal_index(dx, dy)
         kx, ky = _straight_index(dx, 0), _straight_index(0, dy)
         step = dx * sx + dy
         first, last, inc = (n - 1, -1, -1) if step > 0 else (0, n, 1)
@@ -162,6 +162,12 @@ def _straight_index(dx, dy):
     return 2 if dy > 0 else 3
 
 
+@njit(cache=True, inline="always")
+def _diagonal_index(dx, dy):
+    """Column of diagonal direction ``(dx, dy)`` in the diagonal table."""
+    return (0 if dy > 0 else 1) if dx > 0 else (2 if dy > 0 else 3)
+
+
 @njit(cache=True)
 def _jump_straight(table, node, x, y, dx, dy, gx, gy):
     """Steps from ``node`` (cell ``x, y``) along ``(dx, dy)``, one of them 0, to the first jump
@@ -184,7 +190,7 @@ def _jump_diagonal(straight, diagonal, node, x, y, dx, dy, gx, gy, sx):
     """Diagonal steps from ``node`` (cell ``x, y``) along ``(dx, dy)`` to the first jump point, or
     0 for none: the earliest of the table's stop, the goal on the diagonal, and the diagonal cell in the
     goal's column (row) if the goal lies on its straight run along y (x) before a forced cell."""
-    value = diagonal[node, (0 if dy > 0 else 1) if dx > 0 else (2 if dy > 0 else 3)]
+    value = diagonal[node, _diagonal_index(dx, dy)]
     run = value if value > 0 else -value
     stop = value if value > 0 else run + 1  # run + 1: no stop
     step = dx * sx + dy
