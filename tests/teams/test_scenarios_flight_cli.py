@@ -69,7 +69,7 @@ def test_scene_has_every_robot_planned_and_flown(window_plan):
 
 
 def _run(argv):
-    from flatpilot.cli_team import add_team_parser, run_team
+    from flatpilot.cli.team import add_team_parser, run_team
 
     sub = argparse.ArgumentParser(prog="flatpilot").add_subparsers(dest="command")
     return run_team(add_team_parser(sub).parse_args(argv))

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from flatpilot.cli_tune import add_tune_parser, run_tune
+from flatpilot.cli.tune import add_tune_parser, run_tune
 from flatpilot.tuning import load_gains
 from flatpilot.vehicles import preset
 

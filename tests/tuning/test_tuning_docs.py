@@ -8,7 +8,7 @@ import pytest
 
 MODULES = ["flatpilot.tuning.pso", "flatpilot.tuning.references", "flatpilot.tuning.costs", "flatpilot.tuning.space",
            "flatpilot.tuning.evaluate", "flatpilot.tuning.executors", "flatpilot.tuning.gains",
-           "flatpilot.tuning.tune", "flatpilot.viz.tuning", "flatpilot.cli_tune"]
+           "flatpilot.tuning.tune", "flatpilot.viz.tuning", "flatpilot.cli.tune"]
 
 
 @pytest.mark.parametrize("name", MODULES)

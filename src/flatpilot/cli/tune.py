@@ -16,7 +16,7 @@ checkpoint is kept; the message says how to resume).
 Examples
 --------
 >>> import argparse
->>> from flatpilot.cli_tune import add_tune_parser
+>>> from flatpilot.cli.tune import add_tune_parser
 >>> sub = argparse.ArgumentParser(prog="flatpilot").add_subparsers(dest="command")
 >>> args = add_tune_parser(sub).parse_args(["--controller", "se3", "--particles", "8"])
 >>> args.controller, args.particles, args.scenario

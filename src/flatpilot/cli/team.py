@@ -15,7 +15,7 @@ cut, a contact in flight), 2 bad input (one line on stderr).
 Examples
 --------
 >>> import argparse
->>> from flatpilot.cli_team import add_team_parser
+>>> from flatpilot.cli.team import add_team_parser
 >>> sub = argparse.ArgumentParser(prog="flatpilot").add_subparsers(dest="command")
 >>> args = add_team_parser(sub).parse_args(["cluttered_field", "--robots", "3"])
 >>> args.scenario, args.robots, args.solver

@@ -52,8 +52,8 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", parents=[common], help="open a report's interactive viewer")
     view.add_argument("report_dir")
     view.add_argument("--no-browser", action="store_true", help="only print the viewer's path")
-    from flatpilot.cli_team import add_team_parser
-    from flatpilot.cli_tune import add_tune_parser
+    from flatpilot.cli.team import add_team_parser
+    from flatpilot.cli.tune import add_tune_parser
 
     add_tune_parser(sub, parents=[common])
     add_team_parser(sub, parents=[common])
@@ -215,6 +215,3 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return EXIT_INTERNAL
 
-
-if __name__ == "__main__":
-    sys.exit(main())
