@@ -1,5 +1,6 @@
-"""Grid-search test fixtures: the MovingAI files (the ``shared`` folder beside the checkout),
-deterministic samples and an independent move checker."""
+"""Grid-search test fixtures: the MovingAI files (a subset vendored in ``tests/data/movingai``, the
+full set in the ``shared`` folder beside the checkout), deterministic samples and an independent
+move checker."""
 
 import itertools
 from pathlib import Path
@@ -9,13 +10,20 @@ import numpy as np
 import pytest
 
 MOVINGAI = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "movingai"
+VENDORED = Path(__file__).resolve().parents[1] / "data" / "movingai"
+
+
+def find_movingai(name: str) -> Path:
+    """The MovingAI file ``name`` (e.g. ``"2d/arena.map"``): vendored, else from the full set, else skip."""
+    for folder in (VENDORED, MOVINGAI):
+        if (folder / name).is_file():
+            return folder / name
+    pytest.skip(f"MovingAI file {name} is not vendored and the full set is not at {MOVINGAI.resolve()}")
 
 
 @pytest.fixture(scope="session")
-def movingai_dir() -> Path:
-    if not (MOVINGAI / "2d").is_dir():
-        pytest.skip(f"MovingAI benchmark files not found at {MOVINGAI.resolve()} (see its PROVENANCE.md)")
-    return MOVINGAI
+def movingai_file():
+    return find_movingai
 
 
 def even_sample(count: int, size: int) -> np.ndarray:

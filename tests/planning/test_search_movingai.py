@@ -20,8 +20,8 @@ MAPS_2D = ["arena", "den312d", "ht_chantry", "lak303d", "brc202d", "AR0011SR", "
 
 
 @pytest.fixture(scope="module", params=MAPS_2D)
-def map2d(request, movingai_dir):
-    path = movingai_dir / "2d" / f"{request.param}.map"
+def map2d(request, movingai_file):
+    path = movingai_file(f"2d/{request.param}.map")
     grid = read_map(path)
     return grid, GridGraph(grid), read_scen(f"{path}.scen")
 
@@ -47,8 +47,8 @@ def test_dijkstra_agrees(map2d, sample):
 
 
 @pytest.mark.parametrize("name", ["Simple", "Complex"])
-def test_3d_astar_matches_3dscen(movingai_dir, name, sample, path_cost):
-    path = movingai_dir / "3d" / f"{name}.3dmap"
+def test_3d_astar_matches_3dscen(movingai_file, name, sample, path_cost):
+    path = movingai_file(f"3d/{name}.3dmap")
     grid, scen = read_3dmap(path), read_3dscen(f"{path}.3dscen")
     graph = GridGraph(grid, 26)
     for i in sample(len(scen), 150):
@@ -57,8 +57,8 @@ def test_3d_astar_matches_3dscen(movingai_dir, name, sample, path_cost):
     assert path_cost(grid.occupied, result.cells) == pytest.approx(result.cost)
 
 
-def test_3d_a1_in_exact_crops(movingai_dir, sample):
-    path = movingai_dir / "3d" / "A1.3dmap"
+def test_3d_a1_in_exact_crops(movingai_file, sample):
+    path = movingai_file("3d/A1.3dmap")
     grid, scen = read_3dmap(path), read_3dscen(f"{path}.3dscen")
     short = np.flatnonzero(scen.optimal <= 60)
     for i in short[sample(len(short), 20)]:
@@ -71,9 +71,9 @@ def test_3d_a1_in_exact_crops(movingai_dir, sample):
         assert abs(result.cost - length) <= scen.tolerance[i], (i, result.cost, length)
 
 
-def test_corner_cutting_changes_the_answer_on_3d(movingai_dir, sample):
+def test_corner_cutting_changes_the_answer_on_3d(movingai_file, sample):
     """The 3dscen costs need the bounding-box rule: with corner cutting some paths get shorter."""
-    path = movingai_dir / "3d" / "Simple.3dmap"
+    path = movingai_file("3d/Simple.3dmap")
     grid, scen = read_3dmap(path), read_3dscen(f"{path}.3dscen")
     cut = GridGraph(grid, 26, corner_cutting=True)
     costs = np.array([astar(cut, scen.start[i], scen.goal[i]).cost for i in sample(len(scen), 100)])
@@ -83,10 +83,10 @@ def test_corner_cutting_changes_the_answer_on_3d(movingai_dir, sample):
 
 
 @pytest.mark.parametrize("name", ["random512-40-0", "8room_000"])
-def test_landmarks_keep_the_optima_and_cut_expansions(movingai_dir, name, sample):
+def test_landmarks_keep_the_optima_and_cut_expansions(movingai_file, name, sample):
     """Maps where walls make paths much longer than the octile distance: 8 landmarks must keep
     every sampled optimum and at least halve A*'s expansions over the sample."""
-    path = movingai_dir / "2d" / f"{name}.map"
+    path = movingai_file(f"2d/{name}.map")
     grid, scen = read_map(path), read_scen(f"{path}.scen")
     plain, guided = GridGraph(grid), GridGraph(grid, landmarks=8)
     expansions = np.zeros(2)

@@ -55,5 +55,5 @@ def test_files_resolve_relative_paths_and_missing_files_are_named(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(builtin_scenario_text("window").replace('builtin = "window"', 'file = "room.json"'))
     assert load_scenario(path).world.file == str(tmp_path / "room.json")
-    with pytest.raises(InvalidInput, match="nope.toml"):
+    with pytest.raises(FileFormatError, match="nope.toml: no such scenario file"):
         load_scenario(tmp_path / "nope.toml")

@@ -36,9 +36,18 @@ def test_resume_from_the_cli_reproduces_the_gains(tmp_path):
     assert (first / "gains.toml").read_text() == (second / "gains.toml").read_text()
 
 
+def test_resume_writes_into_the_checkpoint_folder(tmp_path, monkeypatch):
+    """Without --out, a resumed run writes beside its checkpoint, not into flatpilot-out/."""
+    monkeypatch.chdir(tmp_path)
+    assert _run([*SMALL, "--out", "t", "--quiet"]) == 0
+    first = (tmp_path / "t" / "gains.toml").read_text()
+    (tmp_path / "t" / "gains.toml").unlink()
+    assert _run(["--resume", "t/checkpoint.json", "--quiet"]) == 0
+    assert (tmp_path / "t" / "gains.toml").read_text() == first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t"]
+
+
 @pytest.mark.parametrize("argv, message", [
-    (["--particles", "0"], "particles"),
-    (["--iterations", "0"], "iterations"),
     (["--gains", "kp_position,k_i"], "unknown gain 'k_i'"),
     (["nowhere"], "scenario"),
     (["--executor", "cloud"], "executor"),
@@ -52,10 +61,11 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message, monkeypatch)
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_unknown_controller_rejected_by_the_parser(capsys):
+@pytest.mark.parametrize("argv", [["--controller", "pid"], ["--particles", "0"], ["--iterations", "0"]])
+def test_bad_values_rejected_by_the_parser(capsys, argv):
     with pytest.raises(SystemExit) as info:
-        _run(["--controller", "pid"])
-    assert info.value.code == 2
+        _run(argv)
+    assert info.value.code == 2 and argv[0] in capsys.readouterr().err
 
 
 def test_run_tune_is_the_parser_default():

@@ -25,7 +25,7 @@ def test_round_trip_is_exact(tmp_path, cls):
 def test_missing_gains_take_the_defaults_of_the_model(tmp_path):
     path = tmp_path / "g.toml"
     path.write_text('format = "flatpilot-gains-1"\ncontroller = "se3"\n[gains]\nk_x = 0.5\n')
-    ctrl = load_gains(path, preset("hector"))
+    ctrl = load_gains(path, preset("hector"), allow_vehicle_mismatch=True)  # format 1 records no vehicle
     assert ctrl.k_x == 0.5 and ctrl.k_v == SE3Controller(preset("hector")).k_v
 
 
@@ -47,5 +47,5 @@ def test_bad_files_named(tmp_path, text, message):
 
 
 def test_missing_file_named(tmp_path):
-    with pytest.raises(FileFormatError, match="cannot read"):
+    with pytest.raises(FileFormatError, match="none.toml: no such gains file"):
         load_gains(tmp_path / "none.toml", P)

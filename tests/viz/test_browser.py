@@ -1,7 +1,8 @@
 """The viewer in a real headless Chromium: no script error, the scene drawn, the controls move the vehicle.
 
 Chromium (Debian's ``chromium`` package) is driven over the DevTools protocol on a pipe
-(``viz_browser.py``). Without it the tests skip, except under CI (``CI`` set), where they fail.
+(``viz_browser.py``). Without it the tests skip, except under CI (``CI=1``, as ``.ci/run`` sets
+it), where they fail.
 """
 
 import os
@@ -21,7 +22,7 @@ WIDTH, HEIGHT = 1280, 800
 def browser():
     executable = find_chromium()
     if executable is None:
-        if os.environ.get("CI"):
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
             pytest.fail("headless Chromium is required under CI (apt-get install -y chromium)")
         pytest.skip("headless Chromium is not installed (Debian: apt-get install chromium)")
     with Chromium(executable, width=WIDTH, height=HEIGHT) as chromium:
@@ -196,3 +197,22 @@ def test_sparse_scenes_render_without_errors(browser, scene, tmp_path):
     browser.evaluate("window.flatpilotViewer.setTime(0.5)")
     assert len(browser.screenshot().getcolors(1 << 22)) > 50
     _assert_no_script_error(browser)
+
+
+def test_a_missing_chromium_fails_under_ci_and_skips_elsewhere(tmp_path):
+    """Run this file's first browser test with no Chromium on the PATH, with and without CI=1."""
+    import subprocess
+    import sys
+
+    python_only = tmp_path / "bin"
+    python_only.mkdir()
+    (python_only / "python").symlink_to(sys.executable)
+    test = f"{__file__}::test_the_harness_sees_script_errors"
+    outcomes = {}
+    for ci in ("1", ""):
+        env = {**os.environ, "PATH": str(python_only), "CI": ci}
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs", test],
+                              capture_output=True, text=True, env=env, timeout=300)
+        outcomes[ci] = (proc.returncode, proc.stdout)
+    assert outcomes["1"][0] == 1 and "required under CI" in outcomes["1"][1]
+    assert outcomes[""][0] == 0 and "skipped" in outcomes[""][1]

@@ -1,8 +1,11 @@
 """The ``flatpilot`` command: a thin layer over library calls.
 
-Exit codes: 0 success, 1 the mission failed (no path, collision, divergence, missed goal),
-2 bad input (a one-line message, never a traceback). Heavy imports happen inside the
-subcommands, so ``flatpilot --help`` answers at once.
+Every subcommand shares the options of :mod:`flatpilot.cli.common` and its exit codes: 0 success,
+1 the mission failed (no path, collision, divergence, missed goal), 2 bad input (one line naming
+the file, table, key or option, never a traceback), 130 interrupted, 3 a bug. Output folders
+follow :mod:`flatpilot.scenario.output`: flatpilot writes only into folders it created, and checks
+them before any work. Heavy imports happen inside the subcommands, so ``flatpilot --help``
+answers at once.
 """
 
 from __future__ import annotations
@@ -11,19 +14,11 @@ import argparse
 import json
 import os
 import sys
+from contextlib import contextmanager
+
+from flatpilot.cli.common import EXIT_BAD_INPUT, EXIT_MISSION_FAILED, EXIT_OK, add_shared_options, guarded
 
 __all__ = ["main"]
-
-EXIT_OK, EXIT_MISSION_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
-
-
-def _common(parser, suppress: bool):
-    """Global options, accepted before or after the subcommand."""
-    default = (lambda v: argparse.SUPPRESS) if suppress else (lambda v: v)
-    parser.add_argument("--seed", type=int, default=default(None), help="seed of every random draw (overrides the scenario's)")
-    parser.add_argument("--out", default=default(None), metavar="DIR", help="report folder (default: flatpilot-out/<scenario>)")
-    parser.add_argument("--quiet", action="store_true", default=default(False), help="print nothing but errors")
-    parser.add_argument("--json", action="store_true", default=default(False), help="print a machine-readable summary on stdout")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -31,10 +26,10 @@ def _parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="flatpilot", description="Plan and fly robots through obstacle-dense worlds.")
     parser.add_argument("--version", action="version", version=f"flatpilot {__version__}")
-    _common(parser, suppress=False)
+    add_shared_options(parser, suppress=False)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     common = argparse.ArgumentParser(add_help=False)
-    _common(common, suppress=True)
+    add_shared_options(common, suppress=True)
 
     fly = sub.add_parser("fly", parents=[common], help="plan and fly a scenario, write a report")
     fly.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
@@ -67,8 +62,10 @@ def _say(args, *lines):
 
 
 def _scenario(args):
+    """The scenario the arguments name, its TOML text, and its default output folder name."""
     from flatpilot.scenario import resolve_scenario
     from flatpilot.scenario.builtin import builtin_scenario_text
+    from flatpilot.world.files import read_text
 
     scenario = resolve_scenario(args.scenario)
     if args.seed is not None:
@@ -76,9 +73,17 @@ def _scenario(args):
     if args.scenario is None or not (os.path.exists(args.scenario) or str(args.scenario).endswith(".toml")):
         text = builtin_scenario_text(scenario.name)
     else:
-        with open(args.scenario) as fh:
-            text = fh.read()
+        text = read_text(args.scenario, "scenario file")
     return scenario, text
+
+
+def _out(args, default: str):
+    """The output folder: ``--out``, else ``flatpilot-out/<default>``, checked before any work."""
+    from flatpilot.scenario.output import check_name, check_output_folder
+
+    if args.out is not None:
+        return check_output_folder(args.out, "--out")
+    return check_output_folder(os.path.join("flatpilot-out", check_name(default, "report name")), "--out (default)")
 
 
 def _cmd_fly(args) -> int:
@@ -86,9 +91,10 @@ def _cmd_fly(args) -> int:
     from flatpilot.scenario.report import summary_of, write_report
 
     scenario, text = _scenario(args)
+    target = _out(args, scenario.name)
     _say(args, f"flying {scenario.name}: {scenario.description}")
     report = fly(scenario, progress=not (args.quiet or args.json))
-    out = write_report(report, args.out or os.path.join("flatpilot-out", scenario.name), scenario_text=text)
+    out = write_report(report, target, scenario_text=text)
     if args.json:
         print(json.dumps(summary_of(report)))
     verdict = "success" if report.status else f"mission failed ({report.status.value})"
@@ -99,18 +105,18 @@ def _cmd_fly(args) -> int:
 
 
 def _cmd_plan(args) -> int:
-    from pathlib import Path
-
+    from flatpilot.scenario.output import claim_output_folder, record_outputs
     from flatpilot.scenario.pipeline import plan
     from flatpilot.trajectory import to_crazyflie_csv
 
     scenario, _ = _scenario(args)
+    target = _out(args, scenario.name + "-plan")
     report = plan(scenario, progress=not (args.quiet or args.json))
     if report.trajectory is None:
         print(f"flatpilot: mission failed ({report.status.value}): {report.message}", file=sys.stderr)
         return EXIT_MISSION_FAILED
-    out = Path(args.out or os.path.join("flatpilot-out", scenario.name + "-plan"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim_output_folder(target, "--out")
+    record_outputs(out, ["trajectory.json", "trajectory.csv"])
     report.trajectory.save(out / "trajectory.json")
     to_crazyflie_csv(report.trajectory, out / "trajectory.csv")
     if args.json:
@@ -160,9 +166,16 @@ def _cmd_scenario(args) -> int:
     from flatpilot.scenario.builtin import builtin_scenario_text
 
     path = Path(args.path)
+    text = builtin_scenario_text(args.base)
+    if path.is_dir():
+        raise InvalidInput(f"{path}: is a folder; give the scenario file's name, e.g. {path / 'scenario.toml'}")
     if path.exists() and not args.force:
         raise InvalidInput(f"{path}: exists; pass --force to overwrite")
-    path.write_text(builtin_scenario_text(args.base))
+    if not path.parent.is_dir():
+        raise InvalidInput(f"{path}: the folder {path.parent} does not exist; create it first")
+    if not os.access(path.parent, os.W_OK):
+        raise InvalidInput(f"{path}: the folder {path.parent} is not writable")
+    path.write_text(text, encoding="utf-8")
     _say(args, f"wrote {path} (from the built-in {args.base!r}); fly it with: flatpilot fly {path}")
     return EXIT_OK
 
@@ -187,31 +200,40 @@ _COMMANDS = {"fly": _cmd_fly, "plan": _cmd_plan, "worlds": _cmd_worlds, "scenari
              "scenario": _cmd_scenario, "view": _cmd_view}
 
 
+@contextmanager
+def _memory_limit(limit):
+    """``--memory-limit`` for the duration of one command (through the variable the checks read)."""
+    from flatpilot.scenario.memory import LIMIT_VARIABLE
+
+    before = os.environ.get(LIMIT_VARIABLE)
+    if limit is not None:
+        os.environ[LIMIT_VARIABLE] = str(limit)
+    try:
+        yield
+    finally:
+        if limit is not None:
+            if before is None:
+                os.environ.pop(LIMIT_VARIABLE, None)
+            else:
+                os.environ[LIMIT_VARIABLE] = before
+
+
 def main(argv=None) -> int:
-    """Run the command line; returns the exit code (also used as the console script's status)."""
+    """Run the command line; returns the exit code (also used as the console script's status).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+    """
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or argparse's usage error (exit 2, one message)
+        return EXIT_OK if exc.code is None else exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     if args.command is None:
         parser.print_help()
         return EXIT_OK
-    from flatpilot.errors import FlatpilotError, InfeasibleProblem
-
     handler = _COMMANDS.get(args.command) or args.func
-    try:
-        return handler(args)
-    except InfeasibleProblem as exc:
-        print(f"flatpilot: mission failed: {exc}", file=sys.stderr)
-        return EXIT_MISSION_FAILED
-    except FlatpilotError as exc:
-        print(f"flatpilot: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("flatpilot: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # a bug, not a user error: still one line, the traceback on request
-        if os.environ.get("FLATPILOT_DEBUG"):
-            raise
-        print(f"flatpilot: internal error: {type(exc).__name__}: {exc} (set FLATPILOT_DEBUG=1 for the traceback)",
-              file=sys.stderr)
-        return EXIT_INTERNAL
-
+    with _memory_limit(args.memory_limit):
+        return guarded(handler, args, "flatpilot")

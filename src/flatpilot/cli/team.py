@@ -8,9 +8,10 @@
 ``SCENARIO`` is a built-in team scenario (``window_swap``, the default, or ``cluttered_field``;
 see :mod:`flatpilot.teams.scenarios`). Writes ``plan.json`` (status, costs, every robot's
 trajectory), ``scene.json``, ``index.html`` (the interactive viewer) and ``scene.png`` to
-``DIR`` (default ``flatpilot-out/team-<scenario>``). Exit codes: 0 every robot flew its plan
-without a box meeting an obstacle or another box, 1 the mission failed (no plan, a corner still
-cut, a contact in flight), 2 bad input (one line on stderr).
+``DIR`` (default ``flatpilot-out/team-<scenario>``; it follows :mod:`flatpilot.scenario.output`
+and is checked before any work). Exit codes (:mod:`flatpilot.cli.common`): 0 every robot flew
+its plan without a box meeting an obstacle or another box, 1 the mission failed (no plan, a
+corner still cut, a contact in flight), 2 bad input (one line on stderr).
 
 Examples
 --------
@@ -30,9 +31,10 @@ import math
 import sys
 from pathlib import Path
 
-__all__ = ["add_team_parser", "run_team"]
+from flatpilot.cli.common import (EXIT_MISSION_FAILED, EXIT_OK, add_shared_options, guarded, non_negative_float,
+                                  positive_float, positive_int)
 
-EXIT_OK, EXIT_MISSION_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+__all__ = ["add_team_parser", "run_team"]
 
 
 def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
@@ -43,8 +45,8 @@ def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     subparsers : argparse._SubParsersAction
         From ``parser.add_subparsers()``.
     parents : sequence of argparse.ArgumentParser
-        Shared option parsers; ``--seed``, ``--out``, ``--quiet`` and ``--json`` are added here
-        only when no parent defines them.
+        Shared option parsers; the options of :func:`flatpilot.cli.common.add_shared_options` are
+        added here only when no parent defines them.
 
     Returns
     -------
@@ -55,34 +57,33 @@ def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                               description="Plan a quadrotor team by mixed-integer programming and fly it.")
     p.add_argument("scenario", nargs="?", default="window_swap",
                    help="built-in team scenario: window_swap (default) or cluttered_field")
-    p.add_argument("--robots", type=int, default=2, metavar="N", help="team size, 2 to 6 (default: 2)")
-    p.add_argument("--steps", type=int, default=10, metavar="K", help="time steps over the horizon (default: 10)")
+    p.add_argument("--robots", type=positive_int, default=2, metavar="N", help="team size, 2 to 6 (default: 2)")
+    p.add_argument("--steps", type=positive_int, default=10, metavar="K", help="time steps over the horizon (default: 10)")
     p.add_argument("--solver", choices=("scip", "highs"), default="scip",
                    help="scip: MIQP, squared snap (default); highs: MILP, L1 snap")
-    p.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="seconds for the solver (default: 60)")
-    p.add_argument("--mip-gap", type=float, default=0.01, metavar="G", help="relative gap to stop at (default: 0.01)")
-    _add_shared(p)
+    p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S", help="seconds for the solver (default: 60)")
+    p.add_argument("--mip-gap", type=non_negative_float, default=0.01, metavar="G", help="relative gap to stop at (default: 0.01)")
+    add_shared_options(p)
     p.set_defaults(func=run_team)
     return p
 
 
 def run_team(args) -> int:
-    """Run ``flatpilot team`` from parsed arguments; returns the exit code (see the module docstring)."""
-    from flatpilot.errors import FlatpilotError, InvalidInput, MissingDependency
+    """Run ``flatpilot team`` from parsed arguments; returns the exit code (see the module docstring).
 
-    try:
-        return _team(args)
-    except (InvalidInput, MissingDependency) as exc:
-        print(f"flatpilot team: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except FlatpilotError as exc:
-        print(f"flatpilot team: mission failed: {exc}", file=sys.stderr)
-        return EXIT_MISSION_FAILED
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From the parser of :func:`add_team_parser`.
+    """
+    return guarded(_team, args, "flatpilot team")
 
 
 def _team(args) -> int:
+    from flatpilot.scenario.output import check_output_folder
     from flatpilot.teams import fly_team, plan_team, team_scenario
 
+    out = check_output_folder(getattr(args, "out", None) or Path("flatpilot-out") / f"team-{args.scenario}", "--out")
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     seed = getattr(args, "seed", None)
     problem = team_scenario(args.scenario, args.robots, n_steps=args.steps, seed=0 if seed is None else seed)
@@ -90,7 +91,6 @@ def _team(args) -> int:
                 f"{problem.time_step:.3g} s, {len(problem.obstacles)} obstacles ({args.solver})")
     plan = plan_team(problem, solver=args.solver, time_limit=args.time_limit, mip_gap=args.mip_gap)
     flight = fly_team(plan) if plan.trajectories is not None else None
-    out = Path(getattr(args, "out", None) or Path("flatpilot-out") / f"team-{args.scenario}")
     written = _write_report(out, plan, flight, args.scenario)
     ok = bool(plan) and bool(flight)
     if getattr(args, "json", False):
@@ -115,9 +115,11 @@ def _verdict(plan, flight, ok) -> str:
 
 
 def _write_report(out: Path, plan, flight, scenario) -> list[Path]:
+    from flatpilot.scenario.output import claim_output_folder, record_outputs
     from flatpilot.teams import team_scene
 
-    out.mkdir(parents=True, exist_ok=True)
+    claim_output_folder(out, "--out")
+    record_outputs(out, ["plan.json", "scene.json", "index.html", "scene.png"])
     trajectories = [t.to_dict() for t in plan.trajectories] if plan.trajectories is not None else None
     (out / "plan.json").write_text(json.dumps({"scenario": scenario, "summary": plan.summary(),
                                                "robots": [r.name for r in plan.problem.robots],
@@ -143,17 +145,3 @@ def _say(quiet, *lines) -> None:
     if not quiet:
         for line in lines:
             print(line)
-
-
-def _add_shared(p) -> None:
-    shared = {
-        "--seed": dict(type=int, help="seed of the scenario's random obstacles (default: 0)"),
-        "--out": dict(metavar="DIR", help="report folder (default: flatpilot-out/team-<scenario>)"),
-        "--quiet": dict(action="store_true", help="print nothing but errors"),
-        "--json": dict(action="store_true", help="print a machine-readable summary on stdout"),
-    }
-    for flag, kwargs in shared.items():
-        try:
-            p.add_argument(flag, default=argparse.SUPPRESS, **kwargs)
-        except argparse.ArgumentError:
-            pass

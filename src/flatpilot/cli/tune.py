@@ -9,9 +9,11 @@
 ``SCENARIO`` is a tuning set (``mixed``, ``tracking``, ``attitude``) or a trajectory JSON file.
 Writes ``gains.toml`` (read by ``flatpilot fly``; format in :mod:`flatpilot.tuning.gains`),
 ``convergence.csv``, ``convergence.png``, ``comparison.png`` (held-out flights, default against
-tuned gains) and ``checkpoint.json`` (rewritten every iteration) to ``DIR``. A progress bar shows
-the best cost. Exit codes: 0 done, 2 bad input (one line on stderr), 130 interrupted (the
-checkpoint is kept; the message says how to resume).
+tuned gains) and ``checkpoint.json`` (rewritten every iteration) to ``DIR`` (default
+``flatpilot-out/tune-<controller>``; with ``--resume``, the checkpoint's folder). ``DIR`` follows
+:mod:`flatpilot.scenario.output` and is checked before any work. A progress bar shows the best
+cost. Exit codes (:mod:`flatpilot.cli.common`): 0 done, 2 bad input (one line on stderr),
+130 interrupted (the checkpoint is kept; the message says how to resume).
 
 Examples
 --------
@@ -30,9 +32,9 @@ import json
 import sys
 from pathlib import Path
 
-__all__ = ["add_tune_parser", "run_tune"]
+from flatpilot.cli.common import EXIT_INTERRUPTED, EXIT_OK, add_shared_options, guarded, positive_float, positive_int
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
+__all__ = ["add_tune_parser", "run_tune"]
 
 #: Problem options and their defaults (None on the parser, so that ``--resume`` can tell them apart).
 _PROBLEM_DEFAULTS = {"controller": "pd", "particles": 32, "iterations": 50, "vehicle": "crazyflie",
@@ -47,8 +49,8 @@ def add_tune_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     subparsers : argparse._SubParsersAction
         From ``parser.add_subparsers()``.
     parents : sequence of argparse.ArgumentParser
-        Shared option parsers; ``--seed``, ``--out``, ``--quiet`` and ``--json`` are added here only
-        when no parent defines them.
+        Shared option parsers; the options of :func:`flatpilot.cli.common.add_shared_options` are
+        added here only when no parent defines them.
 
     Returns
     -------
@@ -60,55 +62,44 @@ def add_tune_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default="mixed",
                    help="tuning set (mixed, tracking, attitude) or a trajectory .json file (default: mixed)")
     p.add_argument("--controller", choices=("pd", "so3", "se3"), help="controller to tune (default: pd)")
-    p.add_argument("--particles", type=int, metavar="N", help="swarm size (default: 32)")
-    p.add_argument("--iterations", type=int, metavar="K", help="swarm iterations (default: 50)")
+    p.add_argument("--particles", type=positive_int, metavar="N", help="swarm size (default: 32)")
+    p.add_argument("--iterations", type=positive_int, metavar="K", help="swarm iterations (default: 50)")
     p.add_argument("--executor", default="local", metavar="WHERE",
                    help="local (default), process, dask (a local cluster) or dask://HOST:PORT")
-    p.add_argument("--workers", type=int, metavar="N", help="processes of a process pool or local Dask cluster")
+    p.add_argument("--workers", type=positive_int, metavar="N", help="processes of a process pool or local Dask cluster")
     p.add_argument("--resume", metavar="CHECKPOINT", help="continue the run saved in CHECKPOINT")
     p.add_argument("--vehicle", help="vehicle preset or parameter .toml (default: crazyflie)")
-    p.add_argument("--scenarios", type=int, metavar="N", help="random flights in the tuning set (default: 4)")
-    p.add_argument("--flight-time", type=float, metavar="S", help="duration of each flight, s (default: 10)")
-    p.add_argument("--dt", type=float, metavar="S", help="control and integration step, s (default: 0.002)")
+    p.add_argument("--scenarios", type=positive_int, metavar="N", help="random flights in the tuning set (default: 4)")
+    p.add_argument("--flight-time", type=positive_float, metavar="S", help="duration of each flight, s (default: 10)")
+    p.add_argument("--dt", type=positive_float, metavar="S", help="control and integration step, s (default: 0.002)")
     p.add_argument("--gains", metavar="NAMES", help="comma-separated gains to tune (default: all)")
-    _add_shared(p)
+    add_shared_options(p)
     p.set_defaults(func=run_tune)
     return p
 
 
 def run_tune(args) -> int:
-    """Run ``flatpilot tune`` from parsed arguments; returns the exit code (see the module docstring)."""
-    from flatpilot.errors import FlatpilotError
+    """Run ``flatpilot tune`` from parsed arguments; returns the exit code (see the module docstring).
 
-    try:
-        return _tune(args)
-    except FlatpilotError as exc:
-        print(f"flatpilot tune: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-
-
-def _add_shared(p):
-    shared = {
-        "--seed": dict(type=int, help="seed of the flights and the swarm (default: 0)"),
-        "--out": dict(metavar="DIR", help="output folder (default: flatpilot-out/tune-<controller>)"),
-        "--quiet": dict(action="store_true", help="print nothing but errors"),
-        "--json": dict(action="store_true", help="print a machine-readable summary on stdout"),
-    }
-    for flag, kwargs in shared.items():
-        try:
-            p.add_argument(flag, default=argparse.SUPPRESS, **kwargs)
-        except argparse.ArgumentError:  # a parent parser already defines it
-            pass
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From the parser of :func:`add_tune_parser`.
+    """
+    return guarded(_tune, args, "flatpilot tune")
 
 
 def _tune(args):
+    from flatpilot.scenario.output import claim_output_folder, record_outputs
     from flatpilot.tuning.executors import check_executor_spec
 
     check_executor_spec(args.executor)
     problem, checkpoint, done = _resumed(args) if args.resume else _fresh(args)
-    out = Path(getattr(args, "out", None) or f"flatpilot-out/tune-{problem.controller}")
-    out.mkdir(parents=True, exist_ok=True)
+    default = Path(args.resume).parent if args.resume else Path("flatpilot-out") / f"tune-{problem.controller}"
+    out = claim_output_folder(getattr(args, "out", None) or default, "--out")
     checkpoint = checkpoint or out / "checkpoint.json"
+    if Path(checkpoint).parent == out:
+        record_outputs(out, [checkpoint])
     try:
         result = _run_with_progress(args, problem, checkpoint, done)
     except KeyboardInterrupt:
@@ -170,11 +161,14 @@ def _run_with_progress(args, problem, checkpoint, done):
 
 
 def _report(args, result, out, checkpoint):
+    from flatpilot.scenario.output import record_outputs
     from flatpilot.viz.tuning import plot_comparison, plot_convergence
 
+    record_outputs(out, ["gains.toml", "convergence.csv", "convergence.png", "comparison.png"])
     paths = result.write(out)
     paths["convergence_plot"] = out / "convergence.png"
     paths["comparison_plot"] = out / "comparison.png"
+    record_outputs(out, [p for p in paths.values() if Path(p).parent == out])
     paths["checkpoint"] = Path(checkpoint)
     plot_convergence(result.history, result.median_costs, result.default_cost, paths["convergence_plot"])
     plot_comparison(result.validation, paths["comparison_plot"])

@@ -54,7 +54,9 @@ def build_map(spec):
     """The 2-D map a :class:`WorldSpec` names for a ground robot."""
     if spec.map:
         from flatpilot.world import OccupancyGrid, read_map
+        from flatpilot.world.files import read_bytes
 
+        read_bytes(spec.map, "MovingAI map file")  # missing, a folder or unreadable: named, before parsing
         grid = read_map(spec.map)
         return OccupancyGrid(grid.occupied, spec.map_resolution, grid.origin * spec.map_resolution)
     if spec.builtin in _MAPS:

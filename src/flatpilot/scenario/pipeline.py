@@ -142,7 +142,7 @@ def build_vehicle(spec):
     if spec.overrides:
         try:
             params = params.replace(**{k: (np.array(v) if isinstance(v, list) else v) for k, v in spec.overrides.items()})
-        except TypeError as exc:
+        except (TypeError, ValueError) as exc:
             raise InvalidInput(f"vehicle.overrides: {exc}") from None
     radius = spec.radius if spec.radius is not None else 1.5 * params.arm_length
     return params, radius
@@ -152,12 +152,13 @@ def build_controller(spec, params):
     """The controller a :class:`ControllerSpec` names, for the vehicle ``params``.
 
     Gains come from ``gains_file`` (written by ``flatpilot tune``; its controller must be
-    ``spec.kind``), else from the inline ``gains`` table, else the controller's defaults.
+    ``spec.kind`` and its vehicle ``params``, unless ``spec.allow_vehicle_mismatch``), else from
+    the inline ``gains`` table, else the controller's defaults.
     """
     from flatpilot.tuning.gains import controller_class, controller_name, load_gains
 
     if spec.gains_file:
-        controller = load_gains(spec.gains_file, params)
+        controller = load_gains(spec.gains_file, params, allow_vehicle_mismatch=spec.allow_vehicle_mismatch)
         if controller_name(controller) != spec.kind:
             raise InvalidInput(f"controller.gains_file: {spec.gains_file} holds {controller_name(controller)} gains, "
                                f"but controller.kind is {spec.kind!r}")
@@ -167,7 +168,10 @@ def build_controller(spec, params):
     unknown = sorted(set(gains) - set(cls.gain_names))
     if unknown:
         raise InvalidInput(f"controller.gains: unknown gain {unknown[0]!r} for {spec.kind}; expected {list(cls.gain_names)}")
-    return cls(params, **gains)
+    try:
+        return cls(params, **gains)
+    except InvalidInput as exc:
+        raise InvalidInput(f"controller.gains: {exc}") from None
 
 
 def build_disturbances(spec, seed):
@@ -182,8 +186,61 @@ def build_disturbances(spec, seed):
 
 
 # ---------------------------------------------------------------------------------------------
+def _validate(report):
+    """Read and check everything the scenario references, before any search (raises InvalidInput).
+
+    Builds the world (reading its file), the vehicle (with its overrides) and the controller
+    (reading its gains file); takes a missing start or goal from the world file; refuses a
+    mission with nothing to fly, a landing goal with nothing under it, endpoints the search
+    would refuse, and grids or flight histories estimated above the memory limit. Returns the
+    vehicle's ``(params, radius)``.
+    """
+    s = report.scenario
+    report.world = build_world(s.world)
+    s = report.scenario = _mission_from_world(s, report.world)
+    params, radius = build_vehicle(s.vehicle)
+    report.radius = radius
+    build_controller(s.controller, params)
+    _check_mission(report.world, s.mission)
+    _check_endpoints(report.world, s.mission, radius, s.planner)
+    _check_memory(report.world, s)
+    return params, radius
+
+
+def _mission_from_world(s, world):
+    """The scenario with the world file's ``start`` / ``goal`` where the mission gives none."""
+    import dataclasses
+
+    changes = {}
+    for key, given in (("start", bool(s.mission.start)), ("goal", s.mission.goal is not None)):
+        if not given:
+            if key not in world.landmarks:
+                raise InvalidInput(f"mission.{key}: missing, and the world file {s.world.file} gives no {key}")
+            changes[key] = tuple(float(v) for v in world.landmarks[key])
+    return s.replace(mission=dataclasses.replace(s.mission, **changes)) if changes else s
+
+
+_SUPPORT = 0.01  # m: how far below a landing goal the floor or an obstacle's top must be
+
+
+def _check_mission(world, mission):
+    """Refuse a mission with nothing to fly, or a landing goal hanging in the air."""
+    stops = [("mission.start", mission.start)] + [(f"mission.waypoints[{i}]", p) for i, p in enumerate(mission.waypoints)]
+    stops.append(("mission.goal", mission.goal))
+    for (name_a, a), (name_b, b) in zip(stops[:-1], stops[1:]):
+        if np.allclose(a, b, rtol=0.0, atol=1e-9):
+            raise InvalidInput(f"{name_b}: {list(b)} is the same point as {name_a}; there is nothing to fly between them")
+    if mission.land:
+        goal = np.array(mission.goal)
+        below = goal - [0.0, 0.0, _SUPPORT]
+        on_floor = goal[2] - world.bounds.lower[2] <= _SUPPORT
+        if not on_floor and world.distance(below[None])[0] > 0:
+            raise InvalidInput(f"mission.goal: {goal.tolist()} is in mid-air, but land = true: put the goal on the floor "
+                               f"(z = {world.bounds.lower[2]:g}) or on top of an obstacle, or set land = false")
+
+
 def _check_endpoints(world, mission, radius, planner):
-    """Raise :class:`InvalidInput` naming ``mission.start`` / ``goal`` / ``waypoints`` when unusable."""
+    """Raise :class:`InvalidInput` naming ``mission.start`` / ``goal`` / ``waypoints`` when the search would refuse it."""
     start = np.array(mission.start)
     goal = np.array(mission.goal)
     points = [("mission.start", start)] + [(f"mission.waypoints[{i}]", np.array(p)) for i, p in enumerate(mission.waypoints)]
@@ -201,8 +258,49 @@ def _check_endpoints(world, mission, radius, planner):
             raise InvalidInput(f"{name}: {p.tolist()} is outside the world bounds")
         if world.distance(p[None])[0] <= 0:
             raise InvalidInput(f"{name}: {p.tolist()} is inside an obstacle")
-        if not world.is_free(p[None], radius)[0]:
-            raise InvalidInput(f"{name}: {p.tolist()} is closer than the vehicle radius {radius:g} m to an obstacle or the bounds")
+        _check_clearance(world, name, p, radius, planner)
+
+
+def _check_clearance(world, name, p, radius, planner):
+    """Refuse a point the search would refuse: the same inflation, and for a grid the same cell rule.
+
+    A grid search marks a cell occupied when its centre is closer than ``radius + safety_margin``
+    plus half a cell diagonal to an obstacle, or ``radius + safety_margin`` plus half a cell to
+    the bounds (see :func:`flatpilot.world.rasterize`); a sampling planner tests the point itself.
+    """
+    inflate = radius + planner.safety_margin
+    needs = f"vehicle radius {radius:g} m + planner.safety_margin {planner.safety_margin:g} m"
+    if planner.algorithm in ("astar", "dijkstra", "jps"):
+        res = planner.resolution
+        lower = world.bounds.lower
+        centre = lower + (np.floor((p - lower) / res) + 0.5) * res
+        to_obstacle, to_bounds = inflate + 0.5 * res * np.sqrt(world.dim), inflate + 0.5 * res
+        needs += " + half a grid cell (diagonal)"
+        where = f"its grid cell (centre {np.round(centre, 4).tolist()}, planner.resolution {res:g} m)"
+    else:
+        centre, to_obstacle, to_bounds, where = p, inflate, inflate, "it"
+    margin = float(world.bounds.margin(centre[None])[0])
+    distance = float(world.distance(centre[None])[0])
+    if margin < to_bounds:
+        raise InvalidInput(f"{name}: {p.tolist()} is too close to the world bounds for the search: {where} is "
+                           f"{margin:.3g} m from them and needs {to_bounds:.3g} m ({needs}); move it inward or "
+                           f"lower the radius, planner.safety_margin or planner.resolution")
+    if distance <= to_obstacle:
+        raise InvalidInput(f"{name}: {p.tolist()} is too close to an obstacle for the search: {where} is "
+                           f"{distance:.3g} m from it and needs more than {to_obstacle:.3g} m ({needs}); move it, or "
+                           f"lower the radius, planner.safety_margin or planner.resolution")
+
+
+def _check_memory(world, s):
+    """Refuse grids and flight histories estimated above the memory limit (see :mod:`.memory`)."""
+    from flatpilot.scenario.memory import check_memory, grid_bytes, history_bytes
+
+    if s.planner.algorithm in ("astar", "dijkstra", "jps"):
+        check_memory("the search grid", grid_bytes(world.bounds.size, s.planner.resolution), "[planner] resolution")
+    stops = [s.mission.start, *s.mission.waypoints, s.mission.goal]
+    shortest = float(np.sum(np.linalg.norm(np.diff(np.array(stops, dtype=float), axis=0), axis=1)))
+    duration = shortest / s.trajectory.v_max + s.simulation.settle_time
+    check_memory("the flight history", history_bytes(duration, s.simulation.dt), "[simulation] dt")
 
 
 def _search(world, report, mission, planner, radius, seed):
@@ -307,10 +405,8 @@ def plan(scenario, *, progress: bool = False) -> FlightReport:
 def _plan_into(report, stages):
     s = report.scenario
     with stages.stage("world"):
-        report.world = build_world(s.world)
-        params, radius = build_vehicle(s.vehicle)
-        report.radius = radius
-        _check_endpoints(report.world, s.mission, radius, s.planner)
+        params, radius = _validate(report)
+        s = report.scenario
         goal = np.array(s.mission.goal)
         report.target = goal + [0.0, 0.0, s.mission.landing_height] if s.mission.land else goal
     with stages.stage("search"):
@@ -347,8 +443,9 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
     Raises
     ------
     InvalidInput
-        When the scenario cannot be flown as written (start or goal in an obstacle or outside
-        the bounds, unknown names), before any search.
+        When the scenario cannot be flown as written (a missing or malformed world or gains
+        file, unknown names or overrides, start or goal where the search would refuse them, a
+        landing goal in mid-air, a memory estimate above the limit), before any search.
     """
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
@@ -368,6 +465,7 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
 
 
 def _fly_into(report, stages, params):
+    from flatpilot.scenario.memory import check_memory, history_bytes
     from flatpilot.sim import simulate
     from flatpilot.vehicles import Quadrotor
 
@@ -377,6 +475,8 @@ def _fly_into(report, stages, params):
         vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
         controller = build_controller(s.controller, params)
         traj = report.trajectory
+        check_memory("the flight history", history_bytes(traj.duration + s.simulation.settle_time, s.simulation.dt),
+                     "[simulation] dt")
         x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
         report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
                                  dt=s.simulation.dt, initial_state=x0,

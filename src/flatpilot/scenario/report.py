@@ -6,7 +6,7 @@ Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png
 path, planned and flown trajectories), ``views.png`` (top and side views), ``tracking.png``
 (position against the reference, error, ``Psi``, rotor thrusts), ``flight.gif`` (and
 ``flight.mp4`` when ffmpeg is on the PATH), and ``index.html``, the interactive viewer,
-self-contained and offline.
+self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
 
 A failed mission still gets its report, with whatever stages produced.
 """
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from flatpilot.errors import InvalidInput
+from flatpilot.scenario.output import check_output_folder, write_marker
 
 __all__ = ["write_report", "scene_of", "summary_of"]
 
@@ -195,18 +196,29 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
     write_viewer(scene, folder / "index.html")
 
 
-def write_report(report, out_dir, scenario_text: str | None = None) -> Path:
-    """Write the report folder ``out_dir`` (replacing an earlier report there) and return it.
+def write_report(report, out_dir, scenario_text: str | None = None, option: str = "--out") -> Path:
+    """Write the report folder ``out_dir`` (replacing an earlier flatpilot report there) and return it.
+
+    The folder is written beside its target and renamed into place, so a failure leaves the old
+    report (or nothing). Only a folder flatpilot owns is replaced (see
+    :mod:`flatpilot.scenario.output`).
+
+    Parameters
+    ----------
+    report : FlightReport
+    out_dir : str or Path
+    scenario_text : str, optional
+        Written as ``scenario.toml``.
+    option : str
+        The option or key that named ``out_dir``, for error messages.
 
     Raises
     ------
     InvalidInput
-        When ``out_dir`` exists and is not a flatpilot report folder (nothing is overwritten),
-        or cannot be written.
+        When ``out_dir`` is a file, a folder holding anything flatpilot did not write, or cannot
+        be written (nothing is overwritten).
     """
-    out = Path(out_dir).resolve()
-    if out.exists() and not (out / "summary.json").exists() and any(out.iterdir()):
-        raise InvalidInput(f"--out: {out} exists and is not a flatpilot report; choose another folder")
+    out = check_output_folder(out_dir, option)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
@@ -214,23 +226,29 @@ def write_report(report, out_dir, scenario_text: str | None = None) -> Path:
         os.umask(umask)
         tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; a report is an ordinary folder
     except OSError as exc:
-        raise InvalidInput(f"--out: cannot write to {out.parent} ({exc.strerror})") from None
+        raise InvalidInput(f"{option}: cannot write to {out.parent} ({exc.strerror})") from None
     try:
         report.report_dir = out
         t0 = time.perf_counter()
         _write_contents(report, tmp, scenario_text)
         report.timings["report"] = round(time.perf_counter() - t0, 4)
         (tmp / "summary.json").write_text(json.dumps(summary_of(report), indent=2) + "\n")
-        if out.exists():
-            old = out.with_name(f".{out.name}.old")
-            shutil.rmtree(old, ignore_errors=True)
-            out.rename(old)
-            tmp.rename(out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            tmp.rename(out)
+        write_marker(tmp, os.listdir(tmp))
+        _move_into_place(tmp, out, option)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         report.report_dir = None
         raise
     return out
+
+
+def _move_into_place(tmp: Path, out: Path, option: str) -> None:
+    """Rename ``tmp`` to ``out``; an existing ``out`` (checked again: still flatpilot's) is removed."""
+    if not out.exists():
+        tmp.rename(out)
+        return
+    check_output_folder(out, option)
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+    out.rename(old)  # onto the fresh empty folder: nothing of the user's has this name
+    tmp.rename(out)
+    shutil.rmtree(old, ignore_errors=True)

@@ -2,8 +2,8 @@
 
 A scenario says where (world), who (vehicle), what (mission), and how (planner, trajectory,
 controller, disturbances, simulation). Every table and key is optional except the mission's
-start and goal (or waypoints); ``flatpilot scenario new`` writes a commented template with all
-of them.
+start and goal (which a RotorPy world file may give instead); ``flatpilot scenario new`` writes a
+commented template with all of them.
 
 Examples
 --------
@@ -115,6 +115,7 @@ class ControllerSpec:
     kind: str = "se3"
     gains: dict = field(default_factory=dict)
     gains_file: str | None = None
+    allow_vehicle_mismatch: bool = False  # fly gains_file gains tuned for another vehicle
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,7 @@ class SimulationSpec:
 class Scenario:
     """A validated scenario; ``source`` is the file (or label) it came from."""
 
-    name: str = "scenario"
+    name: str = "scenario"              # names the report folder: one plain folder name
     description: str = ""
     seed: int = 0
     robot: str = "quadrotor"             # quadrotor | unicycle
@@ -202,6 +203,50 @@ def _vector(w, key, value, length):
     return tuple(float(_number(w, f"{key}[{i}]", v)) for i, v in enumerate(value))
 
 
+def _extents(w, key, value):
+    """``[xmin, xmax, ymin, ymax, zmin, zmax]`` with every min below its max."""
+    e = _vector(w, key, value, 6)
+    for axis, (lo, hi) in zip("xyz", zip(e[0::2], e[1::2])):
+        if not lo < hi:
+            w.fail(key, f"{axis}min must be below {axis}max, got {lo:g} and {hi:g}")
+    return e
+
+
+def _gain_values(w, key, value):
+    """A table of gains: each a number or a list of numbers."""
+    if not isinstance(value, dict):
+        w.fail(key, f"expected a table of gain values, got {value!r}")
+    for name, v in value.items():
+        items = v if isinstance(v, list) else [v]
+        if not items or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+            w.fail(f"{key}.{name}", f"expected a number or a list of numbers, got {v!r}")
+        for x in items:
+            _number(w, f"{key}.{name}", x)
+    return dict(value)
+
+
+def _overrides(w, key, value):
+    """``[vehicle.overrides]``: known parameter fields with numbers (or lists of numbers) as values."""
+    from flatpilot.vehicles.params import QuadrotorParams
+
+    if not isinstance(value, dict):
+        w.fail(key, f"expected a table of parameter fields, got {value!r}")
+    known = sorted(f.name for f in dataclasses.fields(QuadrotorParams) if f.name not in ("name", "source"))
+    for name, v in value.items():
+        if name not in known:
+            w.fail(f"{key}.{name}", f"unknown vehicle parameter; expected one of: {', '.join(known)}")
+        if name == "frame":
+            _string(w, f"{key}.{name}", v)
+            continue
+        items = v if isinstance(v, list) else [v]
+        flat = [x for item in items for x in (item if isinstance(item, list) else [item])]
+        if not flat or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in flat):
+            w.fail(f"{key}.{name}", f"expected a number or a list of numbers, got {v!r}")
+        for x in flat:
+            _number(w, f"{key}.{name}", x)
+    return dict(value)
+
+
 def _choice(w, key, value, options):
     if value not in options:
         w.fail(key, f"expected one of {', '.join(options)}, got {value!r}")
@@ -235,11 +280,11 @@ def _world(w, d):
         elif key == "map_resolution":
             out[key] = float(_number(w, key, value, positive=True))
         elif key == "bounds":
-            out[key] = _vector(w, key, value, 6)
+            out[key] = _extents(w, key, value)
         elif key == "boxes":
             if not isinstance(value, list):
                 w.fail(key, f"expected a list of [xmin, xmax, ymin, ymax, zmin, zmax], got {value!r}")
-            out[key] = tuple(_vector(w, f"boxes[{i}]", b, 6) for i, b in enumerate(value))
+            out[key] = tuple(_extents(w, f"boxes[{i}]", b) for i, b in enumerate(value))
         elif key == "polytopes":
             if not isinstance(value, list) or not all(isinstance(v, list) and len(v) >= 4 for v in value):
                 w.fail(key, "expected a list of vertex lists, each at least 4 points [x, y, z]")
@@ -263,9 +308,7 @@ def _vehicle(w, d):
         if key == "preset":
             out[key] = _string(w, key, value)
         elif key == "overrides":
-            if not isinstance(value, dict):
-                w.fail(key, f"expected a table of parameter fields, got {value!r}")
-            out[key] = dict(value)
+            out[key] = _overrides(w, key, value)
         elif key == "radius":
             out[key] = float(_number(w, key, value, positive=True))
         elif key == "motor_dynamics":
@@ -290,10 +333,6 @@ def _mission(w, d):
             out[key] = float(_number(w, key, value, non_negative=True))
         elif key == "landing_tolerance":
             out[key] = float(_number(w, key, value, positive=True))
-    if "start" not in out:
-        w.fail("start", "missing; expected [x, y, z] in m")
-    if "goal" not in out:
-        w.fail("goal", "missing; expected [x, y, z] in m")
     return out
 
 
@@ -329,11 +368,11 @@ def _generic(w, table, d):
         elif key in ("wind", "drag"):
             out[key] = _vector(w, key, value, 3)
         elif key == "gains":
-            if not isinstance(value, dict):
-                w.fail(key, f"expected a table of gain values, got {value!r}")
-            out[key] = dict(value)
+            out[key] = _gain_values(w, key, value)
         elif key == "gains_file":
             out[key] = _string(w, key, value)
+        elif key == "allow_vehicle_mismatch":
+            out[key] = _bool(w, key, value)
     return out
 
 
@@ -369,7 +408,11 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
             parse = {"world": _world, "vehicle": _vehicle, "mission": _mission}.get(key)
             fields = parse(w, value) if parse else _generic(w, key, value)
             kwargs[key] = _TABLES[key](**fields)
-        elif key in ("name", "description"):
+        elif key == "name":
+            from flatpilot.scenario.output import check_name
+
+            kwargs[key] = check_name(_string(top, key, value), f"{source}: name")
+        elif key == "description":
             kwargs[key] = _string(top, key, value)
         elif key == "robot":
             kwargs[key] = _choice(top, key, value, ROBOTS)
@@ -377,10 +420,20 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
             kwargs[key] = int(_number(top, key, value, non_negative=True, integer=True))
         else:
             top.fail(None, f"unknown key {key!r}; expected one of: {', '.join(sorted(_TOP | set(_TABLES)))}")
-    if "mission" not in kwargs:
-        _Where(source, "mission").fail("start", "missing; a scenario needs [mission] start and goal")
+    _check_mission_points(source, kwargs)
     scenario = Scenario(**kwargs)
     return _resolve_paths(scenario, Path(base_dir) if base_dir else None)
+
+
+def _check_mission_points(source, kwargs):
+    """Start and goal are required, unless a world file may give them (RotorPy course worlds)."""
+    mission = kwargs.get("mission", MissionSpec())
+    from_file = kwargs.get("world", WorldSpec()).file is not None
+    w = _Where(source, "mission")
+    if not mission.start and not from_file:
+        w.fail("start", "missing; expected [x, y, z] in m")
+    if mission.goal is None and not from_file:
+        w.fail("goal", "missing; expected [x, y, z] in m")
 
 
 def _resolve_paths(s: Scenario, base: Path | None) -> Scenario:
@@ -401,12 +454,12 @@ def load_scenario(path) -> Scenario:
 
     Raises
     ------
+    FileFormatError
+        When the file is missing, a folder, unreadable, not UTF-8 or not TOML.
     InvalidInput
-        When the file cannot be read, or its content is invalid.
+        When its content is invalid.
     """
+    from flatpilot.world.files import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InvalidInput(f"{path}: cannot read the scenario ({exc.strerror})") from None
-    return parse_scenario(text, source=str(path), base_dir=path.parent)
+    return parse_scenario(read_text(path, "scenario file"), source=str(path), base_dir=path.parent)

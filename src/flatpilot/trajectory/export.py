@@ -100,10 +100,13 @@ def _taylor(pp: PiecewisePolynomial, starts, mid, k):
 def from_crazyflie_csv(source) -> Trajectory:
     """Read Crazyswarm CSV into a :class:`Trajectory`.
 
+    Reads the files as Crazyswarm's own tools write them: an optional header row, rows that may
+    end with a trailing comma, blank lines, ``\\r\\n`` line ends, spaces around the numbers.
+
     Parameters
     ----------
     source : str or path-like
-        CSV text (header row first) or the path of a CSV file.
+        CSV text (a string holding a line break) or the path of a CSV file.
 
     Returns
     -------
@@ -113,22 +116,32 @@ def from_crazyflie_csv(source) -> Trajectory:
     Raises
     ------
     FileFormatError
-        When a row does not have 33 numbers or a duration is not positive.
+        When the file is missing, a folder or not UTF-8, a row does not hold 33 finite numbers,
+        or a duration is not positive (with the line).
     """
-    text = source if isinstance(source, str) and "\n" in source else Path(source).read_text()
-    name = "<csv text>" if isinstance(source, str) and "\n" in source else str(source)
+    from flatpilot.world.files import read_text
+
+    is_text = isinstance(source, str) and "\n" in source
+    text = source if is_text else read_text(source, "Crazyswarm trajectory CSV")
+    name = "<csv text>" if is_text else str(source)
     width = 1 + 4 * (CRAZYFLIE_DEGREE + 1)
     rows = []
-    for line_no, line in enumerate(text.splitlines()[1:], start=2):
-        if not line.strip():
+    for line_no, line in enumerate(text.splitlines(), start=1):
+        fields = [f.strip() for f in line.split(",")]
+        while fields and not fields[-1]:
+            fields.pop()
+        if not fields:
             continue
         try:
-            vals = [float(v) for v in line.split(",")]
+            vals = [float(v) for v in fields]
         except ValueError:
+            if not rows and fields[0].lower() == "duration":
+                continue  # the header row
             raise FileFormatError(name, "expected comma-separated numbers", line_no) from None
-        if len(vals) < width or not vals[0] > 0:
-            raise FileFormatError(name, f"expected {width} numbers with a positive duration first", line_no)
-        rows.append(vals[:width])
+        if len(vals) != width or not np.all(np.isfinite(vals)) or not vals[0] > 0:
+            raise FileFormatError(name, f"expected {width} finite numbers with a positive duration first, "
+                                        f"got {len(vals)}", line_no)
+        rows.append(vals)
     if not rows:
         raise FileFormatError(name, "no polynomial pieces")
     data = np.array(rows)

@@ -18,7 +18,13 @@ The same flatpilot keys may be written in TOML (``format = "flatpilot-world"``, 
 :func:`world_from_dict` builds a world from an already parsed table (e.g. part of a scenario).
 :func:`read_world` recognizes the format by its keys. Errors raise
 :class:`~flatpilot.errors.FileFormatError` naming the file, the line (for JSON syntax errors) and
-the JSON location of what was expected.
+the JSON location of what was expected. A RotorPy world's ``start`` and ``goal`` (course worlds
+carry them) become the world's landmarks of those names; its other planning hints
+(``resolution``, ``margin``, ``expected_path_length``, ...) are ignored.
+
+:func:`read_text` and :func:`read_bytes` are the readers every flatpilot file goes through: a
+missing file, a folder, an unreadable file or (for text) bytes that are not UTF-8 raise
+:class:`~flatpilot.errors.FileFormatError` naming the file and what is wrong.
 
 Examples
 --------
@@ -35,6 +41,7 @@ Examples
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 
@@ -42,9 +49,58 @@ from flatpilot.errors import FileFormatError, FlatpilotError, InvalidInput
 from flatpilot.world.shapes import Bounds, Box, Polytope, Union
 from flatpilot.world.world import World
 
-__all__ = ["read_world", "world_from_dict", "write_world", "write_rotorpy_world"]
+__all__ = ["read_world", "world_from_dict", "write_world", "write_rotorpy_world", "read_text", "read_bytes"]
 
 _FORMAT = "flatpilot-world"
+
+
+def read_bytes(path, what: str = "file") -> bytes:
+    """The bytes of the file ``path``, or :class:`FileFormatError` naming it and what is wrong.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        What the file is meant to be (e.g. ``"world file"``), for the message.
+
+    Raises
+    ------
+    FileFormatError
+        When ``path`` does not exist, is a folder, or cannot be read.
+    """
+    if os.path.isdir(path):
+        raise FileFormatError(path, f"is a folder, expected a {what}")
+    if not os.path.exists(path):
+        raise FileFormatError(path, f"no such {what}")
+    try:
+        with open(path, "rb") as fh:
+            return fh.read()
+    except OSError as exc:
+        raise FileFormatError(path, f"cannot read the {what} ({exc.strerror or exc})") from None
+
+
+def read_text(path, what: str = "file") -> str:
+    """The UTF-8 text of the file ``path`` (see :func:`read_bytes`).
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        What the file is meant to be (e.g. ``"scenario file"``), for the message.
+
+    Raises
+    ------
+    FileFormatError
+        As :func:`read_bytes`, or when the bytes are not UTF-8 text (with the line of the first
+        bad byte).
+    """
+    data = read_bytes(path, what)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise FileFormatError(path, f"not UTF-8 text (byte 0x{data[exc.start]:02x}); expected a {what} saved as UTF-8",
+                              line) from None
 
 
 def read_world(path) -> World:
@@ -61,7 +117,8 @@ def read_world(path) -> World:
     Raises
     ------
     FileFormatError
-        Invalid JSON/TOML (with its line) or a missing / malformed key (with its location).
+        A missing, unreadable or non-UTF-8 file, invalid JSON/TOML (with its line) or a missing /
+        malformed key (with its location).
     """
     data = _load_toml(path) if str(path).endswith(".toml") else _load_json(path)
     return world_from_dict(data, source=path)
@@ -99,13 +156,11 @@ def world_from_dict(data, source="<data>") -> World:
 
 
 def _load_json(path):
+    text = read_text(path, "world file")
     try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise FileFormatError(path, f"expected valid JSON ({exc.msg})", exc.lineno) from None
-    except UnicodeDecodeError:
-        raise FileFormatError(path, "expected UTF-8 text") from None
 
 
 def _load_toml(path):
@@ -113,9 +168,9 @@ def _load_toml(path):
         import tomllib
     except ImportError:  # Python 3.10
         import tomli as tomllib
+    text = read_text(path, "world file")
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         line = getattr(exc, "lineno", None)
         raise FileFormatError(path, f"expected valid TOML ({exc})", line) from None
@@ -187,6 +242,10 @@ def _build(where, factory, *args):
         raise _Expected(f"{where}: {exc}") from None
 
 
+#: RotorPy world keys that become landmarks (the other extra keys are planning hints, ignored).
+_ROTORPY_POINTS = ("start", "goal")
+
+
 def _rotorpy_world(data) -> World:
     bounds_obj = data.get("bounds")
     if not isinstance(bounds_obj, dict) or "extents" not in bounds_obj:
@@ -202,7 +261,8 @@ def _rotorpy_world(data) -> World:
             raise _Expected(f"{where}: expected an object with 'extents'")
         color = tuple(_numbers(block["color"], f"{where}.color", (3, 4))) if "color" in block else None
         boxes.append(_build(where, Box.from_extents, _numbers(block["extents"], f"{where}.extents", (6,)), color))
-    return World(bounds, boxes)
+    landmarks = {k: _numbers(data[k], k, (3,)) for k in _ROTORPY_POINTS if k in data}
+    return _build("world", World, bounds, boxes, landmarks)
 
 
 def _flatpilot_world(data) -> World:
