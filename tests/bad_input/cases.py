@@ -233,10 +233,10 @@ GROUND_SCENARIOS = [
 
 # (id, bytes of the scenario file, fragment, error): files that are not scenarios at all
 RAW_SCENARIOS = [
-    ("scenario-bad-toml", b"[mission\nstart = [0, 0, 1]\n", "bad-toml.toml: invalid TOML", FileFormatError),
-    ("scenario-latin1", "name = \"caf\u00e9\"\n".encode("latin-1"), "latin1.toml:1: not UTF-8", FileFormatError),
-    ("scenario-binary", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", "binary.toml:1: not UTF-8", FileFormatError),
-    ("scenario-utf16", "[mission]\n".encode("utf-16"), "utf16.toml:1: not UTF-8", FileFormatError),
+    ("scenario-bad-toml", b"[mission\nstart = [0, 0, 1]\n", "raw-bad-toml.toml: invalid TOML", FileFormatError),
+    ("scenario-latin1", "name = \"caf\u00e9\"\n".encode("latin-1"), "raw-latin1.toml:1: not UTF-8", FileFormatError),
+    ("scenario-binary", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", "raw-binary.toml:1: not UTF-8", FileFormatError),
+    ("scenario-utf16", "[mission]\n".encode("utf-16"), "raw-utf16.toml:1: not UTF-8", FileFormatError),
     ("scenario-empty", b"", "[mission] start: missing", InvalidInput),
     ("scenario-table-scalar", b"mission = 3\n", "mission: expected a table", InvalidInput),
     ("scenario-duplicate-key", b"[mission]\nstart = [1, 1, 1]\nstart = [2, 2, 2]\n", "invalid TOML", FileFormatError),

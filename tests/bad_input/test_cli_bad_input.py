@@ -49,7 +49,7 @@ def test_fly_refuses_a_bad_ground_scenario(cli, in_workspace, case, changes, fra
 @pytest.mark.parametrize("command", ["fly", "plan"])
 @pytest.mark.parametrize("case, data, fragment, error", RAW_SCENARIOS, ids=[c[0] for c in RAW_SCENARIOS])
 def test_a_file_that_is_no_scenario_is_named(cli, in_workspace, command, case, data, fragment, error):
-    path = in_workspace / f"{case.removeprefix('scenario-')}.toml"
+    path = in_workspace / f"raw-{case.removeprefix('scenario-')}.toml"
     path.write_bytes(data)
     code, _, err = cli(command, path.name)
     assert code == 2
