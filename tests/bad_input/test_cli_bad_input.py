@@ -221,3 +221,33 @@ def test_subprocess_a_bug_is_exit_3_and_one_line(tmp_path):
             "c._COMMANDS['scenarios'] = boom\nsys.exit(c.main(['scenarios']))\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 3 and proc.stderr.count("\n") == 1 and "a bug in flatpilot" in proc.stderr
+
+
+@pytest.mark.parametrize("command", ["scenarios", "worlds", "tune", "team"])
+@pytest.mark.parametrize("exc, code, fragment", [
+    (KeyboardInterrupt(), 130, "interrupted"),
+    (PermissionError(13, "Permission denied", "/data/report"), 2, "error: /data/report: Permission denied"),
+    (MemoryError(), 2, "error: out of memory"),
+    ("infeasible", 1, "mission failed: no trajectory meets the limits"),
+    ("solver", 1, "mission failed: the solver broke down"),
+    ("missing", 2, "error: install the bench extra"),
+    (ValueError("a bug"), 3, "internal error (a bug in flatpilot"),
+], ids=["interrupt", "oserror", "memory", "infeasible", "solver", "dependency", "bug"])
+def test_one_exit_code_map_for_every_subcommand(cli, monkeypatch, command, exc, code, fragment):
+    """The same exception gives the same code and line from every subcommand."""
+    import flatpilot.cli as cli_module
+    from flatpilot.cli import team, tune
+    from flatpilot.errors import InfeasibleProblem, MissingDependency, SolverError
+
+    exc = {"infeasible": InfeasibleProblem("no trajectory meets the limits"), "solver": SolverError("the solver broke down"),
+           "missing": MissingDependency("install the bench extra")}.get(exc, exc) if isinstance(exc, str) else exc
+
+    def boom(args):
+        raise exc
+
+    monkeypatch.setitem(cli_module._COMMANDS, "scenarios", boom)
+    monkeypatch.setitem(cli_module._COMMANDS, "worlds", boom)
+    monkeypatch.setattr(tune, "_tune", boom)
+    monkeypatch.setattr(team, "_team", boom)
+    got, _, err = cli(command)
+    assert got == code and err.count("\n") == 1 and fragment in err, err

@@ -9,7 +9,7 @@ import pytest
 from flatpilot.errors import FileFormatError, InvalidInput
 from flatpilot.scenario import builtin_scenario, builtin_scenario_names, parse_scenario
 from flatpilot.scenario.builtin import builtin_scenario_text
-from flatpilot.scenario import pipeline
+from flatpilot.scenario import checks, pipeline
 from flatpilot.scenario.output import MARKER, owned_files
 
 
@@ -88,7 +88,7 @@ def test_the_endpoint_check_agrees_with_the_grid_search():
         points = np.column_stack([rng.uniform(4.3, 5.7, 300), rng.uniform(0.01, 5.99, 300), rng.uniform(0.01, 3.99, 300)])
         for p in points[world.distance(points) > 0]:
             try:
-                pipeline._check_clearance(world, "mission.start", p, 0.1, planner)
+                checks.check_clearance(world, "mission.start", p, 0.1, planner)
                 accepted = True
             except InvalidInput:
                 accepted = False
@@ -163,7 +163,7 @@ def test_a_rotorpy_course_world_gives_start_and_goal(tmp_path):
     assert np.allclose(report.trajectory.flat_outputs(np.array([report.trajectory.duration]))[0, :3], [8, 1, 1])
     given = load_scenario(tmp_path / "s.toml")
     mission = parse_scenario('[mission]\nstart = [1, 5, 1]\ngoal = [8, 5, 1]').mission
-    assert pipeline._mission_from_world(given.replace(mission=mission), report.world).mission is mission
+    assert checks.mission_from_world(given.replace(mission=mission), report.world).mission is mission
 
 
 def test_crazyswarm_csv_as_its_tools_write_it_reads_exactly(tmp_path):

@@ -35,10 +35,12 @@ LIMIT_VARIABLE = "FLATPILOT_MEMORY_LIMIT"
 #: Share of the physical memory allowed by default.
 DEFAULT_FRACTION = 0.5
 #: Bytes per simulated step: state, commands, thrusts, the reference (18), disturbances and noise
-#: as float64, the metrics' and the report's working copies (an estimate, rounded up).
+#: as float64, and the metrics' working copies; the peak measured (tracemalloc, one quadrotor,
+#: simulate + metrics) is about 500 B per step, rounded up for the report's copies.
 HISTORY_BYTES_PER_STEP = 8 * 75
-#: Bytes per grid cell of a search: occupancy, move masks, cost, parent, queue (an estimate).
-GRID_BYTES_PER_CELL = 24
+#: Bytes per grid cell of a search: occupancy, move masks, cost, parent, queue; the peak measured
+#: (tracemalloc, A* over a 3-D room of 0.24 M and 1.9 M cells) is 32-34 B per cell.
+GRID_BYTES_PER_CELL = 40
 
 _UNITS = {"": 1, "b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9, "tb": 10**12,
           "kib": 2**10, "mib": 2**20, "gib": 2**30, "tib": 2**40, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40}

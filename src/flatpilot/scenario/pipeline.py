@@ -187,120 +187,23 @@ def build_disturbances(spec, seed):
 
 # ---------------------------------------------------------------------------------------------
 def _validate(report):
-    """Read and check everything the scenario references, before any search (raises InvalidInput).
+    """Read and check everything the scenario references, before any search (see :mod:`.checks`).
 
-    Builds the world (reading its file), the vehicle (with its overrides) and the controller
-    (reading its gains file); takes a missing start or goal from the world file; refuses a
-    mission with nothing to fly, a landing goal with nothing under it, endpoints the search
-    would refuse, and grids or flight histories estimated above the memory limit. Returns the
-    vehicle's ``(params, radius)``.
+    Returns the vehicle's ``(params, radius)``; sets ``report.world``, ``report.radius`` and
+    ``report.scenario`` (with a start or goal the world file gave).
     """
+    from flatpilot.scenario import checks
+
     s = report.scenario
     report.world = build_world(s.world)
-    s = report.scenario = _mission_from_world(s, report.world)
+    s = report.scenario = checks.mission_from_world(s, report.world)
     params, radius = build_vehicle(s.vehicle)
     report.radius = radius
     build_controller(s.controller, params)
-    _check_mission(report.world, s.mission)
-    _check_endpoints(report.world, s.mission, radius, s.planner)
-    _check_memory(report.world, s)
+    checks.check_mission(report.world, s.mission)
+    checks.check_endpoints(report.world, s.mission, radius, s.planner)
+    checks.check_memory_needs(report.world, s)
     return params, radius
-
-
-def _mission_from_world(s, world):
-    """The scenario with the world file's ``start`` / ``goal`` where the mission gives none."""
-    import dataclasses
-
-    changes = {}
-    for key, given in (("start", bool(s.mission.start)), ("goal", s.mission.goal is not None)):
-        if not given:
-            if key not in world.landmarks:
-                raise InvalidInput(f"mission.{key}: missing, and the world file {s.world.file} gives no {key}")
-            changes[key] = tuple(float(v) for v in world.landmarks[key])
-    return s.replace(mission=dataclasses.replace(s.mission, **changes)) if changes else s
-
-
-_SUPPORT = 0.01  # m: how far below a landing goal the floor or an obstacle's top must be
-
-
-def _check_mission(world, mission):
-    """Refuse a mission with nothing to fly, or a landing goal hanging in the air."""
-    stops = [("mission.start", mission.start)] + [(f"mission.waypoints[{i}]", p) for i, p in enumerate(mission.waypoints)]
-    stops.append(("mission.goal", mission.goal))
-    for (name_a, a), (name_b, b) in zip(stops[:-1], stops[1:]):
-        if np.allclose(a, b, rtol=0.0, atol=1e-9):
-            raise InvalidInput(f"{name_b}: {list(b)} is the same point as {name_a}; there is nothing to fly between them")
-    if mission.land:
-        goal = np.array(mission.goal)
-        below = goal - [0.0, 0.0, _SUPPORT]
-        on_floor = goal[2] - world.bounds.lower[2] <= _SUPPORT
-        if not on_floor and world.distance(below[None])[0] > 0:
-            raise InvalidInput(f"mission.goal: {goal.tolist()} is in mid-air, but land = true: put the goal on the floor "
-                               f"(z = {world.bounds.lower[2]:g}) or on top of an obstacle, or set land = false")
-
-
-def _check_endpoints(world, mission, radius, planner):
-    """Raise :class:`InvalidInput` naming ``mission.start`` / ``goal`` / ``waypoints`` when the search would refuse it."""
-    start = np.array(mission.start)
-    goal = np.array(mission.goal)
-    points = [("mission.start", start)] + [(f"mission.waypoints[{i}]", np.array(p)) for i, p in enumerate(mission.waypoints)]
-    if mission.land:
-        approach = goal + [0.0, 0.0, planner.approach_height]
-        if not world.bounds.contains(goal)[0]:
-            raise InvalidInput(f"mission.goal: {goal.tolist()} is outside the world bounds")
-        if world.distance(goal[None])[0] <= 0:
-            raise InvalidInput(f"mission.goal: {goal.tolist()} is inside an obstacle")
-        points.append(("mission.goal (its approach point above)", approach))
-    else:
-        points.append(("mission.goal", goal))
-    for name, p in points:
-        if not world.bounds.contains(p)[0]:
-            raise InvalidInput(f"{name}: {p.tolist()} is outside the world bounds")
-        if world.distance(p[None])[0] <= 0:
-            raise InvalidInput(f"{name}: {p.tolist()} is inside an obstacle")
-        _check_clearance(world, name, p, radius, planner)
-
-
-def _check_clearance(world, name, p, radius, planner):
-    """Refuse a point the search would refuse: the same inflation, and for a grid the same cell rule.
-
-    A grid search marks a cell occupied when its centre is closer than ``radius + safety_margin``
-    plus half a cell diagonal to an obstacle, or ``radius + safety_margin`` plus half a cell to
-    the bounds (see :func:`flatpilot.world.rasterize`); a sampling planner tests the point itself.
-    """
-    inflate = radius + planner.safety_margin
-    needs = f"vehicle radius {radius:g} m + planner.safety_margin {planner.safety_margin:g} m"
-    if planner.algorithm in ("astar", "dijkstra", "jps"):
-        res = planner.resolution
-        lower = world.bounds.lower
-        centre = lower + (np.floor((p - lower) / res) + 0.5) * res
-        to_obstacle, to_bounds = inflate + 0.5 * res * np.sqrt(world.dim), inflate + 0.5 * res
-        needs += " + half a grid cell (diagonal)"
-        where = f"its grid cell (centre {np.round(centre, 4).tolist()}, planner.resolution {res:g} m)"
-    else:
-        centre, to_obstacle, to_bounds, where = p, inflate, inflate, "it"
-    margin = float(world.bounds.margin(centre[None])[0])
-    distance = float(world.distance(centre[None])[0])
-    if margin < to_bounds:
-        raise InvalidInput(f"{name}: {p.tolist()} is too close to the world bounds for the search: {where} is "
-                           f"{margin:.3g} m from them and needs {to_bounds:.3g} m ({needs}); move it inward or "
-                           f"lower the radius, planner.safety_margin or planner.resolution")
-    if distance <= to_obstacle:
-        raise InvalidInput(f"{name}: {p.tolist()} is too close to an obstacle for the search: {where} is "
-                           f"{distance:.3g} m from it and needs more than {to_obstacle:.3g} m ({needs}); move it, or "
-                           f"lower the radius, planner.safety_margin or planner.resolution")
-
-
-def _check_memory(world, s):
-    """Refuse grids and flight histories estimated above the memory limit (see :mod:`.memory`)."""
-    from flatpilot.scenario.memory import check_memory, grid_bytes, history_bytes
-
-    if s.planner.algorithm in ("astar", "dijkstra", "jps"):
-        check_memory("the search grid", grid_bytes(world.bounds.size, s.planner.resolution), "[planner] resolution")
-    stops = [s.mission.start, *s.mission.waypoints, s.mission.goal]
-    shortest = float(np.sum(np.linalg.norm(np.diff(np.array(stops, dtype=float), axis=0), axis=1)))
-    duration = shortest / s.trajectory.v_max + s.simulation.settle_time
-    check_memory("the flight history", history_bytes(duration, s.simulation.dt), "[simulation] dt")
 
 
 def _search(world, report, mission, planner, radius, seed):
@@ -465,7 +368,7 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
 
 
 def _fly_into(report, stages, params):
-    from flatpilot.scenario.memory import check_memory, history_bytes
+    from flatpilot.scenario.checks import check_flight_memory
     from flatpilot.sim import simulate
     from flatpilot.vehicles import Quadrotor
 
@@ -475,8 +378,7 @@ def _fly_into(report, stages, params):
         vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
         controller = build_controller(s.controller, params)
         traj = report.trajectory
-        check_memory("the flight history", history_bytes(traj.duration + s.simulation.settle_time, s.simulation.dt),
-                     "[simulation] dt")
+        check_flight_memory(traj.duration + s.simulation.settle_time, s.simulation.dt)
         x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
         report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
                                  dt=s.simulation.dt, initial_state=x0,
