@@ -117,6 +117,7 @@ MISC = [
     (["tune", "--gains", "kq"], "kq"),
     (["tune", "--executor", "carrier-pigeon"], "carrier-pigeon"),
     (["team", "nowhere"], "nowhere"),
+    (["team", "../../escaped"], "SCENARIO: 'team-../../escaped'"),
     (["team", "--robots", "99"], "99"),
 ]
 

@@ -62,7 +62,7 @@ def _say(args, *lines):
 
 
 def _scenario(args):
-    """The scenario the arguments name, its TOML text, and its default output folder name."""
+    """The scenario the arguments name (with ``--seed`` applied) and its TOML text."""
     from flatpilot.scenario import resolve_scenario
     from flatpilot.scenario.builtin import builtin_scenario_text
     from flatpilot.world.files import read_text

@@ -80,10 +80,11 @@ def run_team(args) -> int:
 
 
 def _team(args) -> int:
-    from flatpilot.scenario.output import check_output_folder
+    from flatpilot.scenario.output import check_name, check_output_folder
     from flatpilot.teams import fly_team, plan_team, team_scenario
 
-    out = check_output_folder(getattr(args, "out", None) or Path("flatpilot-out") / f"team-{args.scenario}", "--out")
+    default = Path("flatpilot-out") / check_name(f"team-{args.scenario}", "SCENARIO")
+    out = check_output_folder(getattr(args, "out", None) or default, "--out")
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     seed = getattr(args, "seed", None)
     problem = team_scenario(args.scenario, args.robots, n_steps=args.steps, seed=0 if seed is None else seed)
