@@ -1,5 +1,5 @@
 """Grid-search test fixtures: the MovingAI files (a subset vendored in ``tests/data/movingai``, the
-full set in the ``shared`` folder beside the checkout), deterministic samples and an independent
+full set in a ``shared`` folder beside the checkout or above it), deterministic samples and an independent
 move checker."""
 
 import itertools
@@ -9,7 +9,15 @@ import numpy as np
 
 import pytest
 
-MOVINGAI = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "movingai"
+def _full_set() -> Path:
+    """``shared/data/movingai`` in the nearest folder above the checkout that has one."""
+    for folder in Path(__file__).resolve().parents[2:]:
+        if (folder / "shared" / "data" / "movingai").is_dir():
+            return folder / "shared" / "data" / "movingai"
+    return Path(__file__).resolve().parents[3] / "shared" / "data" / "movingai"
+
+
+MOVINGAI = _full_set()
 VENDORED = Path(__file__).resolve().parents[1] / "data" / "movingai"
 
 
