@@ -8,6 +8,8 @@ Examples
 0.2943
 >>> round(p.thrust_to_weight, 2)
 1.95
+>>> p.frame, p.arm_length, p.motor_time_constant       # RotorPy's Crazyflie set
+('x', 0.043, 0.072)
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from flatpilot.errors import FileFormatError, InvalidInput, check_array, check_p
 __all__ = ["QuadrotorParams", "preset", "preset_names", "load_params"]
 
 _FRAMES = ("+", "x")
+#: The per-rotor aerodynamic coefficients (they act through the rotor speeds).
+_ROTOR_AERO = ("rotor_drag_coefficient", "induced_inflow_coefficient", "translational_lift_coefficient",
+               "flapping_coefficient")
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +61,19 @@ class QuadrotorParams:
         First-order rotor-speed lag (s); used when motor dynamics are switched on.
     drag_coefficients : array_like, shape (3,)
         Linear body-frame aerodynamic drag (N s/m) on the airspeed ``v - v_wind``; zero by default.
+    parasitic_drag : array_like, shape (3,)
+        Quadratic body-frame parasitic drag ``c_D`` (N/(m/s)^2): ``D = -|v_a| diag(c_D) v_a`` at the
+        centre of mass, ``v_a`` the body-frame airspeed.
+    rotor_drag_coefficient : float
+        In-plane rotor drag ``k_d`` (N/((rad/s)(m/s))): rotor ``i`` at speed ``w_i`` whose hub
+        moves through the air at ``u_i`` (body frame) feels ``H_i = -w_i [k_d u_x, k_d u_y, k_z u_z]``
+        at its hub, so the drag also makes a moment ``r_i x H_i``.
+    induced_inflow_coefficient : float
+        ``k_z`` of ``H_i`` along the rotor axis (N/((rad/s)(m/s))).
+    translational_lift_coefficient : float
+        ``k_h`` (N/(m/s)^2): extra thrust ``k_h (u_x^2 + u_y^2)`` of a rotor in edgewise flow.
+    flapping_coefficient : float
+        ``k_flap`` (N m/((rad/s)(m/s))): blade-flapping moment ``-k_flap w_i (u_i x e3)`` per rotor.
     gravity : float
         Gravitational acceleration (m/s^2), 9.81 unless the source says otherwise.
     source : str
@@ -75,6 +93,11 @@ class QuadrotorParams:
     rotor_speed_max: float | None = None
     motor_time_constant: float | None = None
     drag_coefficients: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    parasitic_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotor_drag_coefficient: float = 0.0
+    induced_inflow_coefficient: float = 0.0
+    translational_lift_coefficient: float = 0.0
+    flapping_coefficient: float = 0.0
     gravity: float = 9.81
     source: str = ""
 
@@ -108,17 +131,33 @@ class QuadrotorParams:
             raise InvalidInput("rotor_speed_min, rotor_speed_max: give both or neither")
         if self.rotor_speed_max is not None and self.rotor_speed_max <= self.rotor_speed_min:
             raise InvalidInput("rotor_speed_max: must exceed rotor_speed_min")
-        drag = check_array("drag_coefficients", self.drag_coefficients, shape=(3,)).copy()
-        if np.any(drag < 0):
-            raise InvalidInput(f"drag_coefficients: must be non-negative, got {drag.tolist()}")
-        drag.flags.writeable = False
-        set_("drag_coefficients", drag)
+        for key in ("drag_coefficients", "parasitic_drag"):
+            drag = check_array(key, getattr(self, key), shape=(3,)).copy()
+            if np.any(drag < 0):
+                raise InvalidInput(f"{key}: must be non-negative, got {drag.tolist()}")
+            drag.flags.writeable = False
+            set_(key, drag)
+        for key in _ROTOR_AERO:
+            set_(key, check_positive(key, getattr(self, key), allow_zero=True))
+        if self.has_rotor_aerodynamics and self.k_thrust is None:
+            raise InvalidInput("k_thrust: needed for the rotor speeds that rotor drag, inflow, lift and flapping scale with")
         if 4 * fmax <= self.mass * self.gravity:
             raise InvalidInput(
                 f"rotor_thrust_max: four rotors ({4 * fmax:.4g} N) cannot lift the weight ({self.mass * self.gravity:.4g} N)"
             )
 
     # ---- derived quantities -------------------------------------------------------------------
+    @property
+    def has_rotor_aerodynamics(self) -> bool:
+        """Whether any per-rotor aerodynamic coefficient is non-zero."""
+        return any(getattr(self, key) > 0 for key in _ROTOR_AERO)
+
+    @property
+    def has_aerodynamics(self) -> bool:
+        """Whether any aerodynamic effect beyond thrust and yaw torque is modelled (so wind acts)."""
+        return (self.has_rotor_aerodynamics or bool(np.any(self.parasitic_drag > 0))
+                or bool(np.any(self.drag_coefficients > 0)))
+
     @property
     def weight(self) -> float:
         """``m g`` (N)."""
@@ -156,6 +195,11 @@ class QuadrotorParams:
         A = np.vstack([np.ones(4), r[:, 1], -r[:, 0], self.torque_coefficient * self.rotor_directions])
         A.flags.writeable = False
         return A
+
+    def without_aerodynamics(self) -> "QuadrotorParams":
+        """A copy with every drag, inflow, lift and flapping coefficient zero: the rigid body alone."""
+        return self.replace(drag_coefficients=np.zeros(3), parasitic_drag=np.zeros(3),
+                            **{key: 0.0 for key in _ROTOR_AERO})
 
     def replace(self, **changes) -> "QuadrotorParams":
         """A copy with some fields changed (validated again), e.g. for mass mismatch studies."""
@@ -195,32 +239,66 @@ class QuadrotorParams:
 def _crazyflie() -> QuadrotorParams:
     k, w_max = 2.3e-8, 2500.0
     return QuadrotorParams(
-        name="crazyflie", mass=0.030, inertia=np.diag([1.43e-5, 1.43e-5, 2.89e-5]), arm_length=0.046,
-        torque_coefficient=7.8e-11 / 2.3e-8, rotor_thrust_min=0.0, rotor_thrust_max=k * w_max**2,
-        frame="+", k_thrust=k, rotor_speed_min=0.0, rotor_speed_max=w_max, motor_time_constant=0.05,
-        source="MEAM 620 course crazyflie_params.py (k_drag/k_thrust gives c_tau_f); thrust limit "
-               "k_thrust * 2500^2; motor time constant 0.05 s as RotorPy's crazyflie set.",
+        name="crazyflie", mass=0.030, inertia=np.diag([1.43e-5, 1.43e-5, 2.89e-5]), arm_length=0.043,
+        torque_coefficient=7.8e-10 / k, rotor_thrust_min=0.0, rotor_thrust_max=k * w_max**2,
+        frame="x", k_thrust=k, rotor_speed_min=0.0, rotor_speed_max=w_max, motor_time_constant=0.072,
+        rotor_drag_coefficient=10.2506e-07, induced_inflow_coefficient=7.553e-07,
+        source="RotorPy 3.0 crazyflie_params.py, every value: x frame, arm 0.043 m, k_eta 2.3e-8, "
+               "k_m 7.8e-10 (c_tau_f = k_m / k_eta), rotor speeds 0..2500 rad/s, tau_m 0.072 s, rotor "
+               "drag k_d 1.02506e-6 and induced inflow k_z 7.553e-7 (Forster 2015 system "
+               "identification, as RotorPy cites), no parasitic drag, no translational lift or flapping.",
     )
 
 
+# Vehicles without a published rotor model take the Hummingbird's (RotorPy's AscTec set) under geometric
+# similarity, rotor radius proportional to arm length d: k_thrust ~ d^4 (thrust ~ rho R^4 w^2), rotor drag
+# and inflow ~ d^3 (H ~ rho R^3 w u), translational lift and parasitic drag ~ d^2 (areas).
+_HB_ARM = 0.17
+_HB = dict(k_thrust=5.57e-06, rotor_drag_coefficient=1.19e-04, induced_inflow_coefficient=2.32e-04,
+           translational_lift_coefficient=3.39e-3, parasitic_drag=(0.5e-2, 0.5e-2, 1e-2))
+_HB_POWERS = dict(k_thrust=4, rotor_drag_coefficient=3, induced_inflow_coefficient=3,
+                  translational_lift_coefficient=2, parasitic_drag=2)
+_SCALED = ("rotor model (k_thrust, rotor drag k_d, inflow k_z, translational lift k_h, parasitic drag c_D) "
+           "scaled from the RotorPy Hummingbird set by geometric similarity with rotor radius ~ arm length: "
+           "k_thrust ~ d^4, k_d and k_z ~ d^3, k_h and c_D ~ d^2; rotor speed limits from the thrust limits.")
+
+
+def _scaled_rotor_model(arm_length, rotor_thrust_max):
+    """The Hummingbird's rotor model scaled to ``arm_length`` (see ``_SCALED``), as keyword arguments."""
+    out = {}
+    for key, value in _HB.items():
+        out[key] = np.asarray(value) * (arm_length / _HB_ARM) ** _HB_POWERS[key]
+        if out[key].ndim == 0:
+            out[key] = float(out[key])
+    out["rotor_speed_min"] = 0.0
+    out["rotor_speed_max"] = float(np.sqrt(rotor_thrust_max / out["k_thrust"]))
+    return out
+
+
 def _hector() -> QuadrotorParams:
-    m, g = 1.477, 9.81
+    m, g, d = 1.477, 9.81, 0.263
+    f_max = 2.0 * m * g / 4.0
     return QuadrotorParams(
-        name="hector", mass=m, inertia=np.diag([0.0115, 0.0115, 0.0218]), arm_length=0.263,
-        torque_coefficient=8e-4, rotor_thrust_min=0.0, rotor_thrust_max=2.0 * m * g / 4.0, frame="+",
+        name="hector", mass=m, inertia=np.diag([0.0115, 0.0115, 0.0218]), arm_length=d,
+        torque_coefficient=8e-4, rotor_thrust_min=0.0, rotor_thrust_max=f_max, frame="+",
+        **_scaled_rotor_model(d, f_max),
         source="Seed 003 (hector_quadrotor as used in its slides). The hector_quadrotor package files "
                "themselves give Ixx = Iyy = 0.01152 kg m^2 and an arm of 0.275 m. The thrust limit "
-               "is an assumed thrust-to-weight ratio of 2 (no source gives the rotor limit).",
+               "is an assumed thrust-to-weight ratio of 2 (no source gives the rotor limit). " + _SCALED,
     )
 
 
 def _lee2010() -> QuadrotorParams:
-    m, g = 4.34, 9.81
+    m, g, d = 4.34, 9.81, 0.315
+    f_max = 2.0 * m * g / 4.0
     return QuadrotorParams(
-        name="lee2010", mass=m, inertia=np.diag([0.0820, 0.0845, 0.1377]), arm_length=0.315,
-        torque_coefficient=8.004e-4, rotor_thrust_min=0.0, rotor_thrust_max=2.0 * m * g / 4.0, frame="+",
-        source="Lee, Leok & McClamroch, CDC 2010, numerical example. The paper's simulation has no "
-               "rotor limits; the limit here is an assumed thrust-to-weight ratio of 2.",
+        name="lee2010", mass=m, inertia=np.diag([0.0820, 0.0845, 0.1377]), arm_length=d,
+        torque_coefficient=8.004e-4, rotor_thrust_min=0.0, rotor_thrust_max=f_max, frame="+",
+        **_scaled_rotor_model(d, f_max),
+        source="Lee, Leok & McClamroch, CDC 2010, numerical example (mass, inertia, arm, c_tau_f; gains "
+               "k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Omega = 2.54 in flatpilot.control.se3.LEE2010_GAINS). "
+               "The paper's simulation has no rotor limits and no aerodynamics; the limit here is an "
+               "assumed thrust-to-weight ratio of 2. " + _SCALED,
     )
 
 
@@ -230,20 +308,26 @@ def _hummingbird() -> QuadrotorParams:
         name="hummingbird", mass=0.500, inertia=np.diag([3.65e-3, 3.68e-3, 7.03e-3]), arm_length=0.17,
         torque_coefficient=1.36e-07 / k, rotor_thrust_min=k * w_min**2, rotor_thrust_max=k * w_max**2,
         frame="x", k_thrust=k, rotor_speed_min=w_min, rotor_speed_max=w_max, motor_time_constant=0.005,
-        source="RotorPy hummingbird_params.py (AscTec Hummingbird): k_eta, k_m, rotor speeds 0..1500 "
-               "rad/s, tau_m 0.005 s; c_tau_f = k_m / k_eta.",
+        parasitic_drag=np.array([0.5e-2, 0.5e-2, 1e-2]), rotor_drag_coefficient=1.19e-04,
+        induced_inflow_coefficient=2.32e-04, translational_lift_coefficient=3.39e-3,
+        source="RotorPy 3.0 hummingbird_params.py (AscTec Hummingbird), every value: k_eta, k_m, rotor "
+               "speeds 0..1500 rad/s, tau_m 0.005 s, c_tau_f = k_m / k_eta; parasitic drag c_D = "
+               "(0.5e-2, 0.5e-2, 1e-2), rotor drag k_d 1.19e-4, inflow k_z 2.32e-4, translational lift "
+               "k_h 3.39e-3, no flapping.",
     )
 
 
 def _nanoplus() -> QuadrotorParams:
-    m, g = 0.18, 9.81
+    m, g, d = 0.18, 9.81, 0.086
+    f_max = 2.0 * m * g / 4.0
     return QuadrotorParams(
         name="nanoplus", mass=m, inertia=np.array([[2.5e-4, 0, 2.55e-6], [0, 2.32e-4, 0], [2.55e-6, 0, 3.738e-4]]),
-        arm_length=0.086, torque_coefficient=7.8e-11 / 2.3e-8, rotor_thrust_min=0.0,
-        rotor_thrust_max=2.0 * m * g / 4.0, frame="+",
+        arm_length=d, torque_coefficient=7.8e-10 / 2.3e-8, rotor_thrust_min=0.0,
+        rotor_thrust_max=f_max, frame="+", **_scaled_rotor_model(d, f_max),
         source="Coursera Aerial Robotics sys_params.m (mass, arm, inertia with its Ixz term, total "
                "thrust 0..2 m g). The course commands thrust and moments directly and gives no "
-               "torque coefficient: the Crazyflie's k_drag/k_thrust is assumed for yaw mixing.",
+               "torque coefficient: the Crazyflie's k_m / k_eta (RotorPy) is assumed for yaw mixing. "
+               + _SCALED,
     )
 
 

@@ -3,13 +3,29 @@
 ::
 
     p' = v
-    m v' = -m g e3 + F R e3 + F_ext - R D R^T (v - v_wind)
+    m v' = -m g e3 + F R e3 + F_ext - R D R^T (v - v_wind) + R F_aero
     q' = 1/2 q (x) [w_B, 0]                      (scalar-last quaternion product)
-    J w_B' = M + tau_ext - w_B x J w_B
+    J w_B' = M + tau_ext + M_aero - w_B x J w_B
 
 ``F`` and ``M`` come from the rotor thrusts through the mixing matrix. With motor dynamics on,
 the state carries rotor speeds ``w_i`` (rad/s), the inputs are commanded speeds, ``w_i' =
-(w_cmd_i - w_i) / tau_m`` and ``f_i = k_thrust w_i^2``. State layout: :mod:`flatpilot.vehicles.layout`.
+(w_cmd_i - w_i) / tau_m`` and ``f_i = k_thrust w_i^2``; with them off the inputs are the rotor
+thrusts and the rotor speeds are ``w_i = sqrt(f_i / k_thrust)``. State layout:
+:mod:`flatpilot.vehicles.layout`.
+
+Aerodynamics (body frame, the model of RotorPy's ``Multirotor`` with ``aero=True``). With the
+body airspeed ``v_a = R^T (v - v_wind)`` and rotor ``i`` at hub ``r_i`` moving through the air at
+``u_i = v_a + w_B x r_i``::
+
+    D      = -|v_a| diag(c_D) v_a                           parasitic drag, at the centre of mass
+    H_i    = -w_i [k_d u_ix, k_d u_iy, k_z u_iz]            rotor drag and induced inflow, at the hub
+    L_i    = k_h (u_ix^2 + u_iy^2) e3                       translational lift, at the hub
+    Mf_i   = -k_flap w_i (u_i x e3)                         blade flapping
+    F_aero = D + sum_i (H_i + L_i),   M_aero = sum_i (r_i x (H_i + L_i) + Mf_i)
+
+Rotor drag acts at the hubs, so it turns the vehicle as well as slowing it (a linear drag at the
+centre of mass cannot reproduce it). Wind enters only through ``v_a`` and ``u_i``. With every
+coefficient zero the plant skips these terms: the rigid body alone, bit for bit.
 
 Examples
 --------
@@ -28,28 +44,41 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.layout import STATE_DIM, STATE_DIM_WITH_MOTORS
+from flatpilot.vehicles import layout as L
+from flatpilot.vehicles.layout import PLANT_DIM, STATE_DIM, STATE_DIM_WITH_MOTORS
 from flatpilot.vehicles.params import QuadrotorParams
 
-__all__ = ["Quadrotor", "pack_plant", "PLANT_DIM"]
+__all__ = ["Quadrotor", "pack_plant", "PLANT_DIM", "aero_wrench"]
 
-# Packed plant vector for compiled kernels (indices private to this module and the simulator).
-_M, _G, _J, _JINV, _MIX, _DRAG, _KT, _TAU, _FMIN, _FMAX, _AINV = 0, 1, 2, 11, 20, 36, 39, 40, 41, 42, 43
-PLANT_DIM = 59
+# Offsets into the packed plant vector (layout.PLANT_*), as integers for the kernels' slicing.
+_M, _G, _KT, _TAU = L.PLANT_MASS, L.PLANT_GRAVITY, L.PLANT_K_THRUST, L.PLANT_MOTOR_TAU
+_J, _JINV, _MIX, _DRAG = L.PLANT_INERTIA.start, L.PLANT_INERTIA_INV.start, L.PLANT_MIXING.start, L.PLANT_LINEAR_DRAG.start
+_RPOS, _CD = L.PLANT_ROTOR_POSITIONS.start, L.PLANT_PARASITIC_DRAG.start
+_KD, _KZ, _KH, _KF, _AERO = L.PLANT_ROTOR_DRAG, L.PLANT_INFLOW, L.PLANT_LIFT, L.PLANT_FLAPPING, L.PLANT_AERO
 
 
 def pack_plant(params: QuadrotorParams) -> np.ndarray:
-    """Pack ``params`` into the flat float vector the compiled kernels read, shape (PLANT_DIM,)."""
+    """Pack ``params`` into the flat float vector the compiled kernels read, shape (PLANT_DIM,).
+
+    Layout: :mod:`flatpilot.vehicles.layout` (``PLANT_*``).
+    """
     v = np.zeros(PLANT_DIM)
-    v[_M], v[_G] = params.mass, params.gravity
-    v[_J:_J + 9] = params.inertia.ravel()
-    v[_JINV:_JINV + 9] = np.linalg.inv(params.inertia).ravel()
-    v[_MIX:_MIX + 16] = params.mixing_matrix.ravel()
-    v[_DRAG:_DRAG + 3] = params.drag_coefficients
-    v[_KT] = params.k_thrust or 0.0
-    v[_TAU] = params.motor_time_constant or 0.0
-    v[_FMIN], v[_FMAX] = params.rotor_thrust_min, params.rotor_thrust_max
-    v[_AINV:_AINV + 16] = np.linalg.inv(params.mixing_matrix).ravel()
+    v[L.PLANT_MASS], v[L.PLANT_GRAVITY] = params.mass, params.gravity
+    v[L.PLANT_INERTIA] = params.inertia.ravel()
+    v[L.PLANT_INERTIA_INV] = np.linalg.inv(params.inertia).ravel()
+    v[L.PLANT_MIXING] = params.mixing_matrix.ravel()
+    v[L.PLANT_LINEAR_DRAG] = params.drag_coefficients
+    v[L.PLANT_K_THRUST] = params.k_thrust or 0.0
+    v[L.PLANT_MOTOR_TAU] = params.motor_time_constant or 0.0
+    v[L.PLANT_THRUST_MIN], v[L.PLANT_THRUST_MAX] = params.rotor_thrust_min, params.rotor_thrust_max
+    v[L.PLANT_MIXING_INV] = np.linalg.inv(params.mixing_matrix).ravel()
+    v[L.PLANT_ROTOR_POSITIONS] = params.rotor_positions.ravel()
+    v[L.PLANT_PARASITIC_DRAG] = params.parasitic_drag
+    v[L.PLANT_ROTOR_DRAG] = params.rotor_drag_coefficient
+    v[L.PLANT_INFLOW] = params.induced_inflow_coefficient
+    v[L.PLANT_LIFT] = params.translational_lift_coefficient
+    v[L.PLANT_FLAPPING] = params.flapping_coefficient
+    v[L.PLANT_AERO] = float(params.has_rotor_aerodynamics or bool(np.any(params.parasitic_drag > 0)))
     return v
 
 
@@ -65,6 +94,52 @@ def rotmat_of_state(x):
     return (1 - s * (qy * qy + qz * qz), s * (qx * qy - qz * qw), s * (qx * qz + qy * qw),
             s * (qx * qy + qz * qw), 1 - s * (qx * qx + qz * qz), s * (qy * qz - qx * qw),
             s * (qx * qz - qy * qw), s * (qy * qz + qx * qw), 1 - s * (qx * qx + qy * qy))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def aero_wrench(x, w, plant, wind, R):
+    """Body-frame aerodynamic force (N) and moment (N m) as a 6-tuple (module docstring's model).
+
+    ``x`` the state, ``w`` the four rotor speeds (rad/s, a 4-tuple), ``wind`` (3,) world wind
+    (m/s), ``R`` the attitude as a row-major 9-tuple. Scalar arithmetic only.
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    ax, ay, az = x[3] - wind[0], x[4] - wind[1], x[5] - wind[2]
+    vx = r00 * ax + r10 * ay + r20 * az
+    vy = r01 * ax + r11 * ay + r21 * az
+    vz = r02 * ax + r12 * ay + r22 * az
+    speed = np.sqrt(vx * vx + vy * vy + vz * vz)
+    Fx = -speed * plant[_CD] * vx
+    Fy = -speed * plant[_CD + 1] * vy
+    Fz = -speed * plant[_CD + 2] * vz
+    Mx = My = Mz = 0.0
+    p, q, r = x[10], x[11], x[12]
+    kd, kz, kh, kf = plant[_KD], plant[_KZ], plant[_KH], plant[_KF]
+    for i in range(4):
+        rx, ry, rz = plant[_RPOS + 3 * i], plant[_RPOS + 3 * i + 1], plant[_RPOS + 3 * i + 2]
+        ux = vx + q * rz - r * ry
+        uy = vy + r * rx - p * rz
+        uz = vz + p * ry - q * rx
+        hx = -w[i] * kd * ux
+        hy = -w[i] * kd * uy
+        hz = -w[i] * kz * uz + kh * (ux * ux + uy * uy)
+        Fx += hx
+        Fy += hy
+        Fz += hz
+        Mx += ry * hz - rz * hy - kf * w[i] * uy
+        My += rz * hx - rx * hz + kf * w[i] * ux
+        Mz += rx * hy - ry * hx
+    return Fx, Fy, Fz, Mx, My, Mz
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _rotor_speeds(x, f0, f1, f2, f3, plant, motors):
+    """Rotor speeds (rad/s): the state's with motor dynamics, else ``sqrt(f_i / k_thrust)``."""
+    if motors:
+        return x[13], x[14], x[15], x[16]
+    kt = plant[_KT]
+    return (np.sqrt(max(f0, 0.0) / kt), np.sqrt(max(f1, 0.0) / kt), np.sqrt(max(f2, 0.0) / kt),
+            np.sqrt(max(f3, 0.0) / kt))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -95,6 +170,11 @@ def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
     bx = -plant[_DRAG] * (r00 * ax + r10 * ay + r20 * az)
     by = -plant[_DRAG + 1] * (r01 * ax + r11 * ay + r21 * az)
     bz = -plant[_DRAG + 2] * (r02 * ax + r12 * ay + r22 * az)
+    if plant[_AERO] != 0.0:
+        w = _rotor_speeds(x, f0, f1, f2, f3, plant, motors)
+        ex, ey, ez, ea, eb, ec = aero_wrench(x, w, plant, wind, (r00, r01, r02, r10, r11, r12, r20, r21, r22))
+        bx, by, bz = bx + ex, by + ey, bz + ez
+        Mx, My, Mz = Mx + ea, My + eb, Mz + ec
     out[0], out[1], out[2] = x[3], x[4], x[5]
     out[3] = (F * r02 + force[0] + r00 * bx + r01 * by + r02 * bz) / m
     out[4] = (F * r12 + force[1] + r10 * bx + r11 * by + r12 * bz) / m
