@@ -53,10 +53,10 @@ class Circle:
 
 
 def fly_wrench(params, controller, reference, x0, duration, dt):
-    """Fly on total thrust and moments with no rotor limits (rotor thrusts may be negative), RK4 with
-    the wrench held over each step, as Lee et al. simulate. Returns times (K,), states (K, 13),
-    controller outputs (K, 5)."""
-    quad = Quadrotor(params)
+    """Fly on total thrust and moments with no rotor limits (rotor thrusts may be negative) and no
+    aerodynamics, RK4 with the wrench held over each step, as Lee et al. simulate. Returns times (K,),
+    states (K, 13), controller outputs (K, 5), references (K, 18)."""
+    quad = Quadrotor(params.without_aerodynamics())
     steps = int(round(duration / dt))
     t = np.arange(steps + 1) * dt
     refs = reference.flat_outputs(t)

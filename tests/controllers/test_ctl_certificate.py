@@ -5,6 +5,7 @@ import pytest
 
 from flatpilot.control import HoverPD, SE3Controller
 from flatpilot.control.certificate import lee_certificate, reference_force_bound
+from flatpilot.control.se3 import LEE2010_GAINS
 from flatpilot.errors import InvalidInput
 from flatpilot.sim import Hover
 from flatpilot.vehicles import preset
@@ -14,7 +15,7 @@ B = 1.2 * P.weight
 
 
 def test_c_bounds_are_where_W1_and_W2_stop_being_positive_definite():
-    ctrl = SE3Controller(P, k_x=16, k_v=5.6, k_R=8.81, k_Omega=2.54)
+    ctrl = SE3Controller(P, **LEE2010_GAINS)
     cert = lee_certificate(ctrl, B=B, psi1=0.5)
     a, m = cert.alpha, P.mass
     kx, kv, kR, kW = ctrl.gains_vector()
@@ -30,7 +31,7 @@ def test_c_bounds_are_where_W1_and_W2_stop_being_positive_definite():
 
 
 def test_the_paper_gains_are_not_certified_and_the_failing_condition_is_named():
-    cert = lee_certificate(SE3Controller(P, k_x=16, k_v=5.6, k_R=8.81, k_Omega=2.54), B=B, psi1=0.5)
+    cert = lee_certificate(SE3Controller(P, **LEE2010_GAINS), B=B, psi1=0.5)
     assert not cert and cert.failed.startswith("lambda_min(W2) >")
     assert cert.margin < 0 and cert.required > cert.lambda_min_W2
 

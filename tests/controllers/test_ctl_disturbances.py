@@ -64,12 +64,12 @@ def test_metrics_attitude_error_effort_and_saturation():
     p = preset("crazyflie")
     quad = Quadrotor(p)
     x0 = quad.hover_state([0, 0, 1.0])
-    x0[6:10] = rotmat_to_quat(euler_zxy_to_rotmat(np.pi / 6, 0.0, 0.0))  # 30 degrees of roll at the set point
+    x0[6:10] = rotmat_to_quat(euler_zxy_to_rotmat(np.pi / 3, 0.0, 0.0))  # 60 degrees of roll at the set point
     res = simulate(quad, SE3Controller(p), Hover([0, 0, 1.0]), duration=2.0, dt=0.002, initial_state=x0)
     m = res.metrics()
-    assert np.arccos(1 - res.psi[0]) == pytest.approx(np.pi / 6, rel=1e-9)  # Psi = 1 - cos(angle)
+    assert np.arccos(1 - res.psi[0]) == pytest.approx(np.pi / 3, rel=1e-9)  # Psi = 1 - cos(angle)
     assert m["max_attitude_error"] == pytest.approx(np.arccos(1 - res.psi.max()))
-    assert m["max_attitude_error"] >= np.pi / 6
+    assert m["max_attitude_error"] >= np.pi / 3
     assert m["saturated_time"] == pytest.approx(m["saturated_fraction"] * 2.0) and m["saturated_time"] > 0
     assert m["peak_rotor_thrust"] == pytest.approx(res.rotor_thrusts.max())
     assert m["moment_effort"] == pytest.approx(np.trapezoid((res.wrench[:, 1:] ** 2).sum(1), res.time))

@@ -14,9 +14,11 @@ from flatpilot.vehicles import Quadrotor, preset
 from control_support import Circle
 
 CF = preset("crazyflie")
+#: The rigid body alone, for the tests of the control laws' exactness (the laws do not model drag).
+RIGID = CF.without_aerodynamics()
 WAYPOINTS = np.array([[0, 0, 1], [1, 0, 1.2], [1, 1, 1.0], [0, 1, 0.8], [0, 0, 1]], dtype=float)
-#: Measured SE(3) position error bound with the disturbances of ``_windy`` (max over the flight: 0.093 m).
-WIND_BOUND = 0.15
+#: Measured SE(3) position error bound with the disturbances of ``_windy`` (max over the flight: 0.068 m).
+WIND_BOUND = 0.1
 
 
 def _plan(speed=0.7):
@@ -25,7 +27,7 @@ def _plan(speed=0.7):
 
 
 def _windy():
-    plant = dataclasses.replace(CF, drag_coefficients=np.array([1e-2, 1e-2, 1e-2]))
+    plant = CF  # wind acts through RotorPy's rotor drag
     dist = Disturbances(wind=[1.0, 0.5, 0.0], gust_std=0.5, position_noise=0.002, velocity_noise=0.01,
                         attitude_noise=0.005, rate_noise=0.02, seed=3)
     return Quadrotor(plant), dist
@@ -35,12 +37,15 @@ def test_plan_then_fly_min_snap_through_five_waypoints():
     traj = _plan()
     speed = np.linalg.norm(traj.flat_outputs(np.linspace(0, traj.duration, 500))[:, 3:6], axis=1)
     assert 0.8 < speed.mean() < 1.0 and speed.max() < 1.6  # about 1 m/s
-    res = simulate(Quadrotor(CF), SE3Controller(CF), traj, dt=0.002)
+    res = simulate(Quadrotor(RIGID), SE3Controller(CF), traj, dt=0.002)
     m = res.metrics()
     assert res.status and m["position_rmse"] < 0.01
     assert m["position_rmse"] < 2e-4 and m["max_position_error"] < 3e-4  # measured 6e-5 and 1.1e-4 m
     assert m["saturated_fraction"] == 0.0
     assert np.all(res.rotor_thrusts <= CF.rotor_thrust_max) and np.all(res.rotor_thrusts >= CF.rotor_thrust_min)
+    # with RotorPy's rotor drag on, the law (which does not model it) lags by a few centimetres at 1 m/s
+    drag = simulate(Quadrotor(CF), SE3Controller(CF), traj, dt=0.002).metrics()
+    assert 10 * m["max_position_error"] < drag["max_position_error"] < 0.1
 
 
 @pytest.mark.parametrize("cls", [HoverPD, SO3Controller, SE3Controller])
@@ -136,7 +141,7 @@ def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
     from flatpilot.sim import Impulse
 
     p = preset("hummingbird")
-    quad = Quadrotor(p, motor_dynamics=True)
+    quad = Quadrotor(p.without_aerodynamics(), motor_dynamics=True)
     kick = Disturbances(torque_impulses=(Impulse(start=2.0, duration=0.1, value=(0.05, -0.03, 0.0)),))
     res = simulate(quad, cls(p), Circle(r=0.5, w=1.0, h=1.0, duration=6.0), dt=0.002, disturbances=kick)
     assert res.status
@@ -149,10 +154,13 @@ def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
 @pytest.mark.parametrize("name", ["crazyflie", "hector", "lee2010", "hummingbird", "nanoplus"])
 @pytest.mark.parametrize("cls", [SO3Controller, SE3Controller])
 def test_default_gains_fly_every_preset(name, cls):
-    """Defaults scale with mass and inertia: every preset (rotor limits on) flies the five-waypoint plan."""
+    """Defaults scale with mass and inertia: every preset (rotor limits on) flies the five-waypoint plan,
+    to a millimetre on the rigid body and within centimetres with its rotor drag."""
     p = preset(name)
-    res = simulate(Quadrotor(p), cls(p), _plan(), dt=0.002)
+    res = simulate(Quadrotor(p.without_aerodynamics()), cls(p), _plan(), dt=0.002)
     assert res.status and res.metrics()["position_rmse"] < 1e-3 and res.metrics()["saturated_fraction"] == 0.0
+    res = simulate(Quadrotor(p), cls(p), _plan(), dt=0.002)
+    assert res.status and res.metrics()["max_position_error"] < 0.1 and res.metrics()["saturated_fraction"] == 0.0
 
 
 def _yaw_rotation(beta):

@@ -13,7 +13,7 @@ DT = 0.001
 
 
 def _fly_step(offset, duration=4.0):
-    p = preset("hummingbird")
+    p = preset("hummingbird").without_aerodynamics()  # the rigid body the linear analysis describes
     quad = Quadrotor(p)
     ctrl = HoverPD(p)
     x0 = quad.hover_state(np.array([0.0, 0.0, 1.0]) + offset)

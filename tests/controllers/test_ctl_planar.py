@@ -16,7 +16,7 @@ MODEL = PlanarQuadrotor.from_params(preset("hummingbird"))
 
 
 def test_planar_model_is_the_3d_model_restricted_to_the_yz_plane():
-    p = preset("hummingbird")
+    p = preset("hummingbird").without_aerodynamics()
     quad = Quadrotor(p)
     rng = np.random.default_rng(0)
     for _ in range(5):

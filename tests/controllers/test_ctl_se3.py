@@ -12,7 +12,7 @@ from flatpilot.vehicles import Quadrotor, preset, wrench_to_rotor_thrusts
 
 from control_support import LeeHelix, S_DOWN_TO_UP, fly_wrench
 
-LEE = dict(k_x=16.0, k_v=5.6, k_R=8.81, k_Omega=2.54)
+from flatpilot.control.se3 import LEE2010_GAINS as LEE  # k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Omega = 2.54
 
 
 def flatness_state(ref, m, g):
@@ -61,7 +61,7 @@ def test_desired_rates_are_exact_derivatives_of_the_desired_attitude():
     """W_d = vee(R_d^T R_d') and W_d' against central differences of R_d(t) along a continuous-time
     closed loop (the feedback terms of F_d' and F_d'' included)."""
     p = preset("lee2010")
-    quad, ctrl, ref = Quadrotor(p), SE3Controller(p, **LEE), LeeHelix()
+    quad, ctrl, ref = Quadrotor(p.without_aerodynamics()), SE3Controller(p, **LEE), LeeHelix()
 
     def f(t, x):
         return quad.derivative(x, wrench_to_rotor_thrusts(ctrl.wrench(x, ref.flat_outputs(t)[0])[:4], p))
@@ -122,13 +122,17 @@ def test_default_gains_scale_with_mass_and_inertia():
 # c_tau_f = 8.004e-4 m needs rotor thrusts of both signs, which a rotor-limited allocation cannot give.
 
 
-def _decay_checks(t, ex, psi, rate, after):
-    """||e_x|| envelope (max over 1 s windows) decays at least like exp(-rate t) after ``after`` s, and Psi
-    drops below 1 and stays there."""
+def _decay_checks(t, ex, psi, rate, after, floor=1e-5):
+    """||e_x|| envelope (max over 1 s windows) decays at least like exp(-rate t) after ``after`` s until it
+    reaches ``floor`` (the zero-order hold's discretization error lies below), and Psi drops below 1 and
+    stays there."""
     dt = t[1] - t[0]
     win = int(round(1.0 / dt))
     starts = np.arange(int(after / dt), t.size - win, win)
     env = np.array([ex[s:s + win].max() for s in starts])
+    keep = np.flatnonzero(env > floor)
+    assert keep.size >= 2
+    starts, env = starts[keep], env[keep]
     slope = np.polyfit(t[starts], np.log(env), 1)[0]
     assert slope < -rate, slope
     assert np.all(np.diff(env) < 0)
@@ -143,9 +147,10 @@ def test_lee2010_case_i_tracks_the_helix_exponentially():
     t, xs, outs, refs = fly_wrench(p, ctrl, LeeHelix(), Quadrotor(p).hover_state([0, 0, 0]), 10.0, 2e-3)
     ex = np.linalg.norm(xs[:, :3] - refs[:, :3], axis=1)
     assert ex[0] == pytest.approx(0.6)
-    slope, _ = _decay_checks(t, ex, outs[:, 4], rate=0.5, after=1.0)
-    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)  # the position loop's rate, 0.645 1/s
-    assert ex[-1] < 2e-3
+    # down to the zero-order hold's O(dt) error along the helix (measured 9.6e-4 m at dt = 2 ms, halving with dt)
+    slope, _ = _decay_checks(t, ex, outs[:, 4], rate=2.0, after=1.0, floor=5e-3)
+    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)  # the position loop's rate, 2.8 1/s
+    assert ex[t > 5.0].max() < 2e-3
     assert outs[-500:, 4].max() < 1e-6
 
 
@@ -162,10 +167,10 @@ def test_lee2010_case_ii_recovers_from_nearly_upside_down():
     ex = np.linalg.norm(xs[:, :3], axis=1)
     assert outs[0, 4] == pytest.approx(1.9995, abs=1e-3)  # Psi(0): nearly 2, 178.2 degrees
     assert outs[0, 0] < 0  # the paper's controller starts with negative thrust
-    slope, t_below = _decay_checks(t, ex, outs[:, 4], rate=0.5, after=3.0)
-    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)
-    assert t_below < 2.0
-    assert ex[-1] < 0.01
+    slope, t_below = _decay_checks(t, ex, outs[:, 4], rate=2.0, after=2.0)
+    assert slope == pytest.approx(-LEE["k_v"] / (2 * p.mass), rel=0.15)  # the position loop's rate, 2.8 1/s
+    assert t_below < 1.0
+    assert ex[-1] < 1e-6
     np.testing.assert_allclose(quat_to_rotmat(xs[-1, 6:10]), np.eye(3), atol=5e-3)  # upright again
 
 

@@ -31,7 +31,8 @@ Examples
 >>> from flatpilot.control import SE3Controller
 >>> from flatpilot.control.certificate import lee_certificate
 >>> p = preset("lee2010")
->>> cert = lee_certificate(SE3Controller(p, k_x=16, k_v=5.6, k_R=8.81, k_Omega=2.54), B=1.2 * p.weight, psi1=0.5)
+>>> from flatpilot.control.se3 import LEE2010_GAINS         # the paper's gains: k_x = 16 m, k_v = 5.6 m
+>>> cert = lee_certificate(SE3Controller(p, **LEE2010_GAINS), B=1.2 * p.weight, psi1=0.5)
 >>> bool(cert), cert.failed
 (False, 'lambda_min(W2) > 4 ||W12||^2 / lambda_min(W1)')
 >>> stiff = SE3Controller(p, k_x=50, k_v=200, k_R=1e5, k_Omega=1e4)

@@ -60,7 +60,11 @@ from flatpilot.errors import InvalidInput, check_array
 from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
-__all__ = ["SE3Controller", "se3_kernel", "desired_attitude"]
+__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "LEE2010_GAINS"]
+
+#: Lee, Leok & McClamroch (CDC 2010), numerical example: ``k_x = 16 m``, ``k_v = 5.6 m`` with the
+#: paper's ``m = 4.34`` kg (N/m, N s/m), ``k_R = 8.81`` (N m/rad), ``k_Omega = 2.54`` (N m s/rad).
+LEE2010_GAINS = {"k_x": 16.0 * 4.34, "k_v": 5.6 * 4.34, "k_R": 8.81, "k_Omega": 2.54}
 
 #: Below this fraction of the weight, the desired force gives no thrust direction.
 _FORCE_TINY = 1e-9
@@ -76,7 +80,8 @@ class SE3Controller(QuadController):
     ----------
     model : QuadrotorParams
     k_x : float, optional
-        Position gain (N/m). Default ``m * 9`` (3 rad/s natural frequency).
+        Position gain (N/m). Default ``m * 9`` (3 rad/s natural frequency). The paper's gains for
+        the ``lee2010`` preset are :data:`LEE2010_GAINS` (``SE3Controller(p, **LEE2010_GAINS)``).
     k_v : float, optional
         Velocity gain (N s/m). Default ``m * 5.4`` (damping 0.9).
     k_R : float, optional
@@ -87,8 +92,8 @@ class SE3Controller(QuadController):
     Examples
     --------
     >>> from flatpilot.vehicles import preset
-    >>> SE3Controller(preset("lee2010"), k_x=16, k_v=5.6, k_R=8.81, k_Omega=2.54).gains_vector()
-    array([16.  ,  5.6 ,  8.81,  2.54])
+    >>> SE3Controller(preset("lee2010"), **LEE2010_GAINS).gains_vector()   # 16 m, 5.6 m, 8.81, 2.54
+    array([69.44 , 24.304,  8.81 ,  2.54 ])
     """
 
     k_x: float | None = None
@@ -226,6 +231,34 @@ def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _large_angle_error(d1, d2, d3, c0, c1, c2, cos_angle, eR):
+    """``e_R`` past 90 degrees of attitude error: the unit rotation axis ``n`` of ``R_d^T R``.
+
+    Lee 2010's ``e_R = sin(theta) n`` fades to zero as the error ``theta`` nears 180 degrees (and is
+    exactly zero upside down, an equilibrium of the law). Past 90 degrees, where ``sin`` would start
+    to fall, its magnitude is held at 1 (continuous at 90 degrees). ``n`` comes from the symmetric
+    part ``S = cos(theta) I + (1 - cos(theta)) n n^T``, well conditioned there, and takes the sign of
+    ``eR`` (any sign when ``eR`` is zero: exactly inverted, the one point where no continuous choice
+    exists on SO(3)).
+    """
+    E = ((_dot(d1, c0), _dot(d1, c1), _dot(d1, c2)), (_dot(d2, c0), _dot(d2, c1), _dot(d2, c2)),
+         (_dot(d3, c0), _dot(d3, c1), _dot(d3, c2)))
+    scale = 1.0 / (1.0 - cos_angle)
+    k = 0
+    best = -1.0
+    for i in range(3):
+        nn = (E[i][i] - cos_angle) * scale
+        if nn > best:
+            best, k = nn, i
+    col = (0.5 * (E[0][k] + E[k][0]) * scale, 0.5 * (E[1][k] + E[k][1]) * scale, 0.5 * (E[2][k] + E[k][2]) * scale)
+    col = (col[0] - (cos_angle * scale if k == 0 else 0.0), col[1] - (cos_angle * scale if k == 1 else 0.0),
+           col[2] - (cos_angle * scale if k == 2 else 0.0))
+    inv = 1.0 / np.sqrt(_dot(col, col))
+    sign = -1.0 if _dot(col, eR) < 0.0 else 1.0
+    return (sign * inv * col[0], sign * inv * col[1], sign * inv * col[2])
+
+
+@nb.njit(cache=True, error_model="numpy")
 def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out):
     """Attitude errors against ``R_d`` (columns ``d1..d3``) and the moment, written to ``out[1:5]``.
 
@@ -234,10 +267,17 @@ def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out)
     ``e_W = w - R^T F W``. The feed-forward ``W, W'`` are the body rates (rad/s) and angular
     acceleration (rad/s^2) of the frame ``F`` with columns ``f1..f3`` (``R_d`` itself for SE(3)).
     ``J`` is the row-major inertia (kg m^2). ``out[4]`` gets ``Psi(R, R_d)``.
+
+    Past 90 degrees of attitude error ``e_R`` is the unit rotation axis (:func:`_large_angle_error`)
+    instead of Lee 2010's ``sin(theta) n``, so the law turns an inverted vehicle upright at full
+    attitude gain instead of resting on the upside-down equilibrium (where ``e_R = 0``).
     """
     c0, c1, c2 = (R[0], R[3], R[6]), (R[1], R[4], R[7]), (R[2], R[5], R[8])
     eR = (0.5 * (_dot(d3, c1) - _dot(d2, c2)), 0.5 * (_dot(d1, c2) - _dot(d3, c0)),
           0.5 * (_dot(d2, c0) - _dot(d1, c1)))
+    cos_angle = 0.5 * (_dot(d1, c0) + _dot(d2, c1) + _dot(d3, c2) - 1.0)
+    if cos_angle < 0.0:
+        eR = _large_angle_error(d1, d2, d3, c0, c1, c2, cos_angle, eR)
     # R^T F W for the feed-forward frame F = [f1 f2 f3]: component i is c_i . (F W)
     FW = _lin3(W[0], f1, W[1], f2, W[2], f3)
     FW1 = _lin3(W1[0], f1, W1[1], f2, W1[2], f3)

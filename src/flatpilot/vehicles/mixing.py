@@ -4,10 +4,20 @@
 (``+`` frame: ``M = [d (f2 - f4), d (f3 - f1), c (f1 - f2 + f3 - f4)]``).
 
 Saturation (:func:`allocate`): the exact inverse whenever it is within the limits; otherwise, by
-priority, collective thrust first (clipped to ``[4 f_min, 4 f_max]``), then roll/pitch moments
-scaled down together by the largest factor in [0, 1] that fits, then the yaw moment likewise in
-whatever margin remains. Thrust direction and tilt authority are what keep a
-vehicle in the air; yaw is the first thing to give.
+priority (Faessler, Falanga & Scaramuzza, "Thrust mixing, saturation, and body-rate control for
+accurate aggressive quadrotor flight", IEEE RA-L 2(2), 2017, Sec. IV: roll and pitch before
+collective thrust before yaw):
+
+1. roll/pitch: the moments ``(Mx, My)`` scaled down together (direction kept) by the largest factor
+   ``beta`` in [0, 1] for which *some* collective thrust puts every rotor within its limits;
+2. collective thrust: the wanted ``F`` clipped to the interval of thrusts that admit that moment;
+3. yaw: ``Mz`` scaled down by the largest factor that fits in the margin left.
+
+Attitude therefore comes before thrust: when the wanted collective thrust is below what the rotors
+can give with the moment (e.g. an inverted vehicle whose controller asks for negative thrust, or a
+rotor minimum of zero at zero thrust), the thrust rises to the least collective that carries the
+moment instead of the moment collapsing to zero, and the vehicle keeps the authority to turn
+upright. Tilt is what points the thrust; yaw is the first thing to give.
 
 Examples
 --------
@@ -90,6 +100,25 @@ def _room(base, delta, f_min, f_max, s):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _moment_scale(A_inv, Mx, My, f_min, f_max):
+    """Largest ``beta`` in [0, 1] such that some collective thrust fits ``beta (Mx, My)`` in the limits.
+
+    Rotor ``i`` gets ``a_i F + beta m_i`` with ``a_i = A_inv[i, 0] > 0`` and ``m_i`` its share of the
+    moment; a common ``F`` exists iff ``(f_min - beta m_i) / a_i <= (f_max - beta m_j) / a_j`` for all
+    pairs ``(i, j)``, each a bound on ``beta``.
+    """
+    beta = 1.0
+    for i in range(4):
+        mi = (A_inv[i, 1] * Mx + A_inv[i, 2] * My) / A_inv[i, 0]
+        for j in range(4):
+            mj = (A_inv[j, 1] * Mx + A_inv[j, 2] * My) / A_inv[j, 0]
+            room = f_max / A_inv[j, 0] - f_min / A_inv[i, 0]
+            if mj - mi > 0.0:
+                beta = min(beta, room / (mj - mi))
+    return max(beta, 0.0)
+
+
+@nb.njit(cache=True, error_model="numpy")
 def allocate_one(wrench, A_inv, f_min, f_max, out):
     """Numba kernel of :func:`allocate` for one wrench ``(4,)``; writes ``out`` and returns saturated.
 
@@ -101,16 +130,17 @@ def allocate_one(wrench, A_inv, f_min, f_max, out):
         inside = inside and f_min <= out[i] <= f_max
     if inside:
         return False
-    F = min(max(wrench[0], 4.0 * f_min), 4.0 * f_max)
-    beta = 1.0
+    beta = _moment_scale(A_inv, wrench[1], wrench[2], f_min, f_max)
+    lo, hi = -np.inf, np.inf
     for i in range(4):
-        rp = A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]
-        beta = _room(A_inv[i, 0] * F, rp, f_min, f_max, beta)
-    beta = max(beta, 0.0)
+        rp = beta * (A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2])
+        lo = max(lo, (f_min - rp) / A_inv[i, 0])
+        hi = min(hi, (f_max - rp) / A_inv[i, 0])
+    F = min(max(wrench[0], lo), max(hi, lo))
     alpha = 1.0
     for i in range(4):
         base = A_inv[i, 0] * F + beta * (A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2])
-        alpha = _room(base, A_inv[i, 3] * wrench[3], f_min, f_max, alpha)
+        alpha = _room(min(max(base, f_min), f_max), A_inv[i, 3] * wrench[3], f_min, f_max, alpha)
     alpha = max(alpha, 0.0)
     for i in range(4):
         f = A_inv[i, 0] * F + beta * (A_inv[i, 1] * wrench[1] + A_inv[i, 2] * wrench[2]) + alpha * A_inv[i, 3] * wrench[3]
