@@ -4,13 +4,18 @@ SE(3) tracking (Lee controller) against RotorPy's SE3Control, with flatpilot's h
 the same run as a yardstick.
 
 Every run tracks the same moving reference (a 0.5 m circle at 1.5 rad/s with a yaw rate, all
-derivatives up to snap) from a 0.1 m offset, crazyflie parameters, 500 Hz.
+derivatives up to snap) from a 0.1 m offset, crazyflie parameters, 500 Hz. Both sides fly the same
+plant: RotorPy's aerodynamics on (rotor drag and inflow at the hubs) and first-order motor dynamics
+(flatpilot's ``motor_dynamics=True``; RotorPy always has them).
 
 - One vehicle: flatpilot's compiled closed loop (``SE3Controller``, rotor allocation, RK4) against
   RotorPy's ``Multirotor`` + ``SE3Control`` stepped one control period at a time (its ``simulate``
-  loop: ``solve_ivp`` per step, aerodynamics off), flat outputs precomputed for both.
+  loop: ``solve_ivp`` per step), flat outputs precomputed for both.
 - Batches of 1,000 and 10,000: flatpilot against RotorPy's ``BatchedMultirotor`` (RK4) +
   ``BatchedSE3Control`` on the CPU (torch), flat outputs precomputed as tensors.
+
+The cost of the extra physics is flatpilot's rate on the rigid body without motors (the plant before
+aerodynamics), timed in the same run.
 
 The hover PD on the same reference is timed in the same run as a yardstick: on a shared machine
 the absolute rates move with the load, the SE(3)/hover ratio much less.
@@ -62,9 +67,10 @@ def best_of(fn, repeats=3):
     return min(times)
 
 
-def flatpilot_rate(n_vehicles: int, steps: int, controller=SE3Controller) -> float:
-    p = preset("crazyflie")
-    quad = Quadrotor(p)
+def flatpilot_rate(n_vehicles: int, steps: int, controller=SE3Controller, physics: bool = True) -> float:
+    """Vehicle-steps per second; ``physics``: aerodynamics and motor dynamics on (else the rigid body)."""
+    p = preset("crazyflie") if physics else preset("crazyflie").without_aerodynamics()
+    quad = Quadrotor(p, motor_dynamics=physics)
     x0 = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
     ctrl = controller(p)
     stride = 1 if n_vehicles == 1 else steps  # a batch keeps the first and last state only
@@ -91,7 +97,7 @@ def rotorpy_single_rate(steps: int) -> float | None:
         return None
     x0 = {"x": np.array([0.6, 0.0, 1.0]), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]), "w": np.zeros(3),
           "wind": np.zeros(3), "rotor_speeds": np.full(4, 1788.53)}
-    vehicle = Multirotor(quad_params, initial_state=x0, aero=False)
+    vehicle = Multirotor(quad_params, initial_state=x0, aero=True)
     ctrl = SE3Control(quad_params)
     flats = _flat_dicts(steps)
 
@@ -118,7 +124,7 @@ def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
     x0 = {"x": torch.tensor([[0.6, 0.0, 1.0]] * n_vehicles, **f64), "v": torch.zeros(n_vehicles, 3, **f64),
           "q": torch.tensor([[0, 0, 0, 1.0]] * n_vehicles, **f64), "w": torch.zeros(n_vehicles, 3, **f64),
           "wind": torch.zeros(n_vehicles, 3, **f64), "rotor_speeds": torch.full((n_vehicles, 4), 1788.53, **f64)}
-    vehicle = BatchedMultirotor(params, n_vehicles, x0, dev, aero=False, integrator="rk4")
+    vehicle = BatchedMultirotor(params, n_vehicles, x0, dev, aero=True, integrator="rk4")
     ctrl = BatchedSE3Control(params, n_vehicles, dev)
     flats = []
     for d in _flat_dicts(steps):
@@ -139,16 +145,20 @@ def main():
     print("SE(3) tracking, one vehicle, closed loop, 500 Hz")
     ours = flatpilot_rate(1, 20_000)
     hover = flatpilot_rate(1, 20_000, HoverPD)
+    rigid = flatpilot_rate(1, 20_000, physics=False)
     peer = rotorpy_single_rate(500)
-    print(f"  flatpilot  {ours:12,.0f} steps/s   (hover PD in this run: {hover:,.0f})")
+    print(f"  flatpilot  {ours:12,.0f} steps/s   (hover PD in this run: {hover:,.0f}; rigid body without "
+          f"motors {rigid:,.0f}: the aerodynamics and motors cost {rigid / ours:.2f}x)")
     if peer:
         print(f"  RotorPy    {peer:12,.0f} steps/s   ratio {ours / peer:,.0f}x  (target >= 100x)")
     for n in (1_000, 10_000):
         print(f"SE(3) tracking, batch of {n:,} vehicles")
         ours = flatpilot_rate(n, 1_000 if n == 1_000 else 200)
         hover = flatpilot_rate(n, 1_000 if n == 1_000 else 200, HoverPD)
+        rigid = flatpilot_rate(n, 1_000 if n == 1_000 else 200, physics=False)
         peer = rotorpy_batch_rate(n, 50 if n == 1_000 else 10)
-        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000; hover PD in this run: {hover:,.0f})")
+        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000; hover PD in this run: {hover:,.0f}; "
+              f"rigid body without motors {rigid:,.0f}: {rigid / ours:.2f}x)")
         if peer:
             print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x "
                   f"(hover PD {hover / peer:,.0f}x; target >= 100x)")

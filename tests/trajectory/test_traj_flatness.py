@@ -90,7 +90,7 @@ def test_plan_then_simulate_open_loop_with_solve_ivp(name):
     params = preset(name)
     W = np.array([[0.0, 0, 1], [0.4, 0.2, 1.2], [0.6, 0.6, 1.0]])
     ref = min_snap_trajectory(W, [0.5, 0.5], yaw=[0.0, 0.4, 0.8])
-    quad = Quadrotor(params)
+    quad = Quadrotor(params.without_aerodynamics())  # the flatness map is the rigid body's
     x0 = _initial_state(flat_state(ref.flat_outputs(np.array([0.0])), params))
 
     def rhs(t, x):
@@ -107,7 +107,7 @@ def test_plan_then_simulate_open_loop_with_compiled_rk4():
     params = preset("hector")
     W = np.array([[0.0, 0, 1], [0.5, -0.3, 1.3], [1.0, 0.2, 1.0]])
     ref = min_snap_trajectory(W, [0.5, 0.5], yaw="facing")
-    plant = pack_plant(params)
+    plant = pack_plant(params.without_aerodynamics())  # the flatness map is the rigid body's
     dt, steps = 2.5e-4, 4000
     # hold over each step the rotor thrusts of the step's midpoint (second order accurate)
     mid = flat_state(ref.flat_outputs((np.arange(steps) + 0.5) * dt), params).rotor_thrusts
