@@ -194,3 +194,24 @@ def test_on_the_reference_the_wrench_matches_the_trajectory_flatness_map(cls):
     out = cls(p).wrench(fs.states(), flat)
     np.testing.assert_allclose(out[:, :4], fs.wrench, rtol=1e-9, atol=1e-10)
     assert out[:, 4].max() < 1e-14
+
+
+def test_large_attitude_errors_keep_full_attitude_gain_and_the_law_stays_continuous():
+    """Upside down (about x or y) Lee 2010's e_R is zero; here the moment is k_R about the rotation axis. Past
+    90 degrees |e_R| = 1, continuous across 90 degrees, and below it the paper's sin(theta) n. (Position gains
+    negligible, so the desired attitude is at rest and the moment is -k_R e_R alone.)"""
+    from scipy.spatial.transform import Rotation
+
+    p = preset("hummingbird")
+    ctrl = SE3Controller(p, k_x=1e-12, k_v=1e-12)
+    ref = Hover([0, 0, 1.0]).flat_outputs(np.zeros(1))[0]
+    x = Quadrotor(p).hover_state([0, 0, 1.0])
+    for axis in ("x", "y"):
+        for deg, expected in ((180.0, 1.0), (150.0, 1.0), (90.0 + 1e-7, 1.0), (90.0 - 1e-7, 1.0), (60.0, np.sin(np.pi / 3))):
+            x[6:10] = Rotation.from_euler(axis, deg, degrees=True).as_quat()
+            M = ctrl.wrench(x, ref)[1:4]
+            k = "xy".index(axis)
+            assert abs(M[k]) == pytest.approx(ctrl.k_R * expected, rel=1e-6), (axis, deg)
+            assert np.abs(np.delete(M, k)).max() < 1e-9 * ctrl.k_R
+            if deg < 180.0:
+                assert np.sign(M[k]) == -1.0  # back the short way

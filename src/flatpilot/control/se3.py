@@ -20,9 +20,18 @@ The paper's frame is z down (``m v' = m g e3 - f R e3``). Its quantities map to 
 ``w_up = S w_down``, ``M_up = S M_down``; ``f``, ``Psi`` and ``|e_x|`` are unchanged. The paper's
 example flies on total thrust and moments with no rotor model; its recovery from nearly upside
 down starts with negative total thrust (about ``-m g``), and its yaw moments need rotor thrusts of
-both signs. The simulator's allocation keeps every rotor within ``[f_min, f_max]`` with
-``f_min >= 0`` (negative rotor thrust is not modelled), so the reproductions in the tests fly the
-paper's rigid body on the unconstrained wrench instead.
+both signs. The tests reproduce it on the unconstrained wrench, as the paper does, and also in the
+simulator, whose allocation keeps every rotor within ``[f_min, f_max]`` but gives roll and pitch
+before collective thrust, so the vehicle still turns upright (then climbs back) when the law asks
+for negative thrust. The paper's gains are :data:`LEE2010_GAINS`.
+
+Large attitude errors. Lee 2010's ``e_R = sin(theta) n`` (rotation ``theta`` about ``n`` from
+``R_d`` to ``R``) vanishes at 180 degrees, so exactly upside down is an equilibrium of the law and
+near it the law turns slowly. Past 90 degrees ``e_R`` is held at unit magnitude along ``n``: the
+attitude potential becomes ``1 - cos(theta)`` up to 90 degrees and ``theta - pi/2 + 1`` beyond, still
+increasing in ``theta``, and ``-k_R e_R - k_W e_W`` is its gradient feedback with damping, so the
+energy argument of the paper still gives decay away from the one antipodal point (where ``n`` is
+chosen, SO(3) admitting no continuous choice). Up to 90 degrees the law is the paper's.
 
 Degenerate cases are explicit, so the kernel never writes a non-finite number: when ``|A|`` is
 (nearly) zero the current thrust axis is kept as ``b3d`` with zero rates; when ``b3d`` is (nearly)
