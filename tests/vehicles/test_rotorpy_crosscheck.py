@@ -27,6 +27,20 @@ def _peer_params(name):
     return {"crazyflie": crazyflie, "hummingbird": hummingbird}[name]
 
 
+@pytest.mark.parametrize("name", ["crazyflie", "hummingbird"])
+def test_presets_are_rotorpy_parameter_sets(name):
+    qp, p = _peer_params(name), preset(name)
+    assert p.mass == qp["mass"] and p.motor_time_constant == qp["tau_m"] and p.k_thrust == qp["k_eta"]
+    assert np.array_equal(np.diag(p.inertia), [qp["Ixx"], qp["Iyy"], qp["Izz"]])
+    np.testing.assert_allclose(p.rotor_positions, np.array(list(qp["rotor_pos"].values())), rtol=1e-10, atol=1e-15)
+    assert np.array_equal(p.rotor_directions, qp["rotor_directions"])
+    assert p.torque_coefficient == pytest.approx(qp["k_m"] / qp["k_eta"], rel=1e-15)
+    assert (p.rotor_speed_min, p.rotor_speed_max) == (qp["rotor_speed_min"], qp["rotor_speed_max"])
+    assert (p.rotor_drag_coefficient, p.induced_inflow_coefficient, p.translational_lift_coefficient,
+            p.flapping_coefficient) == (qp["k_d"], qp["k_z"], qp["k_h"], qp["k_flap"])
+    assert np.array_equal(p.parasitic_drag, [qp["c_Dx"], qp["c_Dy"], qp["c_Dz"]])
+
+
 @pytest.mark.parametrize("aero", [False, True])
 @pytest.mark.parametrize("name, speeds", [("crazyflie", [1700.0, 1850.0, 1790.0, 1820.0]),
                                           ("hummingbird", [450.0, 480.0, 470.0, 460.0])])
