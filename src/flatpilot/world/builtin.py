@@ -12,6 +12,7 @@ forest     20 x 10 x 4             (0.8, 5, 1.5)        (19.2, 5, 1.5)
 window     10 x 6 x 4              (1.5, 3, 1)          (8.5, 3, 1)
 maze       10 x 10 x 4             (1, 1, 1)            (9, 9, 3)
 rubble     10 x 10 x 4             (1, 1, 1.5)          pad + (0, 0, 0.5)
+swarm      8 x 8 x 3               (0.6, 4, 1.4)        (7.4, 4, 1.4)
 =========  ======================  ===================  ===================
 
 ``rubble`` also carries ``landmarks["pad"]``: the centre of a flat, clear 1.4 m x 1.4 m landing
@@ -23,7 +24,7 @@ Examples
 >>> world.landmarks["start"].tolist(), world.landmarks["goal"].tolist()
 ([1.5, 3.0, 1.0], [8.5, 3.0, 1.0])
 >>> sorted(builtin_world_names())
-['empty', 'forest', 'maze', 'rubble', 'window']
+['empty', 'forest', 'maze', 'rubble', 'swarm', 'window']
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ _DESCRIPTIONS = {
     "window": "10 x 6 x 4 m room split by a wall with one 0.9 m x 0.9 m window",
     "maze": "10 x 10 x 4 m two-storey maze: seeded 5 x 5 perfect mazes joined by a hole in the ceiling",
     "rubble": "10 x 10 x 4 m collapsed building: tilted slabs, broken walls, debris and a landing pad",
+    "swarm": "8 x 8 x 3 m hall with 20 seeded pillars on a jittered 4 x 5 lattice between x = 1.8 and 6.2 m",
 }
 
 
@@ -59,9 +61,10 @@ def builtin_world(name: str, seed: int = 0) -> World:
     name : str
         One of :func:`builtin_world_names`.
     seed : int, optional
-        Seeds the random layout of ``forest``, ``maze`` and ``rubble``.
+        Seeds the random layout of ``forest``, ``maze``, ``rubble`` and ``swarm``.
     """
-    builders = {"empty": _empty, "forest": _forest, "window": _window, "maze": _maze, "rubble": _rubble}
+    builders = {"empty": _empty, "forest": _forest, "window": _window, "maze": _maze, "rubble": _rubble,
+                "swarm": _swarm}
     if name not in builders:
         raise InvalidInput(f"builtin_world: unknown name {name!r}; known: {sorted(builders)}")
     return builders[name](np.random.default_rng(seed))
@@ -81,6 +84,17 @@ def _forest(rng) -> World:
             half = rng.uniform(0.15, 0.25, 2)
             pillars.append(Box([*(c - half), 0.0], [*(c + half), 4.0]))
     return World(Bounds([0, 0, 0], [20, 10, 4]), pillars, {"start": [0.8, 5, 1.5], "goal": [19.2, 5, 1.5]}, "forest")
+
+
+def _swarm(rng) -> World:
+    """20 full-height pillars on a jittered 4 x 5 lattice, x from 1.8 to 6.2 m; both ends stay clear."""
+    pillars = []
+    for i, x in enumerate((2.0, 3.3, 4.7, 6.0)):
+        for y in np.arange(0.8, 8.0, 1.6) + (0.4 if i % 2 else -0.1):
+            c = np.array([x, y]) + rng.uniform(-0.1, 0.1, 2)
+            half = rng.uniform(0.1, 0.15, 2)
+            pillars.append(Box([*(c - half), 0.0], [*(c + half), 3.0]))
+    return World(Bounds([0, 0, 0], [8, 8, 3]), pillars, {"start": [0.6, 4, 1.4], "goal": [7.4, 4, 1.4]}, "swarm")
 
 
 def _window(rng) -> World:
