@@ -24,7 +24,7 @@ Examples
 >>> swarm_problem("swarm", 4, pattern="swap").with_goals([[0.6, 4.0, 1.4]] * 4)
 Traceback (most recent call last):
 ...
-flatpilot.errors.InvalidInput: goals: robots 0 and 1 overlap (their ellipsoids are 0 m apart, scaled distance 0 < 2)
+flatpilot.errors.InvalidInput: goals: robots 'cf1' and 'cf2' overlap (their ellipsoids are 0 m apart, scaled distance 0 < 2)
 """
 
 from __future__ import annotations
@@ -128,6 +128,7 @@ class SwarmProblem:
         for which, points in (("starts", starts), ("goals", goals)):
             self._check_clear(which, points)
             self._check_apart(which, points)
+            self._check_cells(which, points)
 
     # ---- sizes ---------------------------------------------------------------------------
     @property
@@ -162,17 +163,20 @@ class SwarmProblem:
     # ---- checks --------------------------------------------------------------------------
     def _check_clear(self, which, points) -> None:
         clear = self.world.is_free(points, self.planning_radius)
+        inside = (self.world.distance(points) <= 0) | ~self.world.bounds.contains(points)
+        for r in np.flatnonzero(~clear):
+            where = f"{which}: robot {self.names[r]!r} at {np.round(points[r], 6).tolist()}"
+            if inside[r]:
+                raise InvalidInput(f"{where} is inside an obstacle or outside the bounds")
+            raise InvalidInput(f"{where} is closer than {self.planning_radius:g} m to an obstacle or the bounds")
+
+    def _check_cells(self, which, points) -> None:
         cells = self.grid.world_to_cell(points)
         in_free = self.grid.is_free(cells)
-        for r in range(len(points)):
-            where = f"{which}: robot {self.names[r]!r} at {np.round(points[r], 6).tolist()}"
-            if not clear[r]:
-                inside = self.world.distance(points[r:r + 1])[0] <= 0 or not self.world.bounds.contains(points[r:r + 1])[0]
-                raise InvalidInput(f"{where} is {'inside an obstacle or out of bounds' if inside else 'closer than'} "
-                                   f"{'' if inside else f'{self.planning_radius:g} m to an obstacle or the bounds'}".strip())
-            if not in_free[r]:
-                raise InvalidInput(f"{where} lies in a grid cell not wholly clear for a {self.planning_radius:g} m ball; "
-                                   f"move it away from obstacles or use a finer resolution")
+        for r in np.flatnonzero(~in_free):
+            raise InvalidInput(f"{which}: robot {self.names[r]!r} at {np.round(points[r], 6).tolist()} lies in a grid "
+                               f"cell not wholly clear for a {self.planning_radius:g} m ball; move it away from "
+                               f"obstacles or use a finer resolution")
         flat = np.ravel_multi_index(tuple(cells.T), self.grid.shape)
         _, first, counts = np.unique(flat, return_index=True, return_counts=True)
         if np.any(counts > 1):
@@ -187,7 +191,7 @@ class SwarmProblem:
             d = np.linalg.norm(scaled[i + 1:] - scaled[i], axis=1)
             if np.any(d < 2.0):
                 j = i + 1 + int(np.argmax(d < 2.0))
-                raise InvalidInput(f"{which}: robots {i} and {j} overlap (their ellipsoids are "
+                raise InvalidInput(f"{which}: robots {self.names[i]!r} and {self.names[j]!r} overlap (their ellipsoids are "
                                    f"{np.linalg.norm(points[j] - points[i]):.3g} m apart, scaled distance "
                                    f"{d[j - i - 1]:.3g} < 2)")
 
