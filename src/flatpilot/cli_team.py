@@ -53,9 +53,16 @@ def add_team_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """
     p = subparsers.add_parser("team", parents=list(parents), help="plan and fly a quadrotor team (mixed-integer)",
                               description="Plan a quadrotor team by mixed-integer programming and fly it.")
-    p.add_argument("scenario", nargs="?", default="window_swap",
-                   help="built-in team scenario: window_swap (default) or cluttered_field")
-    p.add_argument("--robots", type=int, default=2, metavar="N", help="team size, 2 to 6 (default: 2)")
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="miqp: built-in team scenario window_swap (default) or cluttered_field; corridor: a built-in "
+                        "world (default swarm) or a scenario file with a [team] table")
+    p.add_argument("--robots", type=int, default=2, metavar="N",
+                   help="team size (default: 2); miqp takes 2 to 6, corridor any number the world holds")
+    p.add_argument("--method", choices=("miqp", "corridor"), default=None,
+                   help="miqp: mixed-integer program (default up to 4 robots); corridor: grid search (ECBS) and "
+                        "smoothing in safe corridors (default above 4)")
+    p.add_argument("--pattern", choices=("swap", "circle", "random"), default="swap",
+                   help="corridor: where the robots start and go (default: swap)")
     p.add_argument("--steps", type=int, default=10, metavar="K", help="time steps over the horizon (default: 10)")
     p.add_argument("--solver", choices=("scip", "highs"), default="scip",
                    help="scip: MIQP, squared snap (default); highs: MILP, L1 snap")
@@ -85,6 +92,12 @@ def _team(args) -> int:
 
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     seed = getattr(args, "seed", None)
+    method = args.method or ("corridor" if args.robots > 4 or str(args.scenario).endswith(".toml") else "miqp")
+    if method == "corridor":
+        from flatpilot.teams.swarm_report import run_corridor
+
+        return run_corridor(args, quiet, _say)
+    args.scenario = args.scenario or "window_swap"
     problem = team_scenario(args.scenario, args.robots, n_steps=args.steps, seed=0 if seed is None else seed)
     _say(quiet, f"planning {args.scenario}: {problem.n_robots} robots, {problem.n_steps} steps of "
                 f"{problem.time_step:.3g} s, {len(problem.obstacles)} obstacles ({args.solver})")

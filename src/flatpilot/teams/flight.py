@@ -24,7 +24,7 @@ import numpy as np
 from flatpilot.errors import InvalidInput, check_positive
 from flatpilot.teams.checking import separations
 
-__all__ = ["TeamFlight", "fly_team"]
+__all__ = ["TeamFlight", "fly_team", "SwarmFlight", "fly_swarm"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,3 +128,84 @@ def _rows(table):
     for r in range(table.shape[0]):
         for o in range(table.shape[1]):
             yield (r, o), table[r, o]
+
+
+@dataclass(frozen=True, eq=False)
+class SwarmFlight:
+    """A flown swarm plan; truthy when every robot completed, no ellipsoids overlapped and no ball met an obstacle.
+
+    Attributes
+    ----------
+    result : flatpilot.sim.SimulationResult
+        The batched simulation (vehicle axis in robot order).
+    min_pair_scaled : float
+        Smallest ``|E^-1 (p_i - p_j)|`` of the flown positions at the recorded steps (2 touches).
+    min_pair_distance : float
+        Smallest distance (m) between two flown robot centres.
+    min_clearance : float
+        Smallest distance (m) from a flown centre to an obstacle, minus the robot radius.
+    rmse : numpy.ndarray, shape (R,)
+        Root-mean-square distance (m) between flown and planned position, per robot.
+    completed : bool
+        Whether every vehicle's simulation ended with ``ExitStatus.COMPLETE``.
+    """
+
+    result: object
+    min_pair_scaled: float
+    min_pair_distance: float
+    min_clearance: float
+    rmse: np.ndarray
+    completed: bool
+
+    def __bool__(self) -> bool:
+        return self.completed and self.min_pair_scaled >= 2.0 and self.min_clearance > 0.0
+
+    def summary(self) -> dict:
+        """JSON-friendly numbers of the flight."""
+        return {"completed": self.completed, "min_pair_scaled": self.min_pair_scaled,
+                "min_pair_distance": self.min_pair_distance, "min_clearance": self.min_clearance,
+                "rmse": self.rmse.tolist(), "max_rmse": float(self.rmse.max())}
+
+
+def fly_swarm(plan, *, dt: float = 0.002, record_every: int = 5, hold: float = 1.0) -> SwarmFlight:
+    """Fly every robot of a :class:`~flatpilot.teams.swarm_planner.SwarmPlan` in one batched simulation.
+
+    Parameters
+    ----------
+    plan : SwarmPlan
+        A plan with trajectories.
+    dt : float
+        Simulation step (s).
+    record_every : int
+        Keep every ``record_every``-th step; the distances use the kept steps.
+    hold : float
+        Seconds simulated after the makespan, hovering at the goals.
+
+    Returns
+    -------
+    SwarmFlight
+    """
+    if plan.trajectories is None:
+        raise InvalidInput(f"fly_swarm: the plan has no trajectories (status {plan.status.name})")
+    dt = check_positive("dt", dt)
+    hold = check_positive("hold", hold, allow_zero=True)
+    from flatpilot.control import SE3Controller
+    from flatpilot.sim import ExitStatus, simulate
+    from flatpilot.vehicles import Quadrotor, preset
+
+    problem = plan.problem
+    params = preset(problem.vehicle)
+    R = problem.n_robots
+    result = simulate([Quadrotor(params)] * R, [SE3Controller(params)] * R, list(plan.trajectories),
+                      duration=plan.makespan + hold, dt=dt, record_every=record_every)
+    flown = np.swapaxes(result.positions, 0, 1)                                        # (R, S, 3)
+    planned = np.stack([traj.position.evaluate(result.time) for traj in plan.trajectories])
+    scaled, euclid = np.inf, np.inf
+    for i in range(R - 1):
+        delta = flown[i + 1:] - flown[i]
+        scaled = min(scaled, float(np.linalg.norm(delta / problem.semi_axes, axis=2).min()))
+        euclid = min(euclid, float(np.linalg.norm(delta, axis=2).min()))
+    world = problem.world
+    clearance = (float(world.distance(flown.reshape(-1, 3)).min()) - problem.radius) if world.obstacles else np.inf
+    rmse = np.sqrt(np.mean(np.sum((flown - planned) ** 2, axis=2), axis=1))
+    return SwarmFlight(result, scaled, euclid, clearance, rmse, all(s is ExitStatus.COMPLETE for s in result.status))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["team_scene"]
+__all__ = ["team_scene", "swarm_scene"]
 
 #: Planned positions drawn per time step.
 SAMPLES_PER_STEP = 10
@@ -47,8 +47,8 @@ def team_scene(problem_or_plan, flight=None, title: str | None = None) -> dict:
         "boxes": [np.stack([o.lower, o.upper], axis=1).ravel().tolist() for o in obstacles if o.is_box],
         "polytopes": [{"vertices": o.vertices.tolist(), "faces": [list(f) for f in o.faces]}
                       for o in obstacles if not o.is_box],
-        "markers": [{"name": f"{r.name} goal", "position": r.goal.tolist(), "radius": float(r.half_size.min())}
-                    for r in problem.robots],
+        "markers": [{"name": f"{r.name} goal", "position": r.goal.tolist(), "radius": float(r.half_size.min()),
+                     "robot": i} for i, r in enumerate(problem.robots)],
         "robots": [_robot(problem, plan, flight, i) for i in range(problem.n_robots)],
         "status": _status(plan, flight),
     }
@@ -77,3 +77,51 @@ def _status(plan, flight) -> str:
     if flight is not None:
         text += ", flight " + ("ok" if flight else "; ".join(flight.contacts) or "incomplete")
     return text
+
+
+def swarm_scene(plan, flight=None, title: str | None = None) -> dict:
+    """A JSON-friendly scene of a swarm plan (:func:`~flatpilot.teams.swarm_planner.plan_swarm`).
+
+    Parameters
+    ----------
+    plan : SwarmPlan
+    flight : SwarmFlight, optional
+        Adds each robot's flown positions (m) and quaternions ``[x, y, z, w]``.
+    title : str, optional
+
+    Returns
+    -------
+    dict
+        As :func:`team_scene`; each goal marker names its robot (``"robot"``: index) so that the
+        viewer draws it in that robot's colour.
+    """
+    from flatpilot.vehicles import preset
+
+    problem = plan.problem
+    world = problem.world
+    params = preset(problem.vehicle)
+    robots = []
+    for i, name in enumerate(problem.names):
+        robot = {"name": name, "arm_length": float(params.arm_length), "frame": params.frame}
+        if plan.trajectories is not None:
+            t = np.linspace(0.0, plan.makespan, 4 * plan.trajectories[i].position.n_segments + 1)
+            robot["path"] = problem.grid.cell_to_world(plan.paths[i]).tolist()
+            robot["planned"] = {"t": t.tolist(), "p": plan.trajectories[i].position.evaluate(t).tolist()}
+        if flight is not None:
+            states = flight.result.states[:, i]
+            robot["flown"] = {"t": flight.result.time.tolist(), "p": states[:, 0:3].tolist(),
+                              "q": states[:, 6:10].tolist()}
+        robots.append(robot)
+    status = f"plan {plan.status.value}"
+    if flight is not None:
+        status += ", flight " + ("clear" if flight else "failed")
+    return {
+        "title": title or f"swarm of {problem.n_robots}",
+        "bounds": world.bounds.extents.tolist(),
+        "boxes": [np.stack([b.lower, b.upper], axis=1).ravel().tolist() for b in world.boxes()],
+        "polytopes": [],
+        "markers": [{"name": f"{name} goal", "position": goal.tolist(), "radius": float(problem.radius), "robot": i}
+                    for i, (name, goal) in enumerate(zip(problem.names, problem.goals))],
+        "robots": robots,
+        "status": status,
+    }

@@ -29,7 +29,8 @@ Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``box
 ``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional. A
 ``"ground"`` robot (unicycle, car) is drawn as a chassis of half-length ``arm_length`` pointing
 along its body x axis; a quadrotor (``"+"`` or ``"x"``, rotor layout as in the vehicle
-conventions) as its arms and rotors. Markers' ``radius`` (m) defaults to 0.1.
+conventions) as its arms and rotors. Markers' ``radius`` (m) defaults to 0.1; a marker's optional ``robot`` (index)
+draws it in that robot's colour (a goal).
 
 Polytopes are convex; their faces list vertex indices around the face (at least 3), and
 coplanar faces (a triangulated hull's) are merged into one polygon. Time stamps must not
@@ -290,7 +291,7 @@ def _ordered_polygon(vertices, idx, normal):
 
 
 def _check_marker(name, value):
-    _check_mapping(name, value, {"name", "position", "radius"}, required=("name", "position"))
+    _check_mapping(name, value, {"name", "position", "radius", "robot"}, required=("name", "position"))
     radius = value.get("radius", 0.1)
     try:
         radius = float(radius)
@@ -302,7 +303,14 @@ def _check_marker(name, value):
         "name": _check_str(f'{name}["name"]', value["name"]),
         "position": check_array(f'{name}["position"]', value["position"], shape=(3,)),
         "radius": radius,
+        **({"robot": _check_robot_index(f'{name}["robot"]', value["robot"])} if "robot" in value else {}),
     }
+
+
+def _check_robot_index(name, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise InvalidInput(f"{name}: expected the index of a robot (a non-negative integer), got {value!r}")
+    return int(value)
 
 
 def _check_robot(name, value):

@@ -197,11 +197,27 @@
     return (m >= 5 ? 5 : m >= 2 ? 2 : 1) * p;
   }
 
+  function robotColors(i) {
+    // the first four from the table, then hues by the golden angle: every robot its own colour
+    if (i < ROBOT_COLORS.length) { return ROBOT_COLORS[i]; }
+    var hue = (i * 137.508) % 360;
+    return { planned: hslHex(hue, 0.7, 0.42), flown: hslHex((hue + 180) % 360, 0.75, 0.45) };
+  }
+
+  function hslHex(h, s, l) {
+    var a = s * Math.min(l, 1 - l);
+    function channel(n) {
+      var k = (n + h / 30) % 12, v = l - a * Math.max(-1, Math.min(k - 3, 9 - k, 1));
+      return ("0" + Math.round(255 * v).toString(16)).slice(-2);
+    }
+    return "#" + channel(0) + channel(8) + channel(4);
+  }
+
   function buildRobot(r, i) {
     var motion = r.flown || r.planned;
     return {
       name: r.name, frame: r.frame, arm: r.arm_length, scale: visualScale(r.arm_length),
-      colors: ROBOT_COLORS[i % ROBOT_COLORS.length],
+      colors: robotColors(i),
       path: r.path ? makeLine(densify(r.path), null) : null,
       waypoints: r.path ? makeLine(r.path, null) : null,
       planned: r.planned ? makeLine(r.planned.p, r.planned.t) : null,
@@ -580,7 +596,8 @@
   function markerItems(items) {
     scene.markers.forEach(function (m, i) {
       var s = project(m.position);
-      if (s) { items.push({ depth: s[2], draw: drawMarker, marker: m, color: MARKER_COLORS[i % MARKER_COLORS.length] }); }
+      var color = (typeof m.robot === "number") ? robotColors(m.robot).planned : MARKER_COLORS[i % MARKER_COLORS.length];
+      if (s) { items.push({ depth: s[2], draw: drawMarker, marker: m, color: color }); }
     });
   }
 
