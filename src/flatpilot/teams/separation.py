@@ -175,7 +175,7 @@ def _piece_minimum(difference) -> tuple[float, float]:
     """Minimum of ``|sum_k c_k s^k|`` over ``s`` in ``[0, 1]`` and where: ``difference`` (D + 1, 3)."""
     from numpy.polynomial import polynomial as P
 
-    squared = sum(P.polymul(difference[:, d], difference[:, d]) for d in range(3))
+    squared = sum(np.convolve(difference[:, d], difference[:, d]) for d in range(3))     # full length, untrimmed
     critical = P.polyroots(P.polyder(squared)) if np.any(squared[1:]) else np.zeros(0)
     s = np.concatenate([[0.0, 1.0], np.clip(critical.real, 0.0, 1.0)])      # every root's real part: a
     # near-double real root may come out slightly complex, and extra candidates cannot raise the minimum

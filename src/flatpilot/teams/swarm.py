@@ -266,18 +266,24 @@ def _swap(grid, n, layer, rng):
 
 
 def _circle(grid, n, layer, rng):
+    """Free cells nearest to ``n`` points of a horizontal circle at mid height, and their antipodes."""
     slots = _slots(grid.free, layer)
+    levels = np.unique(slots[:, 2])
+    level = slots[slots[:, 2] == levels[len(levels) // 2]]
+    if 2 * n > len(level):
+        raise InvalidInput(f"n_robots: the circle pattern has room for {len(level) // 2} robots here, got {n}")
     centre = np.array(grid.shape[:2]) / 2.0 - 0.5
     radius = 0.4 * min(grid.shape[:2])
     angles = 2 * np.pi * np.arange(n) / n
-    z = np.sort(np.unique(slots[:, 2]))
-    z = z[len(z) // 2]
+    ring = centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    taken = np.zeros(len(level), bool)
     starts, goals = [], []
-    for a in angles:
-        s = np.array([*np.round(centre + radius * np.array([np.cos(a), np.sin(a)])), z], dtype=int)
-        g = np.array([*np.round(centre - radius * np.array([np.cos(a), np.sin(a)])), z], dtype=int)
-        starts.append(s)
-        goals.append(g)
+    for point in ring:
+        for target, out in ((point, starts), (2 * centre - point, goals)):
+            d = np.linalg.norm(level[:, :2] - target, axis=1) + np.where(taken, np.inf, 0.0)
+            k = int(np.argmin(d))
+            taken[k] = True
+            out.append(level[k])
     return np.array(starts), np.array(goals)
 
 
