@@ -7,7 +7,12 @@ gap. The headline case is 4 robots x 20 steps x 4 obstacles: solved to optimalit
 limit, or the gap reached at 60 s. Every plan is checked between the samples; ``clear`` says
 whether its boxes keep apart at every time.
 
-Run: ``python benchmarks/bench_teams.py [--time-limit S] [--json FILE]`` (about 15 minutes).
+The corridor planner (``flatpilot.teams.plan_swarm``: ECBS on the grid, minimum snap in safe
+corridors, the exact ellipsoid check) swaps 8, 16, 32, 64 and 100 robots across the ``swarm``
+world (8 x 8 x 3 m, 20 pillars); ``--fly`` also flies each team in one batched simulation.
+
+Run: ``python benchmarks/bench_teams.py [--time-limit S] [--json FILE] [--corridor-only] [--fly]``
+(about 15 minutes for the MIQP cases).
 """
 
 from __future__ import annotations
@@ -37,17 +42,53 @@ def row(case: dict) -> str:
             f"{case['seconds']:.1f} | {gap} | {cost} | {case['rounds']} | {'yes' if case['clear'] else 'no'} |")
 
 
+SWARM_SIZES = (8, 16, 32, 64, 100)
+
+
+def run_swarm(n_robots: int, fly: bool) -> dict:
+    from flatpilot.teams.flight import fly_swarm
+    from flatpilot.teams.swarm import swarm_problem
+    from flatpilot.teams.swarm_planner import plan_swarm
+
+    plan = plan_swarm(swarm_problem("swarm", n_robots, pattern="swap"))
+    case = plan.summary()
+    if fly and plan.trajectories is not None:
+        flight = fly_swarm(plan)
+        case["flight"] = {k: v for k, v in flight.summary().items() if k != "rmse"}
+        case["flight"]["clear"] = bool(flight)
+    return case
+
+
+def swarm_row(case: dict) -> str:
+    s = case["seconds"]
+    flight = case.get("flight")
+    flown = (f"{'yes' if flight['clear'] else 'no'} ({flight['min_pair_scaled']:.3f}, RMSE {flight['max_rmse']:.1g} m)"
+             if flight else "-")
+    return (f"| {case['robots']} | {case['status']} | {s.get('paths', 0):.1f} | {s.get('smoothing', 0):.1f} | "
+            f"{s.get('check', 0):.1f} | {s['total']:.1f} | {case['sum_of_costs']} / {case['lower_bound']} | "
+            f"{case['makespan']:.1f} | {case['min_pair_distance']:.3f} | {case['min_pair_scaled']:.3f} | "
+            f"{case['min_clearance']:.3f} | {flown} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--time-limit", type=float, default=60.0, help="seconds per plan (default 60)")
     parser.add_argument("--json", help="also write the cases to this JSON file")
+    parser.add_argument("--corridor-only", action="store_true", help="only the corridor planner's cases")
+    parser.add_argument("--fly", action="store_true", help="also fly every corridor plan")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}")
+    print("| robots | status | paths s | smoothing s | check s | total s | sum of costs / bound | makespan s | "
+          "min pair m | min scaled | min clearance m | flown clear (scaled, RMSE) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    cases = []
+    for n_robots in SWARM_SIZES:
+        cases.append(run_swarm(n_robots, args.fly))
+        print(swarm_row(cases[-1]), flush=True)
     print("| robots | steps | solver | binaries | status | seconds | gap | snap cost | solves | clear |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    cases = []
-    for n_robots in ROBOTS:
+    for n_robots in ROBOTS if not args.corridor_only else ():
         for n_steps in STEPS:
             for solver in SOLVERS:
                 cases.append(run_case(n_robots, n_steps, solver, args.time_limit))

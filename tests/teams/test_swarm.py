@@ -171,3 +171,31 @@ def test_cli_corridor_report_and_bad_input(tmp_path, capsys):
     assert main(["team", str(bad), "--out", str(tmp_path / "never")]) == 2
     assert "overlap" in capsys.readouterr().err
     assert not (tmp_path / "never").exists()
+
+
+# ---- the mixed-integer program's warm start -------------------------------------------------
+def test_prioritized_start_is_a_feasible_point_of_the_team_program():
+    from flatpilot.teams import team_scenario
+    from flatpilot.teams.formulation import build_program, default_samples
+    from flatpilot.teams.planner import complete_start, prioritized_start
+
+    problem = team_scenario("window_swap", n_robots=2, n_steps=10)
+    states = prioritized_start(problem, time_limit=40)
+    assert states is not None
+    program = build_program(problem, default_samples(problem), "snap_squared")
+    x = complete_start(program, states)
+    assert x is not None and np.allclose(x[:program.n_states], states)
+    rows = program.A @ x
+    assert np.all(rows >= program.row_lower - 1e-6) and np.all(rows <= program.row_upper + 1e-6)
+    binary = program.integrality == 1
+    assert np.allclose(x[binary], np.round(x[binary]), atol=1e-6)
+
+
+def test_warm_start_keeps_the_optimum():
+    from flatpilot.teams import plan_team, team_scenario
+
+    problem = team_scenario("window_swap", n_robots=2, n_steps=8)
+    cold = plan_team(problem, solver="scip", time_limit=60)
+    warm = plan_team(problem, solver="scip", time_limit=60, warm_start=True)
+    assert cold.status.name == warm.status.name == "OPTIMAL"
+    assert warm.cost == pytest.approx(cold.cost, rel=1e-3)

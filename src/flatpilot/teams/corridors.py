@@ -13,7 +13,7 @@ the control points of piece ``k`` of robot ``i``:
 - **separating half-spaces**: for every robot ``j`` whose corridor comes near, in the scaled
   coordinates ``q = E^-1 p`` of the planning ellipsoid: ``n . q <= n . m - delta`` for ``i`` and
   ``>= n . m + delta`` for ``j``, with ``n`` and ``m`` the direction and midpoint of the closest
-  points of the two step segments and ``delta = min(1, d / 2)`` (1 when the segments are at least
+  points of the two step segments and ``delta = 0.98 min(1, d / 2)`` (0.98 when the segments are at least
   2 apart, as a conflict-free grid plan guarantees).
 
 By the convex-hull property the constraints hold at every time, so two robots keep
@@ -49,6 +49,13 @@ __all__ = ["DEGREE", "waypoints_of", "safe_corridors", "separating_halfspaces", 
 
 #: Degree of every piece: 2 x 5 control points, so rest at every knot is feasible (C4 pieces).
 DEGREE = 9
+#: Fraction of the half gap each half-space keeps: below 1 so that the waypoints are strictly
+#: inside (an interior-point solver needs an interior); the robot ellipsoid is smaller than the
+#: planning one by the margin, which more than covers the 2 % given up.
+SLACK = 0.98
+#: Clarabel's static regularization, tried in turn while it reports a numerical error (its
+#: default first).
+REGULARIZATION = (1e-8, 1e-7, 1e-6)
 #: Highest derivative continuous at the knots: snap (what SE(3) control feeds forward).
 CONTINUITY = 4
 
@@ -104,7 +111,7 @@ def separating_halfspaces(problem, waypoints, corridors) -> list[list[list]]:
         d = np.linalg.norm(cj - ci, axis=1)
         n = (cj - ci) / np.maximum(d, 1e-12)[:, None]
         mid = np.einsum("ij,ij->i", n, (ci + cj) / 2)
-        delta = np.minimum(1.0, d / 2)
+        delta = SLACK * np.minimum(1.0, d / 2)
         for a, b, c, nn, dd in zip(i, j, mid, n, delta):
             planes[a][k].append((nn / e, c - dd))
             planes[b][k].append((-nn / e, -(c + dd)))
@@ -194,21 +201,24 @@ def _plane_rows(planes, N, m):
 
 
 def _solve(P, rows, rhs, n_var, n_equal):
+    """Clarabel on the stacked rows; on a numerical failure again with more static regularization."""
     import clarabel
 
     A = sp.vstack(rows, format="csc")
     b = np.concatenate(rhs)
     cones = [clarabel.ZeroConeT(n_equal), clarabel.NonnegativeConeT(b.size - n_equal)]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    solver = clarabel.DefaultSolver(sp.triu(P, format="csc"), np.zeros(n_var), A, b, cones, settings)
-    solution = solver.solve()
-    status = solution.status
-    if status in (clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible):
-        raise InfeasibleProblem("corridors: no trajectory through the waypoints stays in its corridors and half-spaces")
-    if status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
-        raise SolverError(f"Clarabel stopped with status {status}")
-    return np.asarray(solution.x)
+    for regularization in REGULARIZATION:
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.static_regularization_constant = regularization
+        solution = clarabel.DefaultSolver(sp.triu(P, format="csc"), np.zeros(n_var), A, b, cones, settings).solve()
+        status = solution.status
+        if status in (clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible):
+            raise InfeasibleProblem("corridors: no trajectory through the waypoints stays in its corridors and "
+                                    "half-spaces")
+        if status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
+            return np.asarray(solution.x)
+    raise SolverError(f"Clarabel stopped with status {status}")
 
 
 def _bernstein_to_monomial(D) -> np.ndarray:

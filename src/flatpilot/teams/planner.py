@@ -31,10 +31,10 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, check_positive
 from flatpilot.teams.checking import find_violations
-from flatpilot.teams.formulation import Samples, build_program, default_samples, split_solution
+from flatpilot.teams.formulation import Samples, build_program, default_samples, layout, split_solution
 from flatpilot.teams.solvers import OPTIMAL_GAP, TeamStatus, solve_program
 
-__all__ = ["TeamPlan", "plan_team", "COST_OF_SOLVER"]
+__all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "COST_OF_SOLVER"]
 
 #: The cost each back end minimizes: SCIP the squared snap (MIQP), HiGHS its L1 norm (MILP).
 COST_OF_SOLVER = {"scip": "snap_squared", "highs": "snap_l1"}
@@ -111,7 +111,8 @@ class TeamPlan:
 
 
 def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
-              max_refinements: int = 6, chords: bool = True, verbose: bool = False) -> TeamPlan:
+              max_refinements: int = 6, chords: bool = True, verbose: bool = False,
+              warm_start: bool = False) -> TeamPlan:
     """Mixed-integer trajectories for every robot of ``problem``, checked between the samples.
 
     Parameters
@@ -133,6 +134,10 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         and refinement adds the sample times).
     verbose : bool
         Print the solver's log.
+    warm_start : bool
+        Before the team's solve, plan the robots one at a time in order, each around the ones
+        before it (:func:`prioritized_start`), and give that plan to SCIP as a start. Its time
+        counts against ``time_limit``.
 
     Returns
     -------
@@ -146,10 +151,15 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         raise InvalidInput(f"max_refinements: expected a non-negative integer, got {max_refinements!r}")
     deadline = time.perf_counter() + time_limit
     samples, spent, round_ = default_samples(problem, chords), 0.0, 1
+    start = None
+    if warm_start and solver == "scip":
+        begin = time.perf_counter()
+        start = prioritized_start(problem, time_limit / 2, chords)
+        spent += time.perf_counter() - begin
     while True:
         program = build_program(problem, samples, COST_OF_SOLVER[solver])
-        left = max(deadline - time.perf_counter(), 1e-3)
-        outcome = solve_program(program, solver, left, mip_gap, verbose)
+        initial = complete_start(program, start) if start is not None and round_ == 1 else None
+        outcome = solve_program(program, solver, max(deadline - time.perf_counter(), 1e-3), mip_gap, verbose, initial)
         spent += outcome.seconds
         plan = _plan_from(problem, outcome, program, spent, round_)
         out_of_time = outcome.status is TeamStatus.TIMED_OUT or time.perf_counter() >= deadline
@@ -157,6 +167,58 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
             return plan
         _add_samples(samples, plan.violations)
         round_ += 1
+
+
+def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
+    """A feasible plan for a warm start: robot ``r`` planned around robots ``0 .. r - 1``, fixed.
+
+    Each robot's program holds only the robots before it (their states fixed by their bounds)
+    and is solved by HiGHS (the MILP has the MIQP's constraints, so its plans are feasible for
+    both) to a 5 % gap or an equal share of ``time_limit``, keeping its incumbent.
+
+    Parameters
+    ----------
+    problem : TeamProblem
+    time_limit : float
+        Seconds for all the robots together.
+    chords : bool
+        As :func:`plan_team`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,) or None
+        The state variables of the team's program (:func:`~flatpilot.teams.formulation.layout`),
+        None when a robot found no plan in its share.
+    """
+    from dataclasses import replace
+
+    per_robot = layout(problem)[0]
+    fixed = np.zeros(0)
+    deadline = time.perf_counter() + time_limit
+    for r in range(problem.n_robots):
+        sub = replace(problem, robots=problem.robots[:r + 1])
+        outcome = _solve_fixed(build_program(sub, default_samples(sub, chords), COST_OF_SOLVER["highs"]), fixed,
+                               (deadline - time.perf_counter()) / (problem.n_robots - r))
+        if outcome.x is None:
+            return None
+        fixed = np.concatenate([fixed, outcome.x[r * per_robot:(r + 1) * per_robot]])
+    return fixed
+
+
+def complete_start(program, states) -> np.ndarray | None:
+    """A whole solution vector of ``program`` from its state variables: binaries (and the L1 cost's
+    variables) chosen by HiGHS with the states fixed; None when the states are infeasible."""
+    return _solve_fixed(program, states, 10.0).x
+
+
+def _solve_fixed(program, fixed, time_limit):
+    from dataclasses import replace
+
+    lower, upper = program.lower.copy(), program.upper.copy()
+    lower[:fixed.size] = upper[:fixed.size] = fixed
+    if program.quadratic:
+        program = replace(program, quadratic=())
+    return solve_program(replace(program, lower=lower, upper=upper), "highs", max(time_limit, 1e-3), 0.05)
 
 
 def _plan_from(problem, outcome, program, seconds, rounds) -> TeamPlan:

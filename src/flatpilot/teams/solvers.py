@@ -87,7 +87,7 @@ class SolverOutcome:
 
 
 def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
-                  verbose: bool = False) -> SolverOutcome:
+                  verbose: bool = False, start=None) -> SolverOutcome:
     """Solve a mixed-integer program with SCIP or HiGHS.
 
     Parameters
@@ -102,6 +102,11 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
         otherwise ``FEASIBLE_WITH_GAP``).
     verbose : bool
         Print the solver's log.
+    start : numpy.ndarray, shape (n,), optional
+        A feasible solution (a warm start, e.g. from
+        :func:`~flatpilot.teams.planner.complete_start`): SCIP receives it as a partial solution
+        and completes its own auxiliary variables (the cost epigraphs); HiGHS through
+        ``scipy.optimize.milp`` takes no start and ignores it.
 
     Returns
     -------
@@ -122,8 +127,9 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
     mip_gap = check_positive("mip_gap", mip_gap, allow_zero=True)
     if solver == "highs" and program.quadratic:
         raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
-    run = _solve_scip if solver == "scip" else _solve_highs
-    return run(program, time_limit, mip_gap, verbose)
+    if solver == "scip":
+        return _solve_scip(program, time_limit, mip_gap, verbose, start)
+    return _solve_highs(program, time_limit, mip_gap, verbose)
 
 
 def _status_with_solution(gap: float) -> TeamStatus:
@@ -156,7 +162,7 @@ def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
 
 
-def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
+def _solve_scip(program, time_limit, mip_gap, verbose, initial=None) -> SolverOutcome:
     try:
         import pyscipopt
     except ImportError:
@@ -172,6 +178,11 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
         model.setParam("limits/gap", mip_gap)
         for heuristic in NLP_HEURISTICS:
             model.setParam(f"heuristics/{heuristic}/freq", -1)
+        if initial is not None:
+            partial = model.createPartialSol()
+            for variable, value in zip(x, initial):
+                model.setSolVal(partial, variable, float(value))
+            model.addSol(partial)
         model.optimize()
     seconds = time.perf_counter() - start
     status = model.getStatus()

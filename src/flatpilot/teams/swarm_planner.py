@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatpilot.errors import InfeasibleProblem, check_positive
+from flatpilot.errors import InfeasibleProblem, SolverError, check_positive
 
 __all__ = ["SwarmStatus", "SwarmPlan", "plan_swarm"]
 
@@ -47,7 +47,7 @@ class SwarmStatus(enum.Enum):
     PLANNED = "planned"
     NO_PATH = "no_path"
     TIMED_OUT = "timed_out"
-    INFEASIBLE = "infeasible"
+    INFEASIBLE = "infeasible"     # the smoothing QP found no solution, or its solver gave up
     UNSAFE = "unsafe"
 
     def __bool__(self) -> bool:
@@ -145,7 +145,7 @@ def plan_swarm(problem, *, suboptimality: float = 1.5, time_limit: float = 300.0
     corridors = safe_corridors(problem, paths)
     try:
         polynomials = smooth_team(problem, waypoints, corridors, separating_halfspaces(problem, waypoints, corridors))
-    except InfeasibleProblem as exc:
+    except (InfeasibleProblem, SolverError) as exc:
         seconds["smoothing"] = time.perf_counter() - start
         return _failed(problem, SwarmStatus.INFEASIBLE, grid_plan, seconds, begin, str(exc))
     seconds["smoothing"] = time.perf_counter() - start

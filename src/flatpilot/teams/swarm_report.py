@@ -78,31 +78,31 @@ def read_team_file(path) -> dict:
     try:
         table = tomllib.loads(path.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise FileFormatError(f"{path}: cannot read the scenario: {exc}") from None
+        raise FileFormatError(path, f"cannot read the scenario: {exc}") from None
     team = table.get("team")
     if not isinstance(team, dict):
-        raise FileFormatError(f"{path}: expected a [team] table")
+        raise FileFormatError(path, "expected a [team] table")
     for key in team:
         if key not in _KEYS:
-            raise FileFormatError(f"{path}: [team]: unknown key {key!r}; known: {', '.join(sorted(_KEYS))}")
-    where = f"{path}: [team]"
-    options = {k: _number(where, k, team[k]) for k in ("step_duration", "resolution") if k in team}
-    seed = int(_number(where, "seed", team.get("seed", 0)))
+            raise FileFormatError(path, f"[team]: unknown key {key!r}; known: {', '.join(sorted(_KEYS))}")
+    where = "[team]"
+    options = {k: _number(path, where, k, team[k]) for k in ("step_duration", "resolution") if k in team}
+    seed = int(_number(path, where, "seed", team.get("seed", 0)))
     world = team.get("world", "swarm")
     if not isinstance(world, str):
-        raise FileFormatError(f"{where}: world: expected a built-in world name, got {world!r}")
+        raise FileFormatError(path, f"{where}: world: expected a built-in world name, got {world!r}")
     if ("starts" in team) != ("goals" in team):
-        raise FileFormatError(f"{where}: give both starts and goals, or neither (then robots and pattern)")
+        raise FileFormatError(path, f"{where}: give both starts and goals, or neither (then robots and pattern)")
     if "starts" in team:
-        problem = SwarmProblem(builtin_world(world, seed), _points(where, "starts", team["starts"]),
-                               _points(where, "goals", team["goals"]), **options)
+        problem = SwarmProblem(builtin_world(world, seed), _points(path, where, "starts", team["starts"]),
+                               _points(path, where, "goals", team["goals"]), **options)
     else:
         robots = team.get("robots", 8)
         if isinstance(robots, bool) or not isinstance(robots, int):
-            raise FileFormatError(f"{where}: robots: expected an integer, got {robots!r}")
+            raise FileFormatError(path, f"{where}: robots: expected an integer, got {robots!r}")
         problem = swarm_problem(world, robots, pattern=team.get("pattern", "swap"), seed=seed, **options)
-    return {"problem": problem, "suboptimality": _number(where, "suboptimality", team.get("suboptimality", 1.5)),
-            "time_limit": _number(where, "time_limit", team.get("time_limit", 300.0)), "name": path.stem}
+    return {"problem": problem, "suboptimality": _number(path, where, "suboptimality", team.get("suboptimality", 1.5)),
+            "time_limit": _number(path, where, "time_limit", team.get("time_limit", 300.0)), "name": path.stem}
 
 
 def swarm_summary(plan, flight) -> dict:
@@ -237,17 +237,17 @@ def _write(out: Path, plan, flight, name) -> list[Path]:
     return written
 
 
-def _number(where, key, value) -> float:
+def _number(path, where, key, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FileFormatError(f"{where}: {key}: expected a number, got {value!r}")
+        raise FileFormatError(path, f"{where}: {key}: expected a number, got {value!r}")
     return float(value)
 
 
-def _points(where, key, value) -> np.ndarray:
+def _points(path, where, key, value) -> np.ndarray:
     try:
         points = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise FileFormatError(f"{where}: {key}: expected a list of [x, y, z] points (m)") from None
+        raise FileFormatError(path, f"{where}: {key}: expected a list of [x, y, z] points (m)") from None
     if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
-        raise FileFormatError(f"{where}: {key}: expected a list of finite [x, y, z] points (m)")
+        raise FileFormatError(path, f"{where}: {key}: expected a list of finite [x, y, z] points (m)")
     return points
