@@ -43,6 +43,52 @@ def row(case: dict) -> str:
 
 
 SWARM_SIZES = (8, 16, 32, 64, 100)
+#: Times (s) at which the incumbent and bound of a search are reported.
+CHECKPOINTS = (5, 10, 20, 30, 45, 60)
+
+
+def run_progress(n_robots: int, warm: bool, time_limit: float) -> dict:
+    """One SCIP solve of window_swap n x 20 (no refinement), its incumbent and bound over time.
+
+    With ``warm`` the prioritized start takes up to half of ``time_limit`` and its time counts:
+    the search's clock is shifted by it.
+    """
+    import time
+
+    from flatpilot.teams.formulation import build_program, default_samples
+    from flatpilot.teams.planner import complete_start, prioritized_start
+    from flatpilot.teams.solvers import solve_program
+
+    problem = team_scenario("window_swap", n_robots=n_robots, n_steps=20)
+    program = build_program(problem, default_samples(problem), "snap_squared")
+    begin = time.perf_counter()
+    start = None
+    if warm:
+        states = prioritized_start(problem, time_limit / 2)
+        start = complete_start(program, states) if states is not None else None
+    offset = time.perf_counter() - begin
+    progress = []
+    outcome = solve_program(program, "scip", max(time_limit - offset, 1.0), 0.01, start=start, progress=progress)
+    return {"robots": n_robots, "warm": warm, "start_seconds": offset, "had_start": start is not None,
+            "status": outcome.status.value, "objective": outcome.objective, "bound": outcome.bound,
+            "gap": outcome.gap, "progress": [(t + offset, inc, bound) for t, inc, bound in progress]}
+
+
+def progress_row(case: dict) -> str:
+    cells = []
+    for checkpoint in CHECKPOINTS:
+        seen = [p for p in case["progress"] if p[0] <= checkpoint]
+        if not seen:
+            cells.append("-")
+            continue
+        _, incumbent, bound = seen[-1]
+        gap = (incumbent - bound) / abs(incumbent) if incumbent < 1e19 else float("inf")
+        cells.append(f"{incumbent:.4g} / {bound:.4g} ({gap:.0%})" if incumbent < 1e19 else f"none / {bound:.4g}")
+    start = f"yes, {case['start_seconds']:.0f} s" if case["had_start"] else ("failed" if case["warm"] else "no")
+    return f"| {case['robots']} x 20 | {start} | " + " | ".join(cells) + f" | {case['gap']:.1%} |"
+
+
+
 
 
 def run_swarm(n_robots: int, fly: bool) -> dict:
@@ -76,9 +122,18 @@ def main() -> None:
     parser.add_argument("--json", help="also write the cases to this JSON file")
     parser.add_argument("--corridor-only", action="store_true", help="only the corridor planner's cases")
     parser.add_argument("--fly", action="store_true", help="also fly every corridor plan")
+    parser.add_argument("--progress", action="store_true",
+                        help="only SCIP's incumbent / bound over time on window_swap 4 and 6 x 20, cold and warm")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}")
+    if args.progress:
+        print("| team | warm start | " + " | ".join(f"{t} s: incumbent / bound (gap)" for t in CHECKPOINTS)
+              + " | final gap |")
+        print("|---|---|" + "---|" * (len(CHECKPOINTS) + 1))
+        for n_robots, warm in ((4, False), (4, True), (6, False), (6, True)):
+            print(progress_row(run_progress(n_robots, warm, args.time_limit)), flush=True)
+        return
     print("| robots | status | paths s | smoothing s | check s | total s | sum of costs / bound | makespan s | "
           "min pair m | min scaled | min clearance m | flown clear (scaled, RMSE) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")

@@ -12,7 +12,13 @@ snap (what SE(3) control feeds forward), with an exact snap cost.
 - :func:`plan_team` -> :class:`TeamPlan` with a :class:`TeamStatus`: MIQP by SCIP (PySCIPOpt) or
   MILP with an L1 cost by HiGHS, time limit, MIP gap, refinement between the samples;
 - :func:`team_scenario` (window swap, cluttered field), :func:`fly_team` (one batched simulation),
-  :func:`team_scene` (the viewer's scene dictionary).
+  :func:`team_scene` (the viewer's scene dictionary); :func:`prioritized_start`, a warm start.
+
+Swarms of dozens (Hönig et al., IEEE T-RO 2018): robots as ellipsoids elongated in z,
+:func:`swarm_problem` / :class:`SwarmProblem` (checked before any search), :func:`plan_swarm`
+(ECBS on the occupancy grid with a stated suboptimality bound, minimum snap in safe corridors
+and separating half-spaces, an exact continuous-time check) -> :class:`SwarmPlan`,
+:func:`fly_swarm` (all robots in one batched simulation), :func:`swarm_scene`.
 
 Examples
 --------
@@ -24,18 +30,22 @@ Examples
 """
 
 from flatpilot.teams.checking import Violation, find_violations, separations
-from flatpilot.teams.flight import TeamFlight, fly_team
+from flatpilot.teams.flight import SwarmFlight, TeamFlight, fly_swarm, fly_team
 from flatpilot.teams.formulation import MixedIntegerProgram, Samples, build_program, default_samples
-from flatpilot.teams.planner import TeamPlan, plan_team
+from flatpilot.teams.planner import TeamPlan, plan_team, prioritized_start
 from flatpilot.teams.polyhedra import ConvexPolyhedron, as_polyhedra
 from flatpilot.teams.problem import DEFAULT_HALF_SIZE, TeamProblem, TeamRobot
 from flatpilot.teams.scenarios import team_scenario, team_scenario_names
-from flatpilot.teams.scene import team_scene
+from flatpilot.teams.scene import swarm_scene, team_scene
 from flatpilot.teams.solvers import SOLVERS, SolverOutcome, TeamStatus, solve_program
+from flatpilot.teams.swarm import SwarmProblem, swarm_problem
+from flatpilot.teams.swarm_planner import SwarmPlan, SwarmStatus, plan_swarm
 
 __all__ = [
     "ConvexPolyhedron", "DEFAULT_HALF_SIZE", "MixedIntegerProgram", "SOLVERS", "Samples", "SolverOutcome",
     "TeamFlight", "TeamPlan", "TeamProblem", "TeamRobot", "TeamStatus", "Violation",
     "as_polyhedra", "build_program", "default_samples", "find_violations", "fly_team", "plan_team",
     "separations", "solve_program", "team_scenario", "team_scenario_names", "team_scene",
+    "SwarmFlight", "SwarmPlan", "SwarmProblem", "SwarmStatus", "fly_swarm", "plan_swarm", "prioritized_start",
+    "swarm_problem", "swarm_scene",
 ]

@@ -40,6 +40,8 @@ __all__ = ["TeamStatus", "SolverOutcome", "solve_program", "SOLVERS", "OPTIMAL_G
 SOLVERS = ("scip", "highs")
 #: A relative gap at or below this counts as proven optimal.
 OPTIMAL_GAP = 1e-4
+#: Seconds between two progress records of a SCIP search without a new incumbent.
+PROGRESS_EVERY = 1.0
 #: SCIP heuristics that call the Ipopt NLP solver; switched off (the cost is a convex quadratic
 #: under linear constraints, and Ipopt's bundled sparse solver can stall a long search).
 NLP_HEURISTICS = ("subnlp", "nlpdiving", "mpec")
@@ -87,7 +89,7 @@ class SolverOutcome:
 
 
 def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
-                  verbose: bool = False, start=None) -> SolverOutcome:
+                  verbose: bool = False, start=None, progress: list | None = None) -> SolverOutcome:
     """Solve a mixed-integer program with SCIP or HiGHS.
 
     Parameters
@@ -107,6 +109,9 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
         :func:`~flatpilot.teams.planner.complete_start`): SCIP receives it as a partial solution
         and completes its own auxiliary variables (the cost epigraphs); HiGHS through
         ``scipy.optimize.milp`` takes no start and ignores it.
+    progress : list, optional
+        SCIP only: ``(seconds, incumbent, bound)`` tuples are appended to it as the search goes
+        (at every new incumbent and at most every :data:`PROGRESS_EVERY` seconds otherwise).
 
     Returns
     -------
@@ -128,7 +133,7 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
     if solver == "highs" and program.quadratic:
         raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
     if solver == "scip":
-        return _solve_scip(program, time_limit, mip_gap, verbose, start)
+        return _solve_scip(program, time_limit, mip_gap, verbose, start, progress)
     return _solve_highs(program, time_limit, mip_gap, verbose)
 
 
@@ -162,7 +167,7 @@ def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
 
 
-def _solve_scip(program, time_limit, mip_gap, verbose, initial=None) -> SolverOutcome:
+def _solve_scip(program, time_limit, mip_gap, verbose, initial=None, progress=None) -> SolverOutcome:
     try:
         import pyscipopt
     except ImportError:
@@ -183,6 +188,8 @@ def _solve_scip(program, time_limit, mip_gap, verbose, initial=None) -> SolverOu
             for variable, value in zip(x, initial):
                 model.setSolVal(partial, variable, float(value))
             model.addSol(partial)
+        if progress is not None:
+            _record_progress(model, pyscipopt, progress, start)
         model.optimize()
     seconds = time.perf_counter() - start
     status = model.getStatus()
@@ -199,6 +206,23 @@ def _solve_scip(program, time_limit, mip_gap, verbose, initial=None) -> SolverOu
     finished = status in ("optimal", "gaplimit")
     return SolverOutcome(_status_with_solution(gap) if finished else TeamStatus.TIMED_OUT,
                          values, objective, bound, gap, seconds, "scip")
+
+
+def _record_progress(model, pyscipopt, progress, start) -> None:
+    """Append ``(seconds, incumbent, bound)`` at new incumbents and solved nodes (throttled)."""
+
+    class Recorder(pyscipopt.Eventhdlr):
+        def eventinit(self):
+            for kind in (pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND, pyscipopt.SCIP_EVENTTYPE.NODESOLVED):
+                self.model.catchEvent(kind, self)
+
+        def eventexec(self, event):
+            now = time.perf_counter() - start
+            new_best = event.getType() == pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND
+            if new_best or not progress or now - progress[-1][0] >= PROGRESS_EVERY:
+                progress.append((now, float(self.model.getPrimalbound()), float(self.model.getDualbound())))
+
+    model.includeEventhdlr(Recorder(), "flatpilot_progress", "records incumbent and bound over time")
 
 
 def _scip_variables(model, program) -> list:
