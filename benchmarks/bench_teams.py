@@ -83,9 +83,12 @@ def progress_row(case: dict) -> str:
             continue
         _, incumbent, bound = seen[-1]
         gap = (incumbent - bound) / abs(incumbent) if incumbent < 1e19 else float("inf")
-        cells.append(f"{incumbent:.4g} / {bound:.4g} ({gap:.0%})" if incumbent < 1e19 else f"none / {bound:.4g}")
+        cells.append(f"{incumbent:.4g} / {bound:.4g} ({min(gap, 1.0):.0%})" if incumbent < 1e19 else f"none / {bound:.4g}")
     start = f"yes, {case['start_seconds']:.0f} s" if case["had_start"] else ("failed" if case["warm"] else "no")
-    return f"| {case['robots']} x 20 | {start} | " + " | ".join(cells) + f" | {case['gap']:.1%} |"
+    end = case["progress"][-1] if case["progress"] else (float("nan"), float("inf"), float("nan"))
+    final = (f"{end[1]:.4g} / {end[2]:.4g} at {end[0]:.0f} s ({min(case['gap'], 1.0):.1%})" if end[1] < 1e19
+             else f"none / {end[2]:.4g} at {end[0]:.0f} s")
+    return f"| {case['robots']} x 20 | {start} | " + " | ".join(cells) + f" | {final} |"
 
 
 
@@ -129,7 +132,7 @@ def main() -> None:
           f"Python {platform.python_version()}")
     if args.progress:
         print("| team | warm start | " + " | ".join(f"{t} s: incumbent / bound (gap)" for t in CHECKPOINTS)
-              + " | final gap |")
+              + " | at the end: incumbent / bound (gap) |")
         print("|---|---|" + "---|" * (len(CHECKPOINTS) + 1))
         for n_robots, warm in ((4, False), (4, True), (6, False), (6, True)):
             print(progress_row(run_progress(n_robots, warm, args.time_limit)), flush=True)

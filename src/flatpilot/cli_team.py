@@ -2,8 +2,13 @@
 
 ::
 
-    flatpilot team [SCENARIO] [--robots N] [--steps K] [--solver scip|highs] [--time-limit S]
-                   [--mip-gap G] [--out DIR] [--seed S] [--quiet] [--json]
+    flatpilot team [SCENARIO] [--robots N] [--method miqp|corridor] [--pattern swap|circle|random]
+                   [--steps K] [--solver scip|highs] [--time-limit S] [--mip-gap G] [--out DIR]
+                   [--seed S] [--quiet] [--json]
+
+``--method corridor`` (the default above 4 robots, or for a ``.toml`` file) plans a swarm by
+grid search and safe corridors (:mod:`flatpilot.teams.swarm_report`): ``SCENARIO`` is then a
+built-in world (default ``swarm``) or a scenario file with a ``[team]`` table.
 
 ``SCENARIO`` is a built-in team scenario (``window_swap``, the default, or ``cluttered_field``;
 see :mod:`flatpilot.teams.scenarios`). Writes ``plan.json`` (status, costs, every robot's

@@ -199,3 +199,17 @@ def test_warm_start_keeps_the_optimum():
     warm = plan_team(problem, solver="scip", time_limit=60, warm_start=True)
     assert cold.status.name == warm.status.name == "OPTIMAL"
     assert warm.cost == pytest.approx(cold.cost, rel=1e-3)
+
+
+def test_goal_markers_name_their_robot_and_the_scene_checks_it():
+    from flatpilot.teams import swarm_scene
+    from flatpilot.viz.scene import validate_scene
+
+    plan = plan_swarm(swarm_problem("swarm", 3))
+    scene = swarm_scene(plan)
+    checked = validate_scene(scene)
+    assert [m["robot"] for m in checked["markers"]] == [0, 1, 2]
+    assert [m["position"].tolist() for m in checked["markers"]] == plan.problem.goals.tolist()
+    scene["markers"][0]["robot"] = -1
+    with pytest.raises(InvalidInput, match=r'scene\["markers"\]\[0\]\["robot"\]'):
+        validate_scene(scene)

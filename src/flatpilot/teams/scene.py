@@ -95,6 +95,7 @@ def swarm_scene(plan, flight=None, title: str | None = None) -> dict:
         As :func:`team_scene`; each goal marker names its robot (``"robot"``: index) so that the
         viewer draws it in that robot's colour.
     """
+    from flatpilot.teams.polyhedra import ConvexPolyhedron
     from flatpilot.vehicles import preset
 
     problem = plan.problem
@@ -119,7 +120,8 @@ def swarm_scene(plan, flight=None, title: str | None = None) -> dict:
         "title": title or f"swarm of {problem.n_robots}",
         "bounds": world.bounds.extents.tolist(),
         "boxes": [np.stack([b.lower, b.upper], axis=1).ravel().tolist() for b in world.boxes()],
-        "polytopes": [],
+        "polytopes": [{"vertices": o.vertices.tolist(), "faces": [list(f) for f in o.faces]}
+                      for o in (ConvexPolyhedron.from_obstacle(p) for p in world.polytopes())],
         "markers": [{"name": f"{name} goal", "position": goal.tolist(), "radius": float(problem.radius), "robot": i}
                     for i, (name, goal) in enumerate(zip(problem.names, problem.goals))],
         "robots": robots,

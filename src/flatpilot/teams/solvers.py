@@ -191,6 +191,8 @@ def _solve_scip(program, time_limit, mip_gap, verbose, initial=None, progress=No
         if progress is not None:
             _record_progress(model, pyscipopt, progress, start)
         model.optimize()
+        if progress is not None:
+            progress.append((time.perf_counter() - start, float(model.getPrimalbound()), float(model.getDualbound())))
     seconds = time.perf_counter() - start
     status = model.getStatus()
     if status == "infeasible":
