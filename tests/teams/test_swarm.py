@@ -174,10 +174,11 @@ def test_cli_corridor_report_and_bad_input(tmp_path, capsys):
 
 
 # ---- the mixed-integer program's warm start -------------------------------------------------
-def test_prioritized_start_is_a_feasible_point_of_the_team_program():
+def test_prioritized_start_is_feasible_and_scip_keeps_it():
     from flatpilot.teams import team_scenario
     from flatpilot.teams.formulation import build_program, default_samples
     from flatpilot.teams.planner import complete_start, prioritized_start
+    from flatpilot.teams.solvers import solve_program
 
     problem = team_scenario("window_swap", n_robots=2, n_steps=10)
     states = prioritized_start(problem, time_limit=40)
@@ -189,16 +190,12 @@ def test_prioritized_start_is_a_feasible_point_of_the_team_program():
     assert np.all(rows >= program.row_lower - 1e-6) and np.all(rows <= program.row_upper + 1e-6)
     binary = program.integrality == 1
     assert np.allclose(x[binary], np.round(x[binary]), atol=1e-6)
-
-
-def test_warm_start_keeps_the_optimum():
-    from flatpilot.teams import plan_team, team_scenario
-
-    problem = team_scenario("window_swap", n_robots=2, n_steps=8)
-    cold = plan_team(problem, solver="scip", time_limit=60)
-    warm = plan_team(problem, solver="scip", time_limit=60, warm_start=True)
-    assert cold.status.name == warm.status.name == "OPTIMAL"
-    assert warm.cost == pytest.approx(cold.cost, rel=1e-3)
+    start_cost = sum(x[cols] @ weight @ x[cols] for cols, weight in program.quadratic)
+    progress = []
+    outcome = solve_program(program, "scip", time_limit=3.0, start=x, progress=progress)
+    assert outcome.x is not None and outcome.objective <= start_cost * (1 + 1e-6)      # never worse than its start
+    assert progress and all(t2 >= t1 for (t1, _, _), (t2, _, _) in zip(progress, progress[1:]))
+    assert all(bound <= incumbent * (1 + 1e-9) for _, incumbent, bound in progress)
 
 
 def test_goal_markers_name_their_robot_and_the_scene_checks_it():

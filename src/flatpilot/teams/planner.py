@@ -206,8 +206,21 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
 
 
 def complete_start(program, states) -> np.ndarray | None:
-    """A whole solution vector of ``program`` from its state variables: binaries (and the L1 cost's
-    variables) chosen by HiGHS with the states fixed; None when the states are infeasible."""
+    """A whole solution vector of ``program`` from its state variables.
+
+    Parameters
+    ----------
+    program : MixedIntegerProgram
+        The team's program.
+    states : numpy.ndarray, shape (n_states,)
+        Values of its state variables (e.g. from :func:`prioritized_start`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,) or None
+        The states with binaries (and the L1 cost's variables) chosen by HiGHS with the states
+        fixed; None when the states admit no feasible binaries.
+    """
     return _solve_fixed(program, states, 10.0).x
 
 

@@ -42,6 +42,9 @@ _BOX_FACES = (  # corner indices (bit 0: x max, bit 1: y max, bit 2: z max) and 
 )
 
 
+#: Largest team whose every robot gets legend entries (a swarm's legend would hide the plot).
+LEGEND_ROBOTS = 6
+
 def plot_scene(scene, path=None, *, figsize=(9.0, 6.5), dpi=110, elevation=30.0, azimuth=-70.0):
     """A 3-D picture of the world with every robot's path, planned and flown trajectories.
 
@@ -67,7 +70,7 @@ def plot_scene(scene, path=None, *, figsize=(9.0, 6.5), dpi=110, elevation=30.0,
     fig, ax = _world_axes(scene, figsize, dpi, elevation, azimuth)
     handles = _draw_robots_3d(ax, scene, faded=False)
     handles += _draw_markers_3d(ax, scene)
-    if handles:
+    if handles and len(scene["robots"]) <= LEGEND_ROBOTS:
         ax.legend(handles=_obstacle_handle(scene) + handles, loc="upper left", fontsize=8, framealpha=0.9)
     return _finish(fig, path, bbox_inches="tight", pad_inches=0.2)
 
@@ -103,7 +106,7 @@ def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
     for ax, axes, name in ((top, (0, 1), "top view"), (side, (0, 2), "side view")):
         _draw_plane_view(ax, scene, axes)
         ax.set_title(f"{name} ({'xyz'[axes[0]]}-{'xyz'[axes[1]]})", fontsize=10)
-    if scene["robots"]:
+    if scene["robots"] and len(scene["robots"]) <= LEGEND_ROBOTS:
         top.legend(loc="upper left", fontsize=8, framealpha=0.9)
     fig.suptitle(_title(scene), fontsize=11)
     return _finish(fig, path)
