@@ -118,7 +118,8 @@ MISC = [
     (["tune", "--executor", "carrier-pigeon"], "carrier-pigeon"),
     (["team", "nowhere"], "nowhere"),
     (["team", "../../escaped"], "SCENARIO: 'team-../../escaped'"),
-    (["team", "--robots", "99"], "99"),
+    (["team", "--robots", "99", "--method", "miqp"], "99"),
+    (["team", "--robots", "5000"], "5000"),
 ]
 
 

@@ -40,6 +40,8 @@ __all__ = ["TeamStatus", "SolverOutcome", "solve_program", "SOLVERS", "OPTIMAL_G
 SOLVERS = ("scip", "highs")
 #: A relative gap at or below this counts as proven optimal.
 OPTIMAL_GAP = 1e-4
+#: Seconds between two progress records of a SCIP search without a new incumbent.
+PROGRESS_EVERY = 1.0
 #: SCIP heuristics that call the Ipopt NLP solver; switched off (the cost is a convex quadratic
 #: under linear constraints, and Ipopt's bundled sparse solver can stall a long search).
 NLP_HEURISTICS = ("subnlp", "nlpdiving", "mpec")
@@ -87,7 +89,7 @@ class SolverOutcome:
 
 
 def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
-                  verbose: bool = False) -> SolverOutcome:
+                  verbose: bool = False, start=None, progress: list | None = None) -> SolverOutcome:
     """Solve a mixed-integer program with SCIP or HiGHS.
 
     Parameters
@@ -102,6 +104,14 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
         otherwise ``FEASIBLE_WITH_GAP``).
     verbose : bool
         Print the solver's log.
+    start : numpy.ndarray, shape (n,), optional
+        A feasible solution (a warm start, e.g. from
+        :func:`~flatpilot.teams.planner.complete_start`): SCIP receives it as a partial solution
+        and completes its own auxiliary variables (the cost epigraphs); HiGHS through
+        ``scipy.optimize.milp`` takes no start and ignores it.
+    progress : list, optional
+        SCIP only: ``(seconds, incumbent, bound)`` tuples are appended to it as the search goes
+        (at every new incumbent and at most every :data:`PROGRESS_EVERY` seconds otherwise).
 
     Returns
     -------
@@ -122,8 +132,9 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
     mip_gap = check_positive("mip_gap", mip_gap, allow_zero=True)
     if solver == "highs" and program.quadratic:
         raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
-    run = _solve_scip if solver == "scip" else _solve_highs
-    return run(program, time_limit, mip_gap, verbose)
+    if solver == "scip":
+        return _solve_scip(program, time_limit, mip_gap, verbose, start, progress)
+    return _solve_highs(program, time_limit, mip_gap, verbose)
 
 
 def _status_with_solution(gap: float) -> TeamStatus:
@@ -156,7 +167,7 @@ def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
 
 
-def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
+def _solve_scip(program, time_limit, mip_gap, verbose, initial=None, progress=None) -> SolverOutcome:
     try:
         import pyscipopt
     except ImportError:
@@ -172,7 +183,16 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
         model.setParam("limits/gap", mip_gap)
         for heuristic in NLP_HEURISTICS:
             model.setParam(f"heuristics/{heuristic}/freq", -1)
+        if initial is not None:
+            partial = model.createPartialSol()
+            for variable, value in zip(x, initial):
+                model.setSolVal(partial, variable, float(value))
+            model.addSol(partial)
+        if progress is not None:
+            _record_progress(model, pyscipopt, progress, start)
         model.optimize()
+        if progress is not None:
+            progress.append((time.perf_counter() - start, float(model.getPrimalbound()), float(model.getDualbound())))
     seconds = time.perf_counter() - start
     status = model.getStatus()
     if status == "infeasible":
@@ -188,6 +208,23 @@ def _solve_scip(program, time_limit, mip_gap, verbose) -> SolverOutcome:
     finished = status in ("optimal", "gaplimit")
     return SolverOutcome(_status_with_solution(gap) if finished else TeamStatus.TIMED_OUT,
                          values, objective, bound, gap, seconds, "scip")
+
+
+def _record_progress(model, pyscipopt, progress, start) -> None:
+    """Append ``(seconds, incumbent, bound)`` at new incumbents and solved nodes (throttled)."""
+
+    class Recorder(pyscipopt.Eventhdlr):
+        def eventinit(self):
+            for kind in (pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND, pyscipopt.SCIP_EVENTTYPE.NODESOLVED):
+                self.model.catchEvent(kind, self)
+
+        def eventexec(self, event):
+            now = time.perf_counter() - start
+            new_best = event.getType() == pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND
+            if new_best or not progress or now - progress[-1][0] >= PROGRESS_EVERY:
+                progress.append((now, float(self.model.getPrimalbound()), float(self.model.getDualbound())))
+
+    model.includeEventhdlr(Recorder(), "flatpilot_progress", "records incumbent and bound over time")
 
 
 def _scip_variables(model, program) -> list:
