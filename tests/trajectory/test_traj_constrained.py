@@ -73,9 +73,11 @@ def test_feasibility_report_locates_violations():
     for a, b in rep.violations["tilt"]:
         assert 0 <= a <= b <= traj.duration
     i = np.argmax(rep.state.tilt)
-    assert rep.maxima["tilt"] == pytest.approx(rep.state.tilt[i])
+    assert rep.state.tilt[i] <= rep.maxima["tilt"] <= rep.state.tilt[i] + 1e-3   # exact peak, between samples
     assert any(a <= rep.times[i] <= b for a, b in rep.violations["tilt"])
-    assert rep.maxima["rotor_thrust"] == pytest.approx(rep.state.rotor_thrusts.max())
+    dense = feasibility(traj, params, dt=1e-5, max_tilt=0.5, max_speed=3.0).state.rotor_thrusts.max()
+    scale = max(abs(rep.minima["rotor_thrust"]), abs(rep.maxima["rotor_thrust"]))    # the bound's tolerance 1e-4
+    assert rep.state.rotor_thrusts.max() <= dense <= rep.maxima["rotor_thrust"] <= dense + 1.01e-4 * scale
     assert "tilt" in rep.summary()
     slow = feasibility(traj.scaled(4.0), params, max_tilt=0.5, max_speed=3.0)
     assert slow and slow.ok

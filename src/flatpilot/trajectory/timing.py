@@ -7,7 +7,8 @@
   cannot run away), with the exact gradient ``dJ*/dT`` of :func:`cost_and_gradient`.
 - :func:`redistribute_durations`: minimize ``J(T)`` with ``sum(T)`` fixed (Mellinger & Kumar),
   ``T = T_total softmax(tau)``.
-- :func:`scale_to_limits`: the smallest uniform time scaling that meets rotor-thrust and other limits.
+- :func:`scale_to_limits`: the smallest uniform time scaling that provably meets rotor-thrust and other
+  limits at every instant.
 
 Examples
 --------
@@ -29,7 +30,7 @@ import numpy as np
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput, check_array, check_positive
 from flatpilot.trajectory.banded import solve_banded
-from flatpilot.trajectory.feasibility import limit_excess, sample_times, vehicle_limits
+from flatpilot.trajectory.feasibility import is_certifiable, limit_excess, meets_limits, sample_times, vehicle_limits
 from flatpilot.trajectory.flatness import flat_state
 from flatpilot.trajectory.polynomial import PiecewisePolynomial
 from flatpilot.trajectory.problem import WaypointProblem, waypoint_problem
@@ -274,22 +275,25 @@ def _two_loop(g, S, Y):
 
 def scale_to_limits(trajectory, params: QuadrotorParams, *, max_body_rate=None, max_tilt=None, max_speed=None,
                     max_accel=None, dt: float = 0.01, rtol: float = 1e-3, max_factor: float = 1e3):
-    """The fastest uniform time scaling of ``trajectory`` that meets the limits at the samples.
+    """The fastest uniform time scaling of ``trajectory`` that provably meets the limits at every instant.
 
-    Flying ``factor`` times slower divides the ``j``-th derivative by ``factor^j``; the factor
-    (which may be below 1, speeding up a conservative trajectory) is found by bisection on its
-    logarithm, assuming feasibility is monotone in it.
+    Flying ``factor`` times slower divides the ``j``-th derivative by ``factor^j``. The factor
+    (which may be below 1, speeding up a conservative trajectory) is first bracketed by bisection
+    on its logarithm against samples every ``dt`` of the unscaled trajectory (a sample beyond a
+    limit proves that factor too fast), then raised and bisected against the continuous-time
+    proof :func:`flatpilot.trajectory.feasibility.meets_limits`. The returned factor is always
+    proven; that it is within ``rtol`` of the fastest assumes feasibility is monotone in it.
 
     Parameters
     ----------
     trajectory : Trajectory
-        Anything with ``scaled(factor)``, ``duration`` and ``flat_outputs``.
+        Position spline and yaw (anything with ``position``, ``yaw``, ``scaled``, ``flat_outputs``).
     params : QuadrotorParams
         Rotor thrust limits (N) and the flatness map.
     max_body_rate, max_tilt, max_speed, max_accel : float, optional
         As :func:`flatpilot.trajectory.feasibility.feasibility` (rad/s, rad, m/s, m/s^2).
     dt : float, optional
-        Sample spacing (s) of the unscaled trajectory.
+        Sample spacing (s) of the unscaled trajectory for the bracketing.
     rtol : float, optional
         Relative precision of the factor.
     max_factor : float, optional
@@ -305,21 +309,44 @@ def scale_to_limits(trajectory, params: QuadrotorParams, *, max_body_rate=None, 
     InfeasibleProblem
         When even ``max_factor`` times slower violates a limit (e.g. hover exceeds the rotors).
     """
+    if not is_certifiable(trajectory):
+        raise InvalidInput(f"trajectory: expected a Trajectory (position spline and yaw), got {type(trajectory).__name__}")
     limits = vehicle_limits(params, max_body_rate, max_tilt, max_speed, max_accel)
+    rtol = check_positive("rtol", rtol)
+    max_factor = check_positive("max_factor", max_factor)
+    lo, hi = _sampled_bracket(trajectory, params, limits, dt, rtol, max_factor)
+
+    def proven(log_factor):
+        return meets_limits(trajectory, params, limits, float(np.exp(log_factor)))
+
+    step = max(rtol, 1e-2)
+    while not proven(hi):
+        if hi >= np.log(max_factor):
+            raise InfeasibleProblem(f"trajectory: limits not proven met even {max_factor:g} times slower")
+        lo, hi, step = hi, min(hi + step, np.log(max_factor)), 4.0 * step
+    while hi - lo > rtol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if proven(mid) else (mid, hi)
+    factor = float(np.exp(hi))
+    return trajectory.scaled(factor), factor
+
+
+def _sampled_bracket(trajectory, params, limits, dt, rtol, max_factor):
+    """``(lo, hi)`` log-factors: ``lo`` violates a limit at a sample (or is the range's end), ``hi``
+    meets every limit at the samples, ``hi - lo <= rtol``."""
     t = sample_times(trajectory, dt)
     base = trajectory.flat_outputs(t)
     power = np.concatenate([np.repeat(np.arange(5), 3), [0, 1, 2]])
 
-    def excess(factor):
-        return limit_excess(flat_state(base / factor**power, params), limits)
+    def excess(log_factor):
+        return limit_excess(flat_state(base / np.exp(log_factor) ** power, params), limits)
 
     lo, hi = np.log(1.0 / max_factor), np.log(max_factor)
-    if excess(np.exp(hi)) > 0:
+    if excess(hi) > 0:
         raise InfeasibleProblem(f"trajectory: limits not met even {max_factor:g} times slower")
-    if excess(np.exp(lo)) <= 0:
-        hi = lo
+    if excess(lo) <= 0:
+        return lo, lo
     while hi - lo > rtol:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if excess(np.exp(mid)) <= 0 else (mid, hi)
-    factor = float(np.exp(hi))
-    return trajectory.scaled(factor), factor
+        lo, hi = (lo, mid) if excess(mid) <= 0 else (mid, hi)
+    return lo, hi
