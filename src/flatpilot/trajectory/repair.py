@@ -5,8 +5,10 @@ between them. Splitting the offending segment at the mid-point of its straight l
 trajectory towards the polyline, which the path search made collision free; after enough rounds
 the trajectory follows the polyline closely and is clear, or the stated round limit is reached.
 
-The check is :func:`flatpilot.world.check_trajectory` with a speed bound taken from 64 samples per
-segment plus 20 %: its guarantee holds for that bound.
+The check is :func:`flatpilot.world.check_trajectory`, segment by segment, each with the exact
+maximum speed of that segment (:func:`flatpilot.trajectory.extrema.norm_extrema`). That makes its
+guarantee unconditional: when no segment collides, the vehicle's ball is outside every obstacle
+and inside the bounds at every instant (exact for boxes and bounds, conservative for polytopes).
 
 Examples
 --------
@@ -28,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.trajectory.extrema import norm_extrema
 
 __all__ = ["RepairResult", "collision_free_trajectory", "first_colliding_segment"]
 
@@ -59,25 +62,41 @@ class RepairResult:
         return self.trajectory is not None
 
 
-def first_colliding_segment(trajectory, world, radius: float, *, final_world=None):
-    """Index of the first segment whose swept ball of ``radius`` (m) meets an obstacle, or None.
+def first_colliding_segment(trajectory, world, radius: float, *, final_world=None, tolerance: float = 0.01):
+    """Index of the first segment whose swept ball of ``radius`` (m) may meet an obstacle, or None.
 
-    ``final_world`` (optional) is used for the last segment instead of ``world``, e.g. a world
-    whose floor is lowered so that a landing may reach it.
+    Each segment is sampled densely enough for its exact maximum speed (see
+    :func:`flatpilot.world.check_trajectory`), so None proves the whole trajectory clear.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The reference (position spline, m).
+    world : World
+    radius : float
+        Vehicle radius (m).
+    final_world : World, optional
+        Used for the last segment instead of ``world``, e.g. a world whose floor is lowered so
+        that a landing may reach it.
+    tolerance : float, optional
+        Margin (m) of the sampled check.
+
+    Returns
+    -------
+    int or None
     """
     from flatpilot.world import check_trajectory
 
-    bounds = np.concatenate([[0.0], np.cumsum(trajectory.durations)])
-    samples = np.concatenate([np.linspace(a, b, 64) for a, b in zip(bounds[:-1], bounds[1:])])
-    speed = 1.2 * float(np.linalg.norm(trajectory.flat_outputs(samples)[:, 3:6], axis=1).max()) + 1e-3
-    position = lambda t: trajectory.flat_outputs(t)[:, 0:3]  # noqa: E731
-    split = bounds[-2] if final_world is not None else bounds[-1]
-    hit = check_trajectory(world, position, 0.0, split, speed, radius=radius)
-    if not hit.collides and final_world is not None:
-        hit = check_trajectory(final_world, position, split, bounds[-1], speed, radius=radius)
-    if not hit.collides:
-        return None
-    return int(np.clip(np.searchsorted(bounds, hit.time, side="right") - 1, 0, len(trajectory.durations) - 1))
+    pos = trajectory.position
+    speed = norm_extrema(pos, 1)[1] * (1.0 + 1e-9)          # covers the rounding of the exact maximum
+    edges = pos.breakpoints
+    position = lambda t: pos.evaluate(t)  # noqa: E731
+    last = pos.n_segments - 1
+    for i in range(pos.n_segments):
+        w = final_world if (final_world is not None and i == last) else world
+        if check_trajectory(w, position, edges[i], edges[i + 1], speed[i], radius=radius, tolerance=tolerance).collides:
+            return i
+    return None
 
 
 def collision_free_trajectory(waypoints, world, radius: float, *, plan, max_rounds: int = 12,
