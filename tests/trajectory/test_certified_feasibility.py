@@ -10,7 +10,9 @@ from flatpilot.trajectory.bounds import TimeModel, body_quantities, bound_body_q
 from flatpilot.trajectory.extrema import norm_extrema, tilt_extrema
 from flatpilot.trajectory.feasibility import meets_limits, vehicle_limits
 from flatpilot.trajectory.flatness import flat_state
+from flatpilot.trajectory.polynomial import PiecewisePolynomial
 from flatpilot.trajectory.primitives import Hover
+from flatpilot.trajectory.reference import Trajectory
 from flatpilot.vehicles import preset, preset_names
 
 DENSE = 400_000
@@ -185,9 +187,14 @@ def test_body_bounds_are_within_their_tolerance(yaw):
 
 
 def test_singular_thrust_is_unbounded_not_hidden():
-    # Free fall in the middle: the thrust vanishes, the body rates are unbounded there.
+    # z'' = -g + 12 (t - 0.5)^2: free fall at t = 0.5 s, where the thrust direction is undefined.
     params = preset("hector")
-    traj = min_snap_trajectory([[0, 0, 10], [0, 0, 10 - 4.905]], [1.0], start="free", end="free")
+    from numpy.polynomial import polynomial as P
+
+    z = P.polyadd([10.0, 0.0, -params.gravity / 2], P.polypow([-0.5, 1.0], 4))
+    c = np.zeros((1, 5, 3))
+    c[0, :, 2], c[0, 1, 0] = z, 0.1
+    traj = Trajectory(PiecewisePolynomial([1.0], c))
     res = bound_body_quantities(traj, params, rtol=1e-3, max_boxes=20_000)
     assert res.upper["body_rate"] > 1e3 or not np.isfinite(res.upper["body_rate"])
 
