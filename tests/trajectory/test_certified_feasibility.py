@@ -122,7 +122,8 @@ def test_component_flatness_map_matches_flat_state():
     rate, rotors = body_quantities(tuple(F[:, 6:9].T), tuple(F[:, 9:12].T), tuple(F[:, 12:15].T),
                                    tuple(F[:, 15:18].T), params)
     np.testing.assert_allclose(rate, np.linalg.norm(fs.omega, axis=1), rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(np.column_stack(rotors), fs.rotor_thrusts, rtol=1e-9, atol=1e-9 * np.abs(fs.rotor_thrusts).max())
+    np.testing.assert_allclose(np.column_stack(rotors), fs.rotor_thrusts, rtol=1e-9,
+                               atol=1e-9 * np.abs(fs.rotor_thrusts).max())
 
 
 @settings(max_examples=60, deadline=None)

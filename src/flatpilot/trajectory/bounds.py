@@ -454,7 +454,9 @@ def _taylor_enclosures(pp, centre, radius, orders, factor):
     derivs = pp.derivatives_at(centre / factor, D + 2) / factor ** np.arange(D + 2)[:, None, None]   # (D+2, K, dim)
     out, values = [], []
     for j in orders:
-        c, slope = derivs[j] if j <= D else np.zeros_like(derivs[0]), derivs[j + 1] * radius[:, None]
+        zero = np.zeros_like(derivs[0])
+        c = derivs[j] if j <= D else zero
+        slope = (derivs[j + 1] if j + 1 <= D else zero) * radius[:, None]
         error = np.zeros_like(c)
         for k in range(2, D - j + 1):
             error += np.abs(derivs[j + k]) * (radius[:, None] ** k / factorial(k))

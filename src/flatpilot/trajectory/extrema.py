@@ -29,7 +29,8 @@ import numpy as np
 
 from flatpilot.trajectory.polynomial import PiecewisePolynomial
 
-__all__ = ["derivative_coefficients", "norm_extrema", "tilt_extrema", "polynomial_roots", "product_coefficients", "excursions"]
+__all__ = ["derivative_coefficients", "norm_extrema", "tilt_extrema", "polynomial_roots", "product_coefficients",
+           "excursions"]
 
 #: Normalized times evaluated on every segment besides the critical points (a safety net for a
 #: root the eigenvalue solver returns with a large imaginary part).
@@ -195,7 +196,8 @@ def tilt_extrema(pp: PiecewisePolynomial, gravity: float, *, factor: float = 1.0
         Per-segment minima and maxima ``(N,)`` (rad); NaN where the thrust vanishes.
     """
     t, dt = _thrust_direction(pp, gravity, factor)
-    numerator = product_coefficients(dt[:, :, 2:3], _product3(t, t)) - product_coefficients(t[:, :, 2:3], _product3(t, dt))
+    numerator = (product_coefficients(dt[:, :, 2:3], _product3(t, t))
+                 - product_coefficients(t[:, :, 2:3], _product3(t, dt)))
     s = _candidates(polynomial_roots(numerator))
     tilt = _tilt_at(t, s)
     return tilt.min(axis=1), tilt.max(axis=1)

@@ -258,8 +258,10 @@ def feasibility(reference, params: QuadrotorParams, *, dt: float = 0.01, max_bod
     violations = {}
     for k, (lo, hi) in limits.items():
         if maxima[k] > hi or minima[k] < lo:
-            where = body.violations(k, (lo, hi)) if k in body.box_upper else _excursions(reference.position, params, k, hi)
-            violations[k] = where
+            if k in body.box_upper:
+                violations[k] = body.violations(k, (lo, hi))
+            else:
+                violations[k] = _excursions(reference.position, params, k, hi)
     return FeasibilityReport(t, minima, maxima, limits, violations, fs, certified=True)
 
 

@@ -310,7 +310,8 @@ def scale_to_limits(trajectory, params: QuadrotorParams, *, max_body_rate=None, 
         When even ``max_factor`` times slower violates a limit (e.g. hover exceeds the rotors).
     """
     if not is_certifiable(trajectory):
-        raise InvalidInput(f"trajectory: expected a Trajectory (position spline and yaw), got {type(trajectory).__name__}")
+        raise InvalidInput(
+            f"trajectory: expected a Trajectory (position spline and yaw), got {type(trajectory).__name__}")
     limits = vehicle_limits(params, max_body_rate, max_tilt, max_speed, max_accel)
     rtol = check_positive("rtol", rtol)
     max_factor = check_positive("max_factor", max_factor)
