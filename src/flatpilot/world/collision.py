@@ -13,7 +13,9 @@ past the bounds. Guarantees:
 - **Trajectories** given as a callable are sampled every ``dt = 2 tolerance / max_speed``; each
   sample is checked with radius ``r + tolerance``. If no sample collides, the ``r``-ball is free
   at every time of the interval (any time is within ``dt / 2`` of a sample, hence within
-  ``tolerance`` of it), provided the speed never exceeds ``max_speed``.
+  ``tolerance`` of it), provided the speed never exceeds ``max_speed``. For polynomial
+  trajectories :func:`flatpilot.trajectory.repair.first_colliding_segment` passes each
+  segment's exact maximum speed, so its verdict holds unconditionally.
 
 Examples
 --------
