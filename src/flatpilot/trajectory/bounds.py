@@ -394,17 +394,24 @@ def _pieces(lo, hi, smin, smax, tol, limits):
     bound ``ratio`` times too far needs about ``sqrt(ratio)`` pieces (between 2 and 16).
     """
     ratio = np.zeros(lo[_NAMES[0]].shape)
-    for k in _NAMES:
-        low_limit, high_limit = limits.get(k, (-np.inf, np.inf))
-        ratio = np.maximum(ratio, _overshoot(hi[k] - smax[k], tol[k]))
-        if k in _TIGHT_MINIMA:
-            ratio = np.maximum(ratio, _overshoot(smin[k] - lo[k], tol[k]))
-        if smax[k] <= high_limit:
-            ratio = np.maximum(ratio, _overshoot(hi[k] - smax[k], high_limit - smax[k]))
-        if smin[k] >= low_limit:
-            ratio = np.maximum(ratio, _overshoot(smin[k] - lo[k], smin[k] - low_limit))
+    with np.errstate(invalid="ignore"):                  # inf - inf on unbounded boxes: NaN, read as unbounded
+        for k in _NAMES:
+            ratio = _largest_overshoot(ratio, k, lo, hi, smin, smax, tol, limits)
     return np.where(ratio > 1.0, np.clip(np.ceil(np.sqrt(np.nan_to_num(ratio, nan=np.inf, posinf=256.0))), 2, 16), 1)\
         .astype(int)
+
+
+def _largest_overshoot(ratio, k, lo, hi, smin, smax, tol, limits):
+    """``ratio`` raised to the overshoots of quantity ``k``'s bounds (see :func:`_pieces`)."""
+    low_limit, high_limit = limits.get(k, (-np.inf, np.inf))
+    ratio = np.maximum(ratio, _overshoot(hi[k] - smax[k], tol[k]))
+    if k in _TIGHT_MINIMA:
+        ratio = np.maximum(ratio, _overshoot(smin[k] - lo[k], tol[k]))
+    if smax[k] <= high_limit:
+        ratio = np.maximum(ratio, _overshoot(hi[k] - smax[k], high_limit - smax[k]))
+    if smin[k] >= low_limit:
+        ratio = np.maximum(ratio, _overshoot(smin[k] - lo[k], smin[k] - low_limit))
+    return ratio
 
 
 def _overshoot(excess, allowed):
