@@ -84,6 +84,8 @@ class PayloadFlatState:
         Body moments (N m).
     rotor_thrusts : numpy.ndarray, shape (K, 4)
         Rotor thrusts (N) through the quadrotor's mixing, no limits applied.
+    mass_length : float
+        ``m_Q L`` (kg m) of the parameter set.
     """
 
     ref: np.ndarray
@@ -98,6 +100,7 @@ class PayloadFlatState:
     omega_dot: np.ndarray
     moments: np.ndarray
     rotor_thrusts: np.ndarray
+    mass_length: float
 
     @property
     def q(self) -> np.ndarray:
@@ -113,6 +116,21 @@ class PayloadFlatState:
     def tilt(self) -> np.ndarray:
         """Angle between the quadrotor's body z and world z (rad), shape (K,)."""
         return np.arccos(np.clip(self.R[:, 2, 2], -1.0, 1.0))
+
+    def control_rows(self) -> np.ndarray:
+        """Control reference rows (:data:`flatpilot.vehicles.payload.CONTROL_REF_DIM` layout), shape (K, 37).
+
+        The last four columns are ``m_Q L s^(1)`` and ``m_Q L h^(2)`` for ``h = (q'.q') q``:
+        ``h^(2) = s^(2) q + 2 s^(1) q^(1) + s q^(2)`` with ``s = q^(1).q^(1)``, ``s^(1) = 2 q^(1).q^(2)``, ``s^(2) = 2 (q^(2).q^(2) + q^(1).q^(3))``.
+        """
+        K = self.ref.shape[0]
+        q0, q1, q2, q3 = self.q_derivatives[:4]
+        s0 = np.sum(q1 * q1, axis=1)[:, None]
+        s1 = 2 * np.sum(q1 * q2, axis=1)[:, None]
+        s2 = 2 * (np.sum(q2 * q2, axis=1) + np.sum(q1 * q3, axis=1))[:, None]
+        h2 = self.mass_length * (s2 * q0 + 2 * s1 * q1 + s0 * q2)
+        return np.column_stack([self.ref[:, :15], self.ref[:, LOAD_REF_YAW:], self.quad_flat[:, :6],
+                                self.thrust_vector.transpose(1, 0, 2).reshape(K, 9), self.mass_length * s1, h2])
 
     def states(self) -> np.ndarray:
         """Payload states ``[x_L, v_L, q, q', quat, W_B]`` (:mod:`flatpilot.vehicles.payload`), shape (K, 19)."""
@@ -204,7 +222,7 @@ def payload_flat_state(ref, params: PayloadParams) -> PayloadFlatState:
     fs = flat_state(virt, quad)
     quad_flat = np.column_stack([XQ[0], XQ[1], XQ[2], XQ[3], XQ[4], r[:, LOAD_REF_YAW:]])
     return PayloadFlatState(r, tension, q, quad_flat, Fv, fs.R, fs.thrust, fs.thrust_dot, fs.omega,
-                            fs.omega_dot, fs.moments, fs.rotor_thrusts)
+                            fs.omega_dot, fs.moments, fs.rotor_thrusts, quad.mass * L)
 
 
 @dataclass(frozen=True, eq=False)

@@ -78,7 +78,8 @@ __all__ = [
     "PayloadParams", "SuspendedLoad", "pack_payload_plant", "PAYLOAD_PLANT_DIM",
     "LOAD_POS", "LOAD_VEL", "CABLE", "CABLE_RATE", "QUAT", "OMEGA", "ROTOR_SPEEDS",
     "PAYLOAD_STATE_DIM", "PAYLOAD_STATE_DIM_WITH_MOTORS",
-    "derivative_kernel", "step_kernel", "impact", "quad_position_velocity",
+    "derivative_kernel", "step_kernel", "step_batch", "impact", "quad_position_velocity",
+    "CONTROL_REF_DIM", "REF_LOAD", "REF_YAW", "REF_QUAD", "REF_THRUST", "REF_CENTRIPETAL",
 ]
 
 LOAD_POS = slice(0, 3)
@@ -512,3 +513,20 @@ class SuspendedLoad:
         """Total linear momentum ``m_L v_L + m_Q v_Q`` (kg m/s), shape (..., 3)."""
         x = check_array("state", state)
         return self.params.load_mass * x[..., LOAD_VEL] + self.params.quad.mass * self.quad_state(x)[..., 3:6]
+
+
+# ---- the control reference row -----------------------------------------------------------------
+#: Length of a control reference row (what the payload controllers read at one time)::
+#:
+#:     [x_L, x_L', x_L'', x_L''', x_L'''' (15), psi, psi', psi'' (3), x_Q, v_Q (6),
+#:      f b3 and its first two derivatives (9), m_Q L d/dt (q'.q') (1), m_Q L d^2/dt^2 ((q'.q') q) (3)]
+#:
+#: the load's flat outputs to snap, the heading, and from the flatness map the quadrotor's
+#: position and velocity, the thrust vector (N, N/s, N/s^2, world frame) and derivatives of the
+#: cable's centripetal term (N/s, N/s^2) that the cable controller feeds forward.
+CONTROL_REF_DIM = 37
+REF_LOAD = slice(0, 15)
+REF_YAW = slice(15, 18)
+REF_QUAD = slice(18, 24)
+REF_THRUST = slice(24, 33)
+REF_CENTRIPETAL = slice(33, 37)
