@@ -1,0 +1,85 @@
+"""Payload closed-loop speed: the quadrotor with a cable-suspended load, one vehicle and batches.
+
+No peer we know of simulates a cable-suspended load (RotorPy, the closest, has none), so the
+yardstick is flatpilot's own quadrotor SE(3) closed loop, timed in the same run: on a shared
+machine absolute rates move with the load, the ratio much less.
+
+Every payload run tracks a rest-to-rest minimum-derivative load trajectory (4 m, 6 s) with the
+CDC 2013 cable controller and with the flatness-fed SE(3) law, hector parameters, 0.3 kg on 1 m,
+1 kHz, rotor limits on, the control reference rows precomputed. Targets: >= 1 M steps/s for one
+vehicle, >= 3 M vehicle-steps/s in batches.
+
+Run: ``python benchmarks/bench_payload.py``; the numbers go to ``benchmarks/RESULTS.md``
+(section Payload).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from flatpilot.control import SE3Controller
+from flatpilot.control.payload import CableController, PayloadSE3Controller
+from flatpilot.sim import simulate
+from flatpilot.sim.payload import reference_rows, simulate_payload
+from flatpilot.trajectory import min_snap_trajectory
+from flatpilot.trajectory.payload_flatness import load_reference, payload_flat_state
+from flatpilot.vehicles import Quadrotor, preset
+from flatpilot.vehicles.payload import PayloadParams, SuspendedLoad
+
+DT = 1e-3
+
+
+def best_of(fn, repeats=3):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def payload_rate(n_vehicles, steps, controller_class):
+    p = PayloadParams(preset("hector"), load_mass=0.3, cable_length=1.0)
+    sys = SuspendedLoad(p)
+    ref = load_reference([[0, 0, 1], [2, 1, 1.5], [4, 0, 1]], [3.0, 3.0])
+    t = np.minimum(np.arange(steps + 1) * DT, ref.duration)
+    rows = reference_rows(ref, p, t)
+    x0 = payload_flat_state(ref.load_outputs(t[:1]), p).states()[0]
+    x0[6:9] = [0.2, 0.0, -np.sqrt(1 - 0.04)]  # a small swing to correct
+    x = x0 if n_vehicles == 1 else np.tile(x0, (n_vehicles, 1))
+    ctrl = controller_class(p)
+    run = lambda: simulate_payload(sys, ctrl, rows, x, DT, every=steps)  # noqa: E731
+    run()
+    return n_vehicles * steps / best_of(run)
+
+
+def quad_rate(n_vehicles, steps):
+    p = preset("hector")
+    quad = Quadrotor(p)
+    traj = min_snap_trajectory([[0, 0, 2], [2, 1, 2.5], [4, 0, 2]], [3.0, 3.0])
+    x0 = quad.hover_state([0.1, 0.0, 2.0])
+    x = x0 if n_vehicles == 1 else np.tile(x0, (n_vehicles, 1))
+    run = lambda: simulate(quad, SE3Controller(p), traj, duration=steps * DT, dt=DT,  # noqa: E731
+                           initial_state=x, record_every=steps)
+    run()
+    return n_vehicles * steps / best_of(run)
+
+
+def main():
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    cases = [("one vehicle", 1, 200_000), ("batch of 1,000", 1000, 2000), ("batch of 10,000", 10_000, 500)]
+    print(f"{'case':<18} {'cable ctrl':>14} {'SE(3)+ff':>14} {'quad SE(3)':>14} {'cable/quad':>11}")
+    for name, n, steps in cases:
+        cable = payload_rate(n, steps, CableController)
+        se3 = payload_rate(n, steps, PayloadSE3Controller)
+        quad = quad_rate(n, steps)
+        print(f"{name:<18} {cable / 1e6:>11.2f} M/s {se3 / 1e6:>11.2f} M/s {quad / 1e6:>11.2f} M/s {cable / quad:>10.2f}x")
+
+
+if __name__ == "__main__":
+    main()
