@@ -174,15 +174,25 @@ def simulate_payload(system: SuspendedLoad, controller, rows, initial_state, dt:
     return PayloadFlight(time, states, tension, control, rec, np.array(stat, dtype=object), system.params.cable_length)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", parallel=True)
 def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
                wind, fq, tq, fl, dt, every, states, tension, control, status):
     """The compiled loop of :func:`simulate_payload` (argument meanings there); fills the histories.
 
-    A vehicle that stops keeps its last state in the remaining records, with zero tension and
-    control.
+    Vehicles run in parallel; each has its own scratch arrays (allocated once per vehicle, not
+    per step). A vehicle that stops keeps its last state in the remaining records, with zero
+    tension and control.
     """
-    N, n = x0.shape
+    for v in nb.prange(x0.shape[0]):
+        _fly_one(v, kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
+                 wind, fq, tq, fl, dt, every, states, tension, control, status)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _fly_one(v, kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
+             wind, fq, tq, fl, dt, every, states, tension, control, status):
+    """One vehicle of :func:`fly_kernel`."""
+    n = x0.shape[1]
     steps = rows.shape[0] - 1
     scratch = np.empty((6, n))
     x = np.empty(n)
@@ -190,48 +200,47 @@ def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrus
     out = np.empty(5)
     f = np.empty(4)
     u = np.empty(4)
-    for v in range(N):
-        for i in range(n):
-            x[i] = x0[v, i]
-        status[v] = 0
-        j = 0
-        T = 0.0
-        for k in range(steps + 1):
-            control_kernel(kind, x, rows[k], gains[v], model, out)
-            finite = True
-            for i in range(5):
-                finite = finite and np.isfinite(out[i])
-            if not finite:
-                status[v] = 3
-            if finite and k < steps:
-                allocate_one(out, A_inv, f_min, f_max, f)
-                if motors:
-                    for i in range(4):
-                        u[i] = np.sqrt(f[i] / k_thrust)
-                else:
-                    for i in range(4):
-                        u[i] = f[i]
-                T = step_kernel(x, u, plant, wind[v], fq[v], tq[v], fl[v], motors, dt, scratch, nxt)
-            if k % every == 0:
-                for i in range(n):
-                    states[j, v, i] = x[i]
-                for i in range(5):
-                    control[j, v, i] = out[i] if finite else 0.0
-                tension[j, v] = T
-                j += 1
-            if not finite or k == steps:
-                break
-            for i in range(n):
-                if not np.isfinite(nxt[i]) or abs(nxt[i]) > 1e9:
-                    status[v] = 2
-            if status[v] != 0:
-                break
-            for i in range(n):
-                x[i] = nxt[i]
-        while j < states.shape[0]:
+    for i in range(n):
+        x[i] = x0[v, i]
+    status[v] = 0
+    j = 0
+    T = 0.0
+    for k in range(steps + 1):
+        control_kernel(kind, x, rows[k], gains[v], model, out)
+        finite = True
+        for i in range(5):
+            finite = finite and np.isfinite(out[i])
+        if not finite:
+            status[v] = 3
+        if finite and k < steps:
+            allocate_one(out, A_inv, f_min, f_max, f)
+            if motors:
+                for i in range(4):
+                    u[i] = np.sqrt(f[i] / k_thrust)
+            else:
+                for i in range(4):
+                    u[i] = f[i]
+            T = step_kernel(x, u, plant, wind[v], fq[v], tq[v], fl[v], motors, dt, scratch, nxt)
+        if k % every == 0:
             for i in range(n):
                 states[j, v, i] = x[i]
             for i in range(5):
-                control[j, v, i] = 0.0
-            tension[j, v] = 0.0
+                control[j, v, i] = out[i] if finite else 0.0
+            tension[j, v] = T
             j += 1
+        if not finite or k == steps:
+            break
+        for i in range(n):
+            if not np.isfinite(nxt[i]) or abs(nxt[i]) > 1e9:
+                status[v] = 2
+        if status[v] != 0:
+            break
+        for i in range(n):
+            x[i] = nxt[i]
+    while j < states.shape[0]:
+        for i in range(n):
+            states[j, v, i] = x[i]
+        for i in range(5):
+            control[j, v, i] = 0.0
+        tension[j, v] = 0.0
+        j += 1
