@@ -85,7 +85,6 @@ def test_open_loop_inputs_fly_the_flat_trajectory():
     assert err < 1e-6
     end = fs.states()[-1]
     assert np.allclose(x[6:12], end[6:12], atol=1e-6)
-    assert Rotation.from_quat(x[12:16]).inv() * Rotation.from_quat(end[12:16])
     assert np.linalg.norm((Rotation.from_quat(x[12:16]).inv() * Rotation.from_quat(end[12:16])).as_rotvec()) < 1e-6
     assert np.allclose(x[16:19], end[16:19], atol=1e-5)
     assert np.all(fs.tension[0] > 0)

@@ -69,7 +69,7 @@ def test_taut_dynamics_equal_an_independent_lagrange_multiplier_solution():
         L = sys.params.cable_length
         assert np.allclose(d[LOAD_VEL], a_l, rtol=0, atol=1e-10)
         assert np.allclose(d[CABLE_RATE], (a_l - a_q) / L, rtol=0, atol=1e-10)
-        assert np.isclose(sys.tension(x, f, wind=wind, force=fq, load_force=fl), max(T, 0.0) if T >= 0 else 0.0,
+        assert np.isclose(sys.tension(x, f, wind=wind, force=fq, load_force=fl), max(T, 0.0),
                           atol=1e-10)
 
 
@@ -171,11 +171,8 @@ def test_impact_law_conserves_momentum_and_removes_the_stretching_velocity():
         assert np.allclose(sys.momentum(x), sys.momentum(before), atol=1e-12)
         assert abs(x[CABLE] @ x[CABLE_RATE]) < 1e-12
         q = x[CABLE]
-        for body in (slice(0, 3), slice(3, 6)):
-            vb, va = sys.quad_state(before)[3:6], sys.quad_state(x)[3:6]
-            if body.start == 3:
-                vb, va = before[LOAD_VEL], x[LOAD_VEL]
-            assert np.allclose(va - q * (q @ va), vb - q * (q @ vb), atol=1e-12)
+        for vb, va in ((sys.quad_state(before)[3:6], sys.quad_state(x)[3:6]), (before[LOAD_VEL], x[LOAD_VEL])):
+            assert np.allclose(va - q * (q @ va), vb - q * (q @ vb), atol=1e-12)   # orthogonal parts kept
         assert np.isclose(sys.energy(before) - sys.energy(x), 0.5 * p.reduced_mass * w * w, rtol=1e-9)
     y = _random_taut_state(rng, sys)
     y[CABLE_RATE] -= 0.5 * y[CABLE]      # approaching: no impulse

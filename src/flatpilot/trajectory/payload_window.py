@@ -252,7 +252,6 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
     t = np.linspace(0.0, duration, int(np.ceil(duration / dt)) + 1)
     quad = params.quad
     margin = 0.05 * (quad.rotor_thrust_max - quad.rotor_thrust_min)
-    block = 1
 
     def spline(z):
         return min_derivative(np.vstack([a, z.reshape(vias, 3), b]), seg, order=order)
@@ -278,11 +277,9 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
             rot_hi = (quad.rotor_thrust_max - margin - f.max(axis=1)) / span
             rot_lo = (f.min(axis=1) - quad.rotor_thrust_min - margin) / span
             out = np.concatenate([tens, cl.ravel(), rot_hi, rot_lo])
-        n = out.size // block * block
-        res = np.concatenate([out[:n].reshape(-1, block).min(axis=1), out[n:]])
         cache.clear()
-        cache[key] = res
-        return res
+        cache[key] = out
+        return out
 
     t0 = time.perf_counter()
     blo = np.asarray(world.bounds.lower, float) + params.load_radius

@@ -283,10 +283,14 @@ def impact(x, plant):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, h, k1, k2, k3, k4, tmp, out):
-    """One classical RK4 step of length ``h`` in a fixed mode; returns the tension at its start."""
+def _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, h, k1, k2, k3, k4, tmp, out, have_k1=False, T=0.0):
+    """One classical RK4 step of length ``h`` in a fixed mode; returns the tension at its start.
+
+    With ``have_k1``, ``k1`` already holds the derivative at ``x`` (and ``T`` its tension).
+    """
     n = x.shape[0]
-    T = derivative_kernel(x, u, plant, wind, fq, tq, fl, motors, taut, k1)
+    if not have_k1:
+        T = derivative_kernel(x, u, plant, wind, fq, tq, fl, motors, taut, k1)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * h * k1[i]
     derivative_kernel(tmp, u, plant, wind, fq, tq, fl, motors, taut, k2)
@@ -325,11 +329,12 @@ def step_kernel(x, u, plant, wind, fq, tq, fl, motors, dt, scratch, out):
     k1, k2, k3, k4, tmp, mid = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
     qq = x[6] * x[6] + x[7] * x[7] + x[8] * x[8]
     taut = qq >= 1.0 - TAUT_TOL
+    have_k1 = False
+    T = 0.0
     if taut:
         T = derivative_kernel(x, u, plant, wind, fq, tq, fl, motors, True, k1)
-        if T < 0.0:
-            taut = False
-    T = _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, dt, k1, k2, k3, k4, tmp, out)
+        taut = have_k1 = T >= 0.0
+    T = _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, dt, k1, k2, k3, k4, tmp, out, have_k1, T)
     if taut or out[6] ** 2 + out[7] ** 2 + out[8] ** 2 < 1.0:
         _normalize(out, taut)
         return T
