@@ -121,7 +121,8 @@ def waypoint_problem(waypoints, durations=None, *, times=None, order: int = 4, s
     Raises
     ------
     InvalidInput
-        Fewer than two waypoints, bad times, mismatched dimensions, non-finite values, an order
+        Fewer than two waypoints, bad times, durations whose powers ``T^(+-(2n - 1))`` would
+        overflow, mismatched dimensions, non-finite values, an order
         outside ``1 .. MAX_ORDER``, contradictory fixed derivatives, or a problem without a unique
         optimum (free ends with too few waypoints).
     """
@@ -133,6 +134,7 @@ def waypoint_problem(waypoints, durations=None, *, times=None, order: int = 4, s
         raise InvalidInput(f"waypoints: expected shape (M, dim) with M >= 2, got {np.shape(waypoints)}")
     M, dim = W.shape
     T, t0 = durations_from(durations, times, M)
+    _check_duration_range(T, n)
     mask = np.zeros((M, n), dtype=bool)
     vals = np.zeros((M, n, dim))
     mask[:, 0] = True
@@ -142,6 +144,17 @@ def waypoint_problem(waypoints, durations=None, *, times=None, order: int = 4, s
     _apply_fixed(fixed, M, n, dim, mask, vals)
     _check_unique(mask, T)
     return WaypointProblem(n, T, mask, vals, t0)
+
+
+def _check_duration_range(T, n):
+    """Segment costs scale like ``T^(1 - 2n)`` and coefficients like ``T^(2n - 1)``: both must be
+    far from overflow (durations like 1e-300 s are not a trajectory)."""
+    exponent = (2 * n - 1) * np.abs(np.log10(T))
+    bad = np.flatnonzero(~(exponent < 280.0))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidInput(f"durations: durations[{i}] = {T[i]:g} s is outside the range an order-{n} "
+                           f"trajectory can represent (10^+-{280.0 / (2 * n - 1):.0f} s)")
 
 
 def _check_order(order) -> int:

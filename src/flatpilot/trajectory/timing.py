@@ -138,7 +138,8 @@ def optimize_durations(waypoints, durations, *, time_weight: float, order: int =
     order, start, end, fixed
         As :func:`flatpilot.trajectory.min_derivative`.
     max_ratio : float, optional
-        Each duration stays within ``[T0 / max_ratio, T0 * max_ratio]`` of its initial value.
+        Each duration stays within ``[T0 / max_ratio, T0 * max_ratio]`` of its initial value;
+        greater than 1.
     tol : float, optional
         Stop when an iteration lowers the objective by less than this fraction.
     max_iterations : int, optional
@@ -146,8 +147,18 @@ def optimize_durations(waypoints, durations, *, time_weight: float, order: int =
     Returns
     -------
     TimeAllocation
+
+    Raises
+    ------
+    InvalidInput
+        For a non-positive ``time_weight``, ``max_ratio <= 1`` (an empty or inverted range) or a
+        bad problem.
     """
     c = check_positive("time_weight", time_weight)
+    ratio = check_positive("max_ratio", max_ratio)
+    if not ratio > 1.0:
+        raise InvalidInput(f"max_ratio: must be greater than 1 (the durations may move within "
+                           f"[T0 / max_ratio, T0 * max_ratio]), got {max_ratio}")
     prob = waypoint_problem(waypoints, durations, order=order, start=start, end=end, fixed=fixed)
     tau0 = np.log(prob.durations)
 
@@ -156,7 +167,7 @@ def optimize_durations(waypoints, durations, *, time_weight: float, order: int =
         J, g = cost_and_gradient(prob, T)
         return J + c * T.sum(), (g + c) * T
 
-    return _minimize(prob, fun, tau0, np.log(check_positive("max_ratio", max_ratio)), tol, max_iterations,
+    return _minimize(prob, fun, tau0, np.log(ratio), tol, max_iterations,
                      lambda tau: np.exp(tau))
 
 

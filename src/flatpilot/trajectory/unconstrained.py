@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from flatpilot.errors import SolverError
 from flatpilot.trajectory.banded import Solution
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 from flatpilot.trajectory.problem import WaypointProblem
@@ -49,6 +50,11 @@ def solve_unconstrained(problem: WaypointProblem) -> Solution:
     -------
     Solution
         No gradient.
+
+    Raises
+    ------
+    SolverError
+        When the dense normal equations are numerically singular (strongly mixed durations).
     """
     n, T = problem.order, problem.durations
     N, dim = T.size, problem.dim
@@ -60,7 +66,12 @@ def solve_unconstrained(problem: WaypointProblem) -> Solution:
     nf = int(fix.sum())
     R12, R22 = Rp[:nf, nf:], Rp[nf:, nf:]
     if R22.size:
-        d[order[nf:]] = -scipy.linalg.solve(R22, R12.T @ d[order[:nf]], assume_a="pos")
+        try:
+            d[order[nf:]] = -scipy.linalg.solve(R22, R12.T @ d[order[:nf]], assume_a="pos")
+        except np.linalg.LinAlgError:
+            raise SolverError("unconstrained reference: the dense reduced Hessian is numerically not positive "
+                              "definite (durations too mixed for the dense normal equations; use the default "
+                              "solver)") from None
     knots = d.reshape(N + 1, n, dim)
     scale = T[:, None] ** np.arange(n)[None, :]                            # (N, n): T^j
     u = np.concatenate([knots[:-1] * scale[..., None], knots[1:] * scale[..., None]], axis=1)
