@@ -168,3 +168,21 @@ def test_hundred_thousand_segments_with_short_ones_is_optimal_and_linear():
     assert waypoint_error(pp, W) < 1e-9
     # optimality: the spline is C^(2n-2) where nothing is given (relative jump of derivatives 4..6)
     assert pp.continuity(rtol=1e-6) == 6
+
+
+def test_continuity_sees_the_jumps_of_a_wrong_answer_next_to_a_short_segment():
+    # the dense normal equations in knot derivatives (the unconstrained reference) lose the
+    # neighbours to rounding here: 120 times the optimum, derivatives 4..6 jump at the short
+    # segment's knots by 1e-4 of their size; continuity() must not call that C^6
+    import warnings
+
+    from flatpilot.trajectory import PiecewisePolynomial
+    from flatpilot.trajectory.unconstrained import solve_unconstrained
+
+    W, T = seed3_case(1e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        wrong = solve_unconstrained(waypoint_problem(W, T))
+    assert wrong.cost > 10 * min_derivative(W, T).cost
+    assert PiecewisePolynomial(T, wrong.coefficients).continuity() < 4
+    assert min_derivative(W, T).continuity() == 6

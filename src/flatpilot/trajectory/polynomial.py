@@ -183,17 +183,19 @@ class PiecewisePolynomial:
     def continuity(self, rtol: float = 1e-7) -> int:
         """Highest derivative order continuous at every interior knot (``degree`` for one segment).
 
-        A jump counts when it exceeds ``rtol`` times the larger of the one-sided values and
-        ``P / T^j`` (``P`` the largest knot value, ``T`` the shorter adjacent duration).
+        A jump of derivative ``j`` at a knot counts when it exceeds ``rtol`` times the largest
+        one-sided value of that derivative over all outputs at that knot, or ``P / T^j`` if larger
+        (``P`` the largest knot value, ``T`` the longer adjacent duration: a short segment's own
+        time scale does not excuse a jump its long neighbour sees).
         """
         if self.n_segments < 2:
             return self.degree
-        T_local = np.minimum(self.durations[:-1], self.durations[1:])[:, None]
+        T_long = np.maximum(self.durations[:-1], self.durations[1:])
         P = max(float(np.abs(self.evaluate(self.breakpoints)).max()), 1e-300)
         for j in range(self.degree + 1):
             left, right = self.knot_derivatives(j)
-            scale = np.maximum(np.maximum(np.abs(left), np.abs(right)), P / T_local**j)
-            if np.any(np.abs(left - right) > rtol * scale):
+            scale = np.maximum(np.maximum(np.abs(left), np.abs(right)).max(axis=1), P / T_long**j)
+            if np.any(np.abs(left - right).max(axis=1) > rtol * scale):
                 return j - 1
         return self.degree
 
