@@ -16,6 +16,10 @@ Peers (whichever are installed; each skipped with a printed reason otherwise):
 A peer is not run at an N where its time extrapolated quadratically from the previous N (a lower
 bound for these dense solvers) exceeds the budget (``--budget`` seconds); the skip is printed.
 
+Beside flatpilot's time, the previous default (the banded Cholesky alone, before the check of the
+natural conditions and its coefficient-space fallback were added: the same compiled kernel, called
+directly) is timed on the same problem in the same process, and the ratio printed.
+
 Then following a reference (20 segments): ``update(t)`` one time at a time beside RotorPy's
 ``MinSnap.update``, and ``flat_outputs`` of 10,000 times at once. And time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
 gradient, from trapezoidal durations at 2 m/s and 2 m/s^2, ``c_tau = 10``) at N = 20 and 1000.
@@ -43,7 +47,9 @@ from flatpilot.trajectory import (
     trapezoidal_durations,
     waypoint_problem,
 )
-from flatpilot.trajectory.banded import solve_banded
+from flatpilot.trajectory import banded
+from flatpilot.trajectory.banded import Solution, solve_banded
+from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 
 PEER_N = (5, 20, 100, 1000)
 SOLO_N = (10_000, 100_000)
@@ -73,6 +79,30 @@ def run_times(fn, repeats, min_total=0.2):
 def median_time(fn, repeats, min_total=0.2):
     """Median of :func:`run_times`."""
     return float(np.median(run_times(fn, repeats, min_total)))
+
+
+# ---- the previous default, side by side ----------------------------------------------------------
+def previous_solve(prob):
+    """The default solver as it was before the optimality check and its coefficient-space fallback:
+    the banded Cholesky of the knot-derivative normal equations alone (the same compiled kernel)."""
+    n, N, dim = prob.order, prob.n_segments, prob.dim
+    coeffs, knots, costs = np.empty((N, 2 * n, dim)), np.empty((N + 1, n, dim)), np.zeros(dim)
+    unknowns = (N + 1) * n
+    status = banded._solve(prob.durations, prob.fixed, prob.values, hermite_cost(n), hermite_cost_factor(n),
+                           hermite_inverse(n), False, coeffs, knots, costs, np.empty(0),
+                           banded._scratch("band", 2 * n * unknowns, np.float64),
+                           banded._scratch("rhs", unknowns * dim, np.float64),
+                           banded._scratch("index", unknowns, np.int64))
+    if status != 0:
+        raise RuntimeError("previous solver: Hessian not positive definite")
+    return Solution(coeffs, knots, costs)
+
+
+def previous_min_derivative(W, T):
+    """``min_derivative(W, T)`` with :func:`previous_solve`."""
+    prob = waypoint_problem(W, T)
+    sol = previous_solve(prob)
+    return PiecewisePolynomial(prob.durations, sol.coefficients, prob.t0, sol.cost, prob.order)
 
 
 # ---- checks against the optimum --------------------------------------------------------------
@@ -204,11 +234,17 @@ def main():
         runs = run_times(lambda: min_derivative(W, T), reps)
         t_fp, best[N] = float(np.median(runs)), float(runs.min())
         t_kernel = median_time(lambda: solve_banded(prob), reps)
+        t_prev = median_time(lambda: previous_min_derivative(W, T), reps)
+        t_prev_kernel = median_time(lambda: previous_solve(prob), reps)
+        t_fp = median_time(lambda: min_derivative(W, T), reps)          # again, right after the previous one
         pp = min_derivative(W, T)
         c = check(pp, W, pp.cost)
         print(f"\nN = {N}: flatpilot {t_fp * 1e3:.4f} ms (min {best[N] * 1e3:.4f}; solve only {t_kernel * 1e3:.4f} ms), "
               f"cost {pp.cost:.6g}, quadrature/solver cost - 1 = {c['cost_ratio'] - 1:.1e}, "
               f"waypoint {c['waypoint']:.1e}, jumps 0-3 {c['jump_0_3']:.1e}, 4-6 {c['jump_4_6']:.1e}")
+        print(f"  previous default (banded Cholesky, no optimality check): {t_prev * 1e3:.4f} ms "
+              f"(solve only {t_prev_kernel * 1e3:.4f} ms); now / previous = {t_fp / t_prev:.2f} "
+              f"(solve only {t_kernel / t_prev_kernel:.2f})")
         rows.append(("flatpilot", N, t_fp, c))
         if N not in peer_n:
             continue

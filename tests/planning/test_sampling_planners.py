@@ -142,3 +142,44 @@ def test_time_budgets_stop_the_planners():
     assert none.status is PlanStatus.BUDGET_EXHAUSTED and none.iterations == 0
     roadmap = prm(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, samples=10**6, time_limit=0.05, seed=0)
     assert roadmap.nodes < 10**6
+
+
+@pytest.mark.parametrize("planner", [rrt, rrt_star])
+def test_tree_planners_try_the_straight_line_first(planner):
+    # start == goal: the path is the point itself, cost 0 (no detour through a random sample)
+    same = planner(VALID, [0, 0], [10, 10], START, START, motion_valid=MOTION, seed=0)
+    assert same and same.cost == 0.0 and np.allclose(same.points, [START, START])
+    # a visible goal is reached by the straight segment, the optimum
+    goal = np.array([1.5, 6.0])
+    direct = planner(VALID, [0, 0], [10, 10], START, goal, motion_valid=MOTION, seed=0)
+    assert direct.cost == pytest.approx(np.linalg.norm(goal - START), rel=1e-15)
+
+
+WRONG_ANSWERS = {
+    "scalar": lambda p: True,
+    "column": lambda p: np.ones((len(p), 1), bool),
+    "one for all": lambda p: np.ones(1, bool),
+    "floats": lambda p: np.ones(len(p)),
+    "too long": lambda p: np.ones(len(p) + 1, bool),
+}
+
+
+@pytest.mark.parametrize("planner", [prm, rrt, rrt_star])
+@pytest.mark.parametrize("kind", list(WRONG_ANSWERS))
+def test_wrong_shaped_validity_answers_are_bad_input(planner, kind):
+    bad = WRONG_ANSWERS[kind]
+    with pytest.raises(InvalidInput, match="is_valid"):
+        planner(bad, [0, 0], [10, 10], START, GOAL, resolution=0.1, seed=0, max_iterations=50) if planner is not prm \
+            else planner(bad, [0, 0], [10, 10], START, GOAL, resolution=0.1, seed=0, samples=50)
+    if kind == "one for all" and planner is not prm:
+        return                      # RRT asks about one motion at a time: (1,) is then the right shape
+    with pytest.raises(InvalidInput, match="motion_valid"):
+        kwargs = dict(max_iterations=50) if planner is not prm else dict(samples=50)
+        planner(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=lambda a, b: bad(a), seed=0, **kwargs)
+
+
+def test_integer_validity_answers_are_accepted():
+    as_int = lambda p: VALID(p).astype(np.int8)                       # noqa: E731
+    a = rrt(as_int, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, seed=3, max_iterations=3000, step=0.7)
+    b = rrt(VALID, [0, 0], [10, 10], START, GOAL, motion_valid=MOTION, seed=3, max_iterations=3000, step=0.7)
+    assert a and np.array_equal(a.points, b.points)

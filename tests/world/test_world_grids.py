@@ -82,3 +82,21 @@ def test_builtin_worlds_are_seeded():
     assert [o.extents.tolist() for o in a.obstacles] != [o.extents.tolist() for o in c.obstacles]
     with pytest.raises(InvalidInput, match="unknown"):
         builtin_world("volcano")
+
+
+@pytest.mark.parametrize("occupied", [
+    np.array([["0", "1"], ["1", "0"]]),             # strings: np.bool_ would call them all occupied
+    np.array([[0.0, np.nan], [1.0, 0.0]]),          # NaN: would become occupied
+    np.array([[0.0, 0.5], [1.0, 0.0]]),             # a probability is not an occupancy
+    np.array([[0, 2], [1, 0]]),                     # integers other than 0 / 1
+    np.array([[None, 1], [0, 0]], dtype=object),
+])
+def test_occupancy_of_other_types_is_refused(occupied):
+    with pytest.raises(InvalidInput, match="occupied"):
+        OccupancyGrid(occupied)
+
+
+def test_boolean_and_zero_one_occupancy_agree():
+    ints = np.array([[0, 1, 0], [1, 1, 0]], dtype=np.uint8)
+    a, b = OccupancyGrid(ints), OccupancyGrid(ints.astype(bool))
+    assert a.occupied.dtype == bool and np.array_equal(a.occupied, b.occupied)

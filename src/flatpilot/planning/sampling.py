@@ -98,12 +98,17 @@ class _Problem:
             raise InvalidInput("upper: must exceed lower on every axis")
         self.start = check_array("start", start, shape=(self.dim,))
         self.goal = check_array("goal", goal, shape=(self.dim,))
-        self.is_valid = is_valid
+        if not callable(is_valid):
+            raise InvalidInput(f"is_valid: expected a callable, got {type(is_valid).__name__}")
+        if motion_valid is not None and not callable(motion_valid):
+            raise InvalidInput(f"motion_valid: expected a callable, got {type(motion_valid).__name__}")
+        self.is_valid = _checked("is_valid", is_valid)
         if motion_valid is None:
             if resolution is None:
                 raise InvalidInput("resolution: needed (m) when no motion_valid is given")
-            motion_valid = discretized_motion_validator(is_valid, resolution)
-        self.motion_valid = motion_valid
+            self.motion_valid = discretized_motion_validator(self.is_valid, resolution)
+        else:
+            self.motion_valid = _checked("motion_valid", motion_valid)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
     def endpoint_failure(self) -> SampledPath | None:
@@ -119,6 +124,27 @@ class _Problem:
 
     def valid_motion(self, a, b) -> bool:
         return bool(np.asarray(self.motion_valid(a[None], b[None]))[0])
+
+
+def _checked(name, test):
+    """``test`` whose answer must be one bool (or 0 / 1 integer) per query point: (N,) bool.
+
+    A callback answering in another shape (a scalar, (N, 1), (1,) for many points) or with other
+    values would otherwise be broadcast or indexed into a silently wrong plan.
+    """
+
+    def call(first, *rest):
+        count = len(first)
+        out = np.asarray(test(first, *rest))
+        if out.shape != (count,):
+            raise InvalidInput(f"{name}: must return one value per point, shape ({count},), got shape {out.shape}")
+        if out.dtype != bool:
+            if not np.issubdtype(out.dtype, np.integer) or np.any((out != 0) & (out != 1)):
+                raise InvalidInput(f"{name}: must return booleans, got dtype {out.dtype}")
+            out = out.astype(bool)
+        return out
+
+    return call
 
 
 def _budget(max_iterations, time_limit):
@@ -270,9 +296,12 @@ def _tree_search(is_valid, lower, upper, start, goal, motion_valid, resolution, 
     if failure is not None:
         return failure
     iterations, deadline = _budget(max_iterations, time_limit)
+    name = "RRT" if rewire_factor is None else "RRT*"
+    if prob.valid_motion(prob.start, prob.goal):               # the straight line is the optimum
+        points = np.vstack([prob.start, prob.goal])
+        return SampledPath(PlanStatus.FOUND, points, _polyline_cost(points), 0, 1, f"{name}: found (direct)")
     tree = _Tree(prob.start, min(iterations + 1, 4096))
     gamma = None if rewire_factor is None else rewire_factor * _gamma_rrt_star(prob)
-    name = "RRT" if gamma is None else "RRT*"
     goal_parents = []  # tree nodes with a valid motion to the goal within one step
     done = 0
     while done < iterations and time.perf_counter() <= deadline:

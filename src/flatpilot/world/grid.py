@@ -33,7 +33,8 @@ class OccupancyGrid:
     Parameters
     ----------
     occupied : array_like of bool, shape (nx, ny) or (nx, ny, nz)
-        True where a cell is blocked.
+        True where a cell is blocked: booleans, or integers that are all 0 or 1 (anything else,
+        such as strings, floats or NaN, is refused rather than guessed).
     resolution : float, optional
         Cell edge length (m), default 1.
     origin : array_like, shape (d,), optional
@@ -45,7 +46,7 @@ class OccupancyGrid:
     origin: np.ndarray | None = None
 
     def __post_init__(self):
-        occ = np.ascontiguousarray(self.occupied, dtype=bool)
+        occ = np.ascontiguousarray(_occupancy(self.occupied))
         if occ.ndim not in (2, 3) or min(occ.shape) < 1:
             raise InvalidInput(f"occupied: expected a non-empty 2-D or 3-D array, got shape {occ.shape}")
         res = check_positive("resolution", self.resolution)
@@ -103,3 +104,19 @@ class OccupancyGrid:
         if not self.occupied.any():
             return np.full(self.shape, np.inf)
         return distance_transform_edt(~self.occupied) * self.resolution
+
+
+def _occupancy(occupied) -> np.ndarray:
+    """``occupied`` as a bool array: booleans as they are, integers only when every value is 0 or 1."""
+    arr = np.asarray(occupied)
+    if arr.dtype == bool:
+        return arr
+    if np.issubdtype(arr.dtype, np.integer):
+        bad = (arr != 0) & (arr != 1)
+        if bad.any():
+            where = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise InvalidInput(f"occupied: integer occupancy must be 0 (free) or 1 (blocked), got {arr[where]} "
+                               f"at {where}")
+        return arr.astype(bool)
+    raise InvalidInput(f"occupied: expected booleans or integers 0 / 1, got dtype {arr.dtype} "
+                       "(floats, NaN and strings have no unambiguous occupancy)")
