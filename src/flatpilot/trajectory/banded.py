@@ -1,5 +1,11 @@
 """The default O(N) minimum-derivative solver: a banded Cholesky solve of the optimality system.
 
+Its answer is accepted only when it meets the natural conditions of the optimum (an estimate
+of its cost excess below :data:`flatpilot.trajectory.certificate.OPTIMALITY_TOLERANCE`); otherwise, or when the Hessian is
+numerically not positive definite, :func:`flatpilot.trajectory.stiff.solve_stiff` solves the
+optimality conditions in coefficient space instead (strongly mixed durations, where the normal
+equations below lose the optimum to rounding).
+
 Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's cost is a quadratic
 form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
 (``H_ab = K0_ab T^(1 - 2n + j_a + j_b)``, :func:`flatpilot.trajectory.basis.hermite_cost`), so
@@ -25,22 +31,18 @@ Examples
 from __future__ import annotations
 
 import threading
-from functools import lru_cache
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
-from flatpilot.trajectory.basis import falling, hermite_cost, hermite_cost_factor, hermite_inverse
+from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
+from flatpilot.trajectory.certificate import certified
 from flatpilot.trajectory.problem import WaypointProblem
 from flatpilot.trajectory.stiff import solve_stiff
 
-__all__ = ["Solution", "solve_banded", "OPTIMALITY_TOLERANCE"]
+__all__ = ["Solution", "solve_banded"]
 
-#: Largest estimated relative cost excess (from the natural conditions the answer misses, see
-#: ``_cost_excess_bound``) accepted from the banded Cholesky before the coefficient-space solver
-#: (:mod:`flatpilot.trajectory.stiff`) takes over.
-OPTIMALITY_TOLERANCE = 1e-8
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,21 +101,12 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
                     hermite_inverse(n), gradient, coeffs, knots, costs, grad,
                     _scratch("band", 2 * n * unknowns, np.float64), _scratch("rhs", unknowns * dim, np.float64),
                     _scratch("index", unknowns, np.int64))
-    if status != 0 or not (_cost_excess_bound(problem.durations, problem.fixed, coeffs, knots, _falling_table(2 * n))
-                           <= OPTIMALITY_TOLERANCE * costs.sum()):
+    if status != 0 or not certified(problem, coeffs, knots, costs.sum()):
         return solve_stiff(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
 
 _local = threading.local()
-
-
-@lru_cache(maxsize=None)
-def _falling_table(m: int) -> np.ndarray:
-    """``fall[r, k] = k! / (k - r)!`` (0 for k < r), shape (m, m), read-only."""
-    fall = np.array([[falling(k, r) for k in range(m)] for r in range(m)], dtype=float)
-    fall.flags.writeable = False
-    return fall
 
 
 def _scratch(name: str, size: int, dtype) -> np.ndarray:
@@ -275,43 +268,6 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
             gsum += pre * ((1 - m) * sq + 2.0 * cross)
         if want_grad:
             grad[i] = gsum / T[i]
-
-
-@nb.njit(cache=True)
-def _cost_excess_bound(T, fixed, coeffs, knots, fall):
-    """An estimate of ``J(coeffs) - J*`` from the natural conditions the solution misses.
-
-    For a spline ``p`` meeting the constraints, integrating by parts ``n`` times on every segment
-    gives ``J(p) - J* = sum over knots k, free derivatives j of +-[p^(2n-1-j)]_k e_j(t_k)`` with
-    ``[.]_k`` the jump at knot ``k`` (the value itself at an end) and ``e = p - p*``. The error
-    ``e_j`` is unknown; it is replaced by the computed knot derivative ``p^(j)(t_k)``, which is
-    at least its size when the solve went wrong. Exact optimum: 0.
-    """
-    M, n = fixed.shape
-    N = M - 1
-    m = 2 * n
-    dim = coeffs.shape[2]
-    total = 0.0
-    inv_left = np.empty(m)
-    inv_right = np.empty(m)
-    for k in range(M):
-        inv_left[0] = inv_right[0] = 1.0
-        for r in range(1, m):
-            inv_left[r] = inv_left[r - 1] / T[k - 1] if k > 0 else 0.0
-            inv_right[r] = inv_right[r - 1] / T[k] if k < N else 0.0
-        for j in range(1, n):
-            if fixed[k, j]:
-                continue
-            r = m - 1 - j
-            for d in range(dim):
-                left = 0.0
-                if k > 0:
-                    for kk in range(r, m):
-                        left += fall[r, kk] * coeffs[k - 1, kk, d]
-                    left *= inv_left[r]
-                right = fall[r, r] * coeffs[k, r, d] * inv_right[r] if k < N else 0.0
-                total += abs(left - right) * abs(knots[k, j, d])
-    return total
 
 
 @nb.njit(cache=True)

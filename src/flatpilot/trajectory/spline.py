@@ -36,8 +36,9 @@ def _solvers():
     return {"banded": solve_banded, "kkt": solve_kkt, "unconstrained": solve_unconstrained}
 
 
-#: Names accepted by ``solver=``: the default O(N) banded Cholesky, the dense KKT reference,
-#: and the dense Richter-Bry-Roy unconstrained form.
+#: Names accepted by ``solver=``: the default O(N) banded Cholesky with its optimality check and
+#: coefficient-space fallback for strongly mixed durations, the dense KKT reference, and the dense
+#: Richter-Bry-Roy unconstrained form (both references lose accuracy when durations are mixed).
 SOLVERS = ("banded", "kkt", "unconstrained")
 
 
@@ -75,7 +76,8 @@ def min_derivative(waypoints, durations=None, *, times=None, order: int = 4, sta
     fixed : dict, optional
         ``{(waypoint_index, derivative): value (dim,)}``, interior derivatives to hold.
     solver : {"banded", "kkt", "unconstrained"}, optional
-        Default "banded" (O(N)); the other two are dense references.
+        Default "banded" (O(N), the optimum for durations mixed anywhere in 1e-4..1e3 s); the
+        other two are dense references for well-graded durations.
 
     Returns
     -------

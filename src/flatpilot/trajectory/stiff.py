@@ -16,8 +16,9 @@ MINCO does): a square, banded linear system with ``2n`` rows per knot,
 Each row is scaled by ``tau^r`` (``r`` its derivative order, ``tau`` the shorter adjacent
 duration), the columns by the magnitude of the unknowns, and the system is factored by banded LU
 with partial pivoting (LAPACK ``dgbtrf``). The column scale is first an equilibration of the
-matrix, then the magnitude of the solution itself (two more rounds), each round followed by
-iterative refinement: the result is the solution a perfectly scaled elimination would give, which
+matrix, then the magnitude of the solution just found (repeated until the cost no longer changes,
+usually two or three rounds, up to 16 for the hardest mixes), each round followed by iterative
+refinement: the result is the solution a perfectly scaled elimination would give, which
 keeps the relative accuracy of tiny high-order coefficients of short segments next to huge ones
 of long segments (the cost is dominated by the former). Linear in N; a few times slower than the
 banded Cholesky, so :func:`flatpilot.trajectory.banded.solve_banded` calls it only when its own
@@ -39,11 +40,13 @@ import scipy.linalg.lapack as lapack
 
 from flatpilot.errors import SolverError
 from flatpilot.trajectory.basis import cost_factor
+from flatpilot.trajectory.certificate import certified
 from flatpilot.trajectory.problem import WaypointProblem
 
 __all__ = ["solve_stiff", "coefficient_gradient"]
 
-_ROUNDS = 3            # column scalings: equilibration, then the solution's magnitude twice
+_MAX_ROUNDS = 16       # column scalings: equilibration, then the solution's magnitude, until settled
+_SETTLED = 1e-13       # relative change of the cost between rounds counted as settled
 _REFINEMENTS = 3       # iterative refinement steps after each factorization
 _EQUILIBRATION = 6     # sweeps of row / column max-norm equilibration
 
@@ -64,7 +67,8 @@ def solve_stiff(problem: WaypointProblem, gradient: bool = False):
     Raises
     ------
     SolverError
-        If the banded factorization meets an exactly singular pivot (a degenerate problem).
+        If no round's answer passes the optimality certificate
+        (:mod:`flatpilot.trajectory.certificate`): never a silently wrong optimum.
     """
     from flatpilot.trajectory.banded import Solution
     from flatpilot.trajectory.kkt import knots_from_coefficients
@@ -76,9 +80,19 @@ def solve_stiff(problem: WaypointProblem, gradient: bool = False):
     rows, cols, vals = np.empty(count, np.int64), np.empty(count, np.int64), np.empty(count)
     rhs = np.zeros((size, dim))
     used = _assemble(T, problem.fixed, problem.values, rows, cols, vals, rhs)
-    coeffs = _scaled_solve(rows[:used], cols[:used], vals[:used], rhs, size).reshape(N, m, dim)
     F = cost_factor(n, m - 1)
-    costs = np.einsum("i,ird->d", T ** (1.0 - m), np.einsum("rk,ikd->ird", F, coeffs) ** 2)
+    weight = T ** (1.0 - m)
+
+    def costs_of(x):
+        return np.einsum("i,ird->d", weight, np.einsum("rk,ikd->ird", F, x.reshape(N, m, dim)) ** 2)
+
+    def accept(x):
+        c = x.reshape(N, m, dim)
+        return certified(problem, c, knots_from_coefficients(c, T, n), float(costs_of(x).sum()), strict=True)
+
+    coeffs = _scaled_solve(rows[:used], cols[:used], vals[:used], rhs, size,
+                           lambda x: float(costs_of(x).sum()), accept).reshape(N, m, dim)
+    costs = costs_of(coeffs)
     grad = coefficient_gradient(coeffs, T, n) if gradient else None
     return Solution(coeffs, knots_from_coefficients(coeffs, T, n), costs, grad)
 
@@ -173,27 +187,37 @@ def _derivative_row(row, seg, at, r, scale, sign, m, rows, cols, vals, e):
     return e
 
 
-def _scaled_solve(rows, cols, vals, rhs, size):
-    """Solve ``A x = rhs`` (COO) by scaled banded LU with refinement; see the module docstring."""
+def _scaled_solve(rows, cols, vals, rhs, size, cost_of, accept):
+    """Solve ``A x = rhs`` (COO) by scaled banded LU with refinement; see the module docstring.
+
+    Rounds of "scale the columns by the solution's magnitude, solve again" continue until the
+    cost ``cost_of(x)`` has changed by less than ``_SETTLED`` (relative) twice in a row and
+    ``accept(x)`` (the optimality certificate) holds.
+    """
     kl = int(max(np.max(rows - cols), 0))
     ku = int(max(np.max(cols - rows), 0))
     by_col = np.argsort(cols, kind="stable")
     col_scale = _equilibrate(rows, cols, by_col, np.abs(vals), size)
     band_row = kl + ku + rows - cols
-    x = None
-    for _ in range(_ROUNDS):
+    x, previous, settled = None, np.inf, 0
+    for _ in range(_MAX_ROUNDS):
         try:
             x = _solve_round(rows, cols, vals, rhs, size, kl, ku, band_row, col_scale)
         except SolverError:
             if x is None:                 # an unlucky equilibration: start from the plain system
                 x = _solve_round(rows, cols, vals, rhs, size, kl, ku, band_row, np.ones(size))
             break
+        cost = cost_of(x)
+        settled = settled + 1 if abs(cost - previous) <= _SETTLED * cost else 0
+        if settled == 2 and accept(x):
+            return x
+        previous = cost
         magnitude = np.abs(x).max(axis=1)
-        top = magnitude.max()
-        if not top > 0:
-            break
-        col_scale = np.maximum(magnitude, 1e-30 * top)
-    return x
+        col_scale = np.where(magnitude > 0, magnitude, col_scale)
+    if x is not None and accept(x):
+        return x
+    raise SolverError("minimum-derivative optimum not certified: the coefficient-space solve misses the "
+                      "natural conditions (durations too mixed for this order; see docs/develop.md)")
 
 
 def _solve_round(rows, cols, vals, rhs, size, kl, ku, band_row, col_scale):
