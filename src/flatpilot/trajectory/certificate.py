@@ -59,10 +59,8 @@ GRADED_RATIO = 1e3
 _ZERO_COST_NOISE = 1e4
 
 
-def certified(problem, coeffs: np.ndarray, knots: np.ndarray, cost: float, strict: bool = False) -> bool:
-    """Whether an answer passes the certificate: estimate at most ``OPTIMALITY_TOLERANCE * cost``
-    (``MIXED_TOLERANCE`` when ``strict`` or when neighbouring durations differ by more than
-    ``GRADED_RATIO``).
+def certified(problem, coeffs: np.ndarray, knots: np.ndarray, cost: float, tolerance: float | None = None) -> bool:
+    """Whether an answer passes the certificate: estimate at most ``tolerance * cost``.
 
     Parameters
     ----------
@@ -73,15 +71,19 @@ def certified(problem, coeffs: np.ndarray, knots: np.ndarray, cost: float, stric
         Its knot derivatives.
     cost : float
         Its total cost.
-    strict : bool, optional
-        Always apply ``MIXED_TOLERANCE``.
+    tolerance : float, optional
+        Default ``OPTIMALITY_TOLERANCE``, or ``MIXED_TOLERANCE`` when neighbouring durations
+        differ by more than ``GRADED_RATIO`` (for the banded Cholesky's answers; the
+        coefficient-space solver, whose wrong answers estimate 1e-1 and more, passes
+        ``OPTIMALITY_TOLERANCE``).
     """
     if not np.isfinite(cost):
         return False
     estimate = cost_excess_estimate(problem.durations, problem.fixed, coeffs, knots, falling_table(2 * problem.order))
-    T = problem.durations
-    graded = T.size < 2 or float(np.max(np.maximum(T[1:] / T[:-1], T[:-1] / T[1:]))) <= GRADED_RATIO
-    tolerance = OPTIMALITY_TOLERANCE if graded and not strict else MIXED_TOLERANCE
+    if tolerance is None:
+        T = problem.durations
+        graded = T.size < 2 or float(np.max(np.maximum(T[1:] / T[:-1], T[:-1] / T[1:]))) <= GRADED_RATIO
+        tolerance = OPTIMALITY_TOLERANCE if graded else MIXED_TOLERANCE
     return bool(estimate <= tolerance * cost) or _numerically_zero_cost(coeffs, problem.order)
 
 

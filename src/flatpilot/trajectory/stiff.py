@@ -40,7 +40,7 @@ import scipy.linalg.lapack as lapack
 
 from flatpilot.errors import SolverError
 from flatpilot.trajectory.basis import cost_factor
-from flatpilot.trajectory.certificate import certified
+from flatpilot.trajectory.certificate import OPTIMALITY_TOLERANCE, certified
 from flatpilot.trajectory.problem import WaypointProblem
 
 __all__ = ["solve_stiff", "coefficient_gradient"]
@@ -88,7 +88,8 @@ def solve_stiff(problem: WaypointProblem, gradient: bool = False):
 
     def accept(x):
         c = x.reshape(N, m, dim)
-        return certified(problem, c, knots_from_coefficients(c, T, n), float(costs_of(x).sum()), strict=True)
+        return certified(problem, c, knots_from_coefficients(c, T, n), float(costs_of(x).sum()),
+                         OPTIMALITY_TOLERANCE)
 
     coeffs = _scaled_solve(rows[:used], cols[:used], vals[:used], rhs, size,
                            lambda x: float(costs_of(x).sum()), accept).reshape(N, m, dim)
