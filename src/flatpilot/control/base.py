@@ -2,9 +2,9 @@
 
 A controller maps a state ``(13,)`` and a flat reference ``(18,)`` to a wrench
 ``[F, Mx, My, Mz]`` and reports the attitude error function ``Psi``: a row of 5 numbers.
-Each controller class has a compiled kernel (used by the simulator's compiled closed loop through
-:func:`flatpilot.control.dispatch.controller_kernel`) and a batched Python entry point
-:meth:`QuadController.wrench`.
+Each controller class has a compiled kernel, registered under its ``kind`` in
+:mod:`flatpilot.control.dispatch` (the simulator's compiled closed loop is specialized per kind), and a
+batched Python entry point :meth:`QuadController.wrench`.
 """
 
 from __future__ import annotations
@@ -15,21 +15,19 @@ from typing import ClassVar
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
+from flatpilot.vehicles.layout import CONTROL_OUT_DIM, FLAT_DIM, STATE_DIM
 from flatpilot.vehicles.params import QuadrotorParams
 from flatpilot.vehicles.quadrotor import pack_plant
 
 __all__ = ["QuadController", "CONTROL_OUT_DIM"]
-
-#: Width of a controller's output row: ``[F, Mx, My, Mz, Psi]``.
-CONTROL_OUT_DIM = 5
 
 
 @dataclass(frozen=True, eq=False)
 class QuadController:
     """Base of the quadrotor controllers.
 
-    Subclasses define ``kind`` (the dispatch index), ``gain_names`` (the order of
+    Subclasses define ``kind`` (the registered name of their compiled kernel,
+    :func:`flatpilot.control.dispatch.register_controller`), ``gain_names`` (the order of
     :meth:`gains_vector`), ``gain_length`` (1 for scalar gains, 3 for per-axis gains), ``needs``
     (the highest reference derivative they use: 2 for acceleration, 4 for snap), the gain fields
     themselves, and optionally :meth:`default_gains` for gains left ``None``.
@@ -42,7 +40,7 @@ class QuadController:
     """
 
     model: QuadrotorParams
-    kind: ClassVar[int] = -1
+    kind: ClassVar[str] = ""
     gain_names: ClassVar[tuple[str, ...]] = ()
     gain_length: ClassVar[int] = 3
     needs: ClassVar[int] = 2
@@ -118,6 +116,21 @@ class QuadController:
 
         return dataclasses.replace(self, **changes)
 
+    def loop_gains(self) -> np.ndarray:
+        """Stiffness and damping ``[a, b]`` (1/s^2, 1/s) of each linearized feedback loop, shape (L, 2).
+
+        Each loop is ``e'' = -a e - b e'`` about hover (:mod:`flatpilot.sim.stability` bounds the
+        step with them). Per-axis gains in acceleration units, as the position and attitude
+        gains of :class:`~flatpilot.control.HoverPD` and :class:`~flatpilot.control.SO3Controller`
+        (``kp_position``, ``kd_position``, ``kp_attitude``, ``kd_attitude``); none for a controller
+        without them unless it overrides this method.
+        """
+        names = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
+        if not all(hasattr(self, name) for name in names):
+            return np.zeros((0, 2))
+        rows = [(getattr(self, f"kp_{loop}"), getattr(self, f"kd_{loop}")) for loop in ("position", "attitude")]
+        return np.concatenate([np.stack(np.broadcast_arrays(kp, kd), axis=-1).reshape(-1, 2) for kp, kd in rows])
+
     def packed_model(self) -> np.ndarray:
         """The controller's model packed for the compiled kernels, shape (PLANT_DIM,)."""
         return pack_plant(self.model)
@@ -136,7 +149,7 @@ class QuadController:
         numpy.ndarray, shape (N, 5) or (5,)
             ``[F, Mx, My, Mz, Psi]`` per vehicle (N, N m, dimensionless).
         """
-        from flatpilot.control.dispatch import controller_batch
+        from flatpilot.control.dispatch import controller_batch, controller_kind
 
         x = check_array("states", states)
         single = x.ndim == 1
@@ -151,5 +164,5 @@ class QuadController:
         gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, self.gains_vector().size)))
         models = np.ascontiguousarray(np.broadcast_to(self.packed_model(), (n, self.packed_model().size)))
         out = np.empty((n, CONTROL_OUT_DIM))
-        controller_batch(self.kind, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, models, out)
+        controller_batch(controller_kind(self).key, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, models, out)
         return out[0] if single else out

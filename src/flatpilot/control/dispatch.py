@@ -1,18 +1,26 @@
-"""Dispatch from a controller's ``kind`` to its compiled kernel, and what each needs of a reference.
+"""The controller registry: each controller class names its compiled kernel once, by ``kind``.
 
-numba cannot cache functions that take other compiled functions as arguments, so the simulator's
-closed loop calls :func:`controller_kernel` with the integer ``kind`` of the controller class:
+A *controller kind* is a class (a :class:`~flatpilot.control.QuadController` subclass, or any
+class following the contract in ``docs/develop.md``) with a compiled kernel::
 
-===== ========================================== ==============================
-kind  class                                      kernel
-===== ========================================== ==============================
-0     :class:`~flatpilot.control.HoverPD`        :func:`~flatpilot.control.hover.hover_pd_kernel`
-1     :class:`~flatpilot.control.SO3Controller`  :func:`~flatpilot.control.so3.so3_kernel`
-2     :class:`~flatpilot.control.SE3Controller`  :func:`~flatpilot.control.se3.se3_kernel`
-===== ========================================== ==============================
+    kernel(state (n,), ref (18,), gains (G,), model (P,), out (CONTROL_OUT_DIM,)) -> None
 
-Adding a controller: give the class the next free ``kind``, write its kernel with the signature
-``kernel(state (13,), ref (18,), gains (G,), model (PLANT_DIM,), out (5,))``, add its branch here.
+writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`). It is registered with one
+line, :func:`register_controller`; the simulator's compiled loop is specialized per kind at
+compile time (:func:`call_controller` resolves the kernel from the registry while numba types
+the loop, so there is no run-time branch and numba's on-disk cache keeps each specialization):
+
+=========== ========================================== ==============================
+kind        class                                      kernel
+=========== ========================================== ==============================
+``hover``   :class:`~flatpilot.control.HoverPD`        :func:`~flatpilot.control.hover.hover_pd_kernel`
+``so3``     :class:`~flatpilot.control.SO3Controller`  :func:`~flatpilot.control.so3.so3_kernel`
+``se3``     :class:`~flatpilot.control.SE3Controller`  :func:`~flatpilot.control.se3.se3_kernel`
+=========== ========================================== ==============================
+
+The specialization key is the kind's name plus a digest of the kernel's source, so editing a
+registered kernel compiles a new loop instead of loading a stale one (kernels it calls in turn
+follow numba's usual rule: clear the cache after editing them).
 
 A reference advertises the highest position derivative it provides with an optional integer
 attribute ``derivatives`` (0 position ... 4 snap; default 4, as every polynomial trajectory and
@@ -23,6 +31,8 @@ Examples
 --------
 >>> from flatpilot.control import SE3Controller, check_reference
 >>> from flatpilot.vehicles import preset
+>>> controller_kind(SE3Controller(preset("crazyflie"))).name
+'se3'
 >>> class Coarse:
 ...     duration, derivatives = 1.0, 2
 ...     def flat_outputs(self, t): ...
@@ -35,19 +45,160 @@ reference: SE3Controller needs position derivatives up to snap; Coarse provides 
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import numbers
+from dataclasses import dataclass
 
 import numba as nb
+from numba import literally, types
+from numba.extending import overload
 
-from flatpilot.control.hover import hover_pd_kernel
-from flatpilot.control.se3 import se3_kernel
-from flatpilot.control.so3 import so3_kernel
 from flatpilot.errors import InvalidInput
 
-__all__ = ["controller_kernel", "controller_batch", "check_reference", "wrench_batch", "DERIVATIVE_NAMES"]
+__all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
+           "call_controller", "controller_batch", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
+           "kernel_key"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
 DERIVATIVE_NAMES = ("position", "velocity", "acceleration", "jerk", "snap")
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerKind:
+    """A registered controller class and its compiled kernel.
+
+    Attributes
+    ----------
+    name : str
+        The class's ``kind``: unique among registered controllers.
+    cls : type
+        The controller class; instances provide ``gains_vector()`` (G,), ``packed_model()`` (P,)
+        and ``needs`` (highest reference derivative used).
+    kernel : numba dispatcher
+        ``kernel(state, ref, gains, model, out)`` as in the module docstring.
+    reads : str
+        The state layout the kernel reads (the first entries of the state it is given):
+        ``"quadrotor"`` is the 13-entry layout of :mod:`flatpilot.vehicles.layout`.
+    key : str
+        The compiled loop's specialization key (name and kernel digest).
+    """
+
+    name: str
+    cls: type
+    kernel: object
+    reads: str
+    key: str
+
+
+_BY_CLASS: dict[type, ControllerKind] = {}
+_BY_KEY: dict[str, ControllerKind] = {}
+
+
+def kernel_key(name: str, *kernels) -> str:
+    """``name@digest``: a kind's specialization key (digest of its kernels' Python source).
+
+    Parameters
+    ----------
+    name : str
+        The kind's name.
+    *kernels : numba dispatchers
+        Its compiled kernels (``py_func`` is read for the source).
+    """
+    digest = hashlib.sha1(name.encode())
+    for kernel in kernels:
+        func = getattr(kernel, "py_func", kernel)
+        try:
+            digest.update(inspect.getsource(func).encode())
+        except (OSError, TypeError):
+            digest.update(func.__qualname__.encode())
+    return f"{name}@{digest.hexdigest()[:12]}"
+
+
+def register_controller(cls, kernel, *, reads: str = "quadrotor") -> ControllerKind:
+    """Register ``cls`` (named by its ``kind`` attribute) with its compiled ``kernel``.
+
+    Parameters
+    ----------
+    cls : type
+        Controller class with a string class attribute ``kind``.
+    kernel : numba dispatcher
+        ``kernel(state, ref, gains, model, out)`` (module docstring).
+    reads : str
+        State layout the kernel reads (default ``"quadrotor"``).
+
+    Returns
+    -------
+    ControllerKind
+
+    Raises
+    ------
+    InvalidInput
+        When ``kind`` is not a non-empty string, is taken by another class, or ``kernel`` is not
+        a numba-compiled function.
+    """
+    name = getattr(cls, "kind", None)
+    if not isinstance(name, str) or not name:
+        raise InvalidInput(f"kind: {getattr(cls, '__name__', cls)!r} needs a non-empty string class attribute kind")
+    if not hasattr(kernel, "py_func"):
+        raise InvalidInput(f"kernel: expected a numba-compiled function for {name!r}")
+    for other in _BY_CLASS.values():
+        if other.name == name and other.cls is not cls:
+            raise InvalidInput(f"kind: {name!r} is already registered for {other.cls.__name__}")
+    kind = ControllerKind(name, cls, kernel, reads, kernel_key(name, kernel))
+    _BY_CLASS[cls] = kind
+    _BY_KEY[kind.key] = kind
+    return kind
+
+
+def registered_controllers() -> dict[str, ControllerKind]:
+    """Every registered controller kind by name."""
+    return {k.name: k for k in _BY_CLASS.values()}
+
+
+def controller_kind(controller) -> ControllerKind:
+    """The registered kind of a controller instance or class (nearest registered base class).
+
+    Parameters
+    ----------
+    controller : object or type
+
+    Raises
+    ------
+    InvalidInput
+        When neither the class nor a base class is registered.
+    """
+    cls = controller if isinstance(controller, type) else type(controller)
+    for base in cls.__mro__:
+        if base in _BY_CLASS and _BY_CLASS[base].name == getattr(cls, "kind", None):
+            return _BY_CLASS[base]
+    raise InvalidInput(f"controller: {cls.__name__} is not a registered controller kind "
+                       "(register_controller(cls, kernel), or give simulate an object with wrench(states, refs))")
+
+
+def call_controller(key, x, ref, gains, model, out):
+    """Compiled-code entry: the kernel registered under ``key`` (a string literal) on one vehicle."""
+    raise NotImplementedError("call_controller runs inside compiled code only")
+
+
+@overload(call_controller)
+def _call_controller(key, x, ref, gains, model, out):
+    if not isinstance(key, types.StringLiteral):
+        return None
+    kernel = _BY_KEY[key.literal_value].kernel
+
+    def impl(key, x, ref, gains, model, out):
+        kernel(x, ref, gains, model, out)
+
+    return impl
+
+
+@nb.njit(cache=True, error_model="numpy")
+def controller_batch(key, states, refs, gains, models, out):
+    """The kernel of ``key`` over a batch: ``states`` (N, n), ``refs`` (N, 18), ``gains`` (N, G), ``models`` (N, P)."""
+    literally(key)
+    for n in range(states.shape[0]):
+        call_controller(key, states[n], refs[n], gains[n], models[n], out[n])
 
 
 def check_reference(controller, reference) -> None:
@@ -73,7 +224,7 @@ def check_reference(controller, reference) -> None:
     have = getattr(reference, "derivatives", 4)
     if isinstance(have, bool) or not isinstance(have, numbers.Integral) or not 0 <= have <= 4:
         raise InvalidInput(f"reference.derivatives: expected an integer 0..4, got {have!r}")
-    have, need = int(have), controller.needs
+    have, need = int(have), int(getattr(controller, "needs", 0))
     if have < need:
         missing = ", ".join(DERIVATIVE_NAMES[have + 1:need + 1])
         raise InvalidInput(
@@ -103,8 +254,9 @@ def wrench_batch(controllers, states, refs):
     """
     import numpy as np
 
-    from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
+    from flatpilot.control.base import QuadController
     from flatpilot.errors import check_array
+    from flatpilot.vehicles.layout import CONTROL_OUT_DIM, FLAT_DIM, STATE_DIM
 
     controllers = list(controllers)
     if not controllers or not all(isinstance(c, QuadController) for c in controllers):
@@ -113,34 +265,28 @@ def wrench_batch(controllers, states, refs):
         raise InvalidInput("controllers: a batch must use one controller class")
     n = len(controllers)
     x = check_array("states", states, shape=(n, None))
-    if x.shape[1] < 13:
-        raise InvalidInput(f"states: expected shape ({n}, 13), got {x.shape}")
+    if x.shape[1] < STATE_DIM:
+        raise InvalidInput(f"states: expected shape ({n}, {STATE_DIM}), got {x.shape}")
     r = check_array("refs", refs)
-    if r.shape[-1:] != (18,):
-        raise InvalidInput(f"refs: expected shape ({n}, 18) or (18,), got {r.shape}")
-    r = np.ascontiguousarray(np.broadcast_to(r, (n, 18)))
+    if r.shape[-1:] != (FLAT_DIM,):
+        raise InvalidInput(f"refs: expected shape ({n}, {FLAT_DIM}) or ({FLAT_DIM},), got {r.shape}")
+    r = np.ascontiguousarray(np.broadcast_to(r, (n, FLAT_DIM)))
     gains = np.stack([c.gains_vector() for c in controllers])
     models = np.stack([c.packed_model() for c in controllers])
     out = np.empty((n, CONTROL_OUT_DIM))
-    controller_batch(controllers[0].kind, np.ascontiguousarray(x[:, :13]), r, gains, models, out)
+    controller_batch(controller_kind(controllers[0]).key, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains,
+                     models, out)
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
-def controller_kernel(kind, x, ref, gains, model, out):
-    """Evaluate controller ``kind`` for one vehicle, writing ``[F, Mx, My, Mz, Psi]`` into ``out``."""
-    if kind == 2:
-        se3_kernel(x, ref, gains, model, out)
-    elif kind == 1:
-        so3_kernel(x, ref, gains, model, out)
-    elif kind == 0:
-        hover_pd_kernel(x, ref, gains, model, out)
-    else:
-        raise ValueError("unknown controller kind")
+def _register_builtin():
+    from flatpilot.control.hover import HoverPD, hover_pd_kernel
+    from flatpilot.control.se3 import SE3Controller, se3_kernel
+    from flatpilot.control.so3 import SO3Controller, so3_kernel
+
+    register_controller(HoverPD, hover_pd_kernel)
+    register_controller(SO3Controller, so3_kernel)
+    register_controller(SE3Controller, se3_kernel)
 
 
-@nb.njit(cache=True, error_model="numpy")
-def controller_batch(kind, states, refs, gains, models, out):
-    """:func:`controller_kernel` over a batch: ``states`` (N, 13), ``refs`` (N, 18), ``gains`` (N, G), ``models`` (N, P)."""
-    for n in range(states.shape[0]):
-        controller_kernel(kind, states[n], refs[n], gains[n], models[n], out[n])
+_register_builtin()

@@ -28,6 +28,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
+from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
 __all__ = ["HoverPD"]
@@ -63,7 +64,7 @@ class HoverPD(QuadController):
     kp_attitude: np.ndarray = field(default_factory=lambda: np.array([250.0, 250.0, 60.0]))
     kd_attitude: np.ndarray = field(default_factory=lambda: np.array([25.0, 25.0, 12.0]))
 
-    kind: ClassVar[int] = 0
+    kind: ClassVar[str] = "hover"
     gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
     needs: ClassVar[int] = 2
 
@@ -96,8 +97,8 @@ def _wrap(a):
 @nb.njit(cache=True, error_model="numpy")
 def hover_pd_kernel(x, ref, gains, model, out):
     """Compiled :class:`HoverPD` law; ``gains`` as :meth:`HoverPD.gains_vector` (12,)."""
-    m, g = model[0], model[1]
-    J = model[2:11]
+    m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
+    J = model[PLANT_INERTIA:PLANT_INERTIA + 9]
     a0 = ref[6] + gains[3] * (ref[3] - x[3]) + gains[0] * (ref[0] - x[0])
     a1 = ref[7] + gains[4] * (ref[4] - x[4]) + gains[1] * (ref[1] - x[1])
     a2 = ref[8] + gains[5] * (ref[5] - x[5]) + gains[2] * (ref[2] - x[2])

@@ -57,7 +57,7 @@ import numpy as np
 
 from flatpilot.control.base import QuadController
 from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.layout import FLAT_DIM, STATE_DIM
+from flatpilot.vehicles.layout import FLAT_DIM, PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS, STATE_DIM
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
 __all__ = ["SE3Controller", "se3_kernel", "desired_attitude"]
@@ -70,7 +70,7 @@ _CROSS_TINY = 1e-3
 
 @dataclass(frozen=True, eq=False)
 class SE3Controller(QuadController):
-    """Lee geometric SE(3) tracking controller (kind 2), gains as in the paper.
+    """Lee geometric SE(3) tracking controller (kind ``"se3"``), gains as in the paper.
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ class SE3Controller(QuadController):
     k_R: float | None = None
     k_Omega: float | None = None
 
-    kind: ClassVar[int] = 2
+    kind: ClassVar[str] = "se3"
     gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega")
     gain_length: ClassVar[int] = 1
     needs: ClassVar[int] = 4
@@ -107,6 +107,11 @@ class SE3Controller(QuadController):
         j = float(np.linalg.eigvalsh(model.inertia).min())
         return {"k_x": model.mass * 9.0, "k_v": model.mass * 5.4, "k_R": j * 625.0, "k_Omega": j * 45.0}
 
+    def loop_gains(self) -> np.ndarray:
+        """``[k_x / m, k_v / m]`` and ``[k_R / J_i, k_Omega / J_i]`` per principal inertia, shape (4, 2)."""
+        j = np.linalg.eigvalsh(self.model.inertia)
+        m = self.model.mass
+        return np.array([[self.k_x / m, self.k_v / m]] + [[self.k_R / ji, self.k_Omega / ji] for ji in j])
 
     def desired(self, states, refs):
         """The desired attitude and its exact body rates, for analysis and plots.
@@ -294,18 +299,18 @@ def se3_kernel(x, ref, gains, model, out):
     ``x`` (13,) state, ``ref`` (18,) flat reference, ``model`` (PLANT_DIM,) packed parameters;
     writes ``[F, Mx, My, Mz, Psi]`` into ``out`` (5,).
     """
-    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model[0], model[1])
+    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model[PLANT_MASS], model[PLANT_GRAVITY])
     kR = (gains[2], gains[2], gains[2])
     kW = (gains[3], gains[3], gains[3])
     out[0] = f
-    attitude_moment(R, w, d1, d2, d3, d1, d2, d3, W, W1, kR, kW, model[2:11], False, out)
+    attitude_moment(R, w, d1, d2, d3, d1, d2, d3, W, W1, kR, kW, model[PLANT_INERTIA:PLANT_INERTIA + 9], False, out)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def se3_desired_batch(states, refs, gains, model, R_d, W_d, W_d1):
     """Desired attitudes ``R_d`` (N, 3, 3) and their exact body rates ``W_d``, ``W_d'`` (N, 3)."""
     for n in range(states.shape[0]):
-        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model[0], model[1])
+        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model[PLANT_MASS], model[PLANT_GRAVITY])
         for i in range(3):
             R_d[n, i, 0], R_d[n, i, 1], R_d[n, i, 2] = d1[i], d2[i], d3[i]
             W_d[n, i], W_d1[n, i] = W[i], W1[i]

@@ -44,6 +44,7 @@ import numpy as np
 
 from flatpilot.control.base import QuadController
 from flatpilot.control.se3 import attitude_moment, desired_attitude
+from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
 __all__ = ["SO3Controller", "so3_kernel"]
@@ -51,7 +52,7 @@ __all__ = ["SO3Controller", "so3_kernel"]
 
 @dataclass(frozen=True, eq=False)
 class SO3Controller(QuadController):
-    """Mellinger-Kumar SO(3) controller (kind 1); gains in acceleration units, per axis.
+    """Mellinger-Kumar SO(3) controller (kind ``"so3"``); gains in acceleration units, per axis.
 
     Parameters
     ----------
@@ -75,7 +76,7 @@ class SO3Controller(QuadController):
     kp_attitude: np.ndarray = field(default_factory=lambda: np.array([625.0, 625.0, 144.0]))
     kd_attitude: np.ndarray = field(default_factory=lambda: np.array([45.0, 45.0, 24.0]))
 
-    kind: ClassVar[int] = 1
+    kind: ClassVar[str] = "so3"
     gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
     needs: ClassVar[int] = 4
 
@@ -85,7 +86,7 @@ def so3_kernel(x, ref, gains, model, out):
 
     ``x`` (13,), ``ref`` (18,), ``model`` (PLANT_DIM,); writes ``[F, Mx, My, Mz, Psi]`` to ``out``.
     """
-    m, g = model[0], model[1]
+    m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
     R = rotmat_of_state(x)
     w = (x[10], x[11], x[12])
     z = (0.0, 0.0, 0.0)
@@ -100,4 +101,4 @@ def so3_kernel(x, ref, gains, model, out):
     t1, t2, t3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)
     kR = (gains[6], gains[7], gains[8])
     kW = (gains[9], gains[10], gains[11])
-    attitude_moment(R, w, d1, d2, d3, t1, t2, t3, W, W1, kR, kW, model[2:11], True, out)
+    attitude_moment(R, w, d1, d2, d3, t1, t2, t3, W, W1, kR, kW, model[PLANT_INERTIA:PLANT_INERTIA + 9], True, out)

@@ -1,28 +1,50 @@
-"""The compiled closed loop: controller -> rotor allocation -> RK4, for a batch of vehicles.
+"""The compiled closed loop: plant -> estimator -> controller -> actuation -> RK4, for a batch.
 
-Per vehicle and step ``k`` (time ``t_k = k dt``): the controller sees the measured state (true
-state plus sensor noise) and the reference at ``t_k``; its wrench is allocated to rotor thrusts
-within limits (:func:`flatpilot.vehicles.mixing.allocate_one`), held over the step (with motor
-dynamics: converted to commanded rotor speeds), and the plant advances one RK4 step with the
-disturbances at ``t_k``. A vehicle whose command is non-finite, or whose state leaves the finite
-range (``|p| > 1e6`` m, ``|v| > 1e4`` m/s, ``|w| > 1e4`` rad/s), stops there with its status; its
-later rows repeat the last valid ones (never NaN).
+One loop serves every registered (plant, estimator, controller) combination: the three kinds'
+keys are string literals (:mod:`flatpilot.sim.kinds`, :mod:`flatpilot.control.dispatch`), so
+numba compiles (and caches on disk) one specialization per combination, with no run-time branch.
+
+Per vehicle and step ``k`` (time ``t_k = k dt``):
+
+1. the state is recorded and the guards checked (:mod:`flatpilot.sim.guards`: ground plane,
+   tracking limit, world);
+2. the estimator turns the true state and the sampled sensor noise into the state the controller
+   sees;
+3. the controller writes its command row ``[F, Mx, My, Mz, Psi]`` for the reference at ``t_k``;
+4. the plant's actuation allocates it within limits (held over the step) and the plant advances
+   one step with the disturbances at ``t_k``.
+
+A vehicle stops with its status when a guard trips (at ``t_k``), its command is non-finite, or its
+next state leaves the finite range (``DIVERGED``: the last valid state is kept); its later rows
+repeat the last recorded ones (never NaN).
+
+Array arguments (N vehicles, n state entries, ``M = steps // stride + 1`` recorded rows):
+``x0 (N, n)``; ``refs (R, steps + 1, 18)`` with ``ref_index (N,)``; ``gains (N, G)``;
+``models (N, P)``; ``plants (N, Q)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
+place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)``; ``limits (N, 3)``
+``[floor z, tracking limit, body radius]``; the packed world (:func:`flatpilot.sim.guards.pack_world`).
+Outputs, vehicle-major so each vehicle writes its own memory: ``states_out (N, M, n)``,
+``control_out (N, M, 5)``, ``applied_out (N, M, A)``, ``estimates_out (N, M or 1, m)`` (recorded
+only when it has ``M`` rows), ``status``, ``end_step``, ``saturated_steps`` ``(N,)``,
+``end_kinematics (N, 6)`` position and velocity at the end.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba import literally
 
-from flatpilot.control.dispatch import controller_kernel
-from flatpilot.sim.integrate import quad_rk4_one
-from flatpilot.vehicles.mixing import allocate_one
+from flatpilot.control.dispatch import call_controller
+from flatpilot.sim.guards import touches
+from flatpilot.sim.kinds import call_actuate, call_estimate, call_kinematics, call_state_ok, call_step
+from flatpilot.sim.result import ExitStatus
 
-__all__ = ["STATUS_COMPLETE", "STATUS_COLLIDED", "STATUS_DIVERGED", "STATUS_NONFINITE", "run_closed_loop"]
+__all__ = ["run_closed_loop", "before_control_batch", "after_control_batch"]
 
-STATUS_COMPLETE, STATUS_COLLIDED, STATUS_DIVERGED, STATUS_NONFINITE = 0, 1, 2, 3
-
-_A_INV, _FMIN, _FMAX, _KT = 43, 41, 42, 39
+_COMPLETE, _COLLIDED, _DIVERGED = int(ExitStatus.COMPLETE), int(ExitStatus.COLLIDED), int(ExitStatus.DIVERGED)
+_NONFINITE, _CRASHED, _LOST = int(ExitStatus.NONFINITE_COMMAND), int(ExitStatus.CRASHED), int(ExitStatus.LOST_TRACK)
+_GOING = -1
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -32,116 +54,213 @@ def _row(arr, k):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _state_ok(x):
-    for i in range(x.shape[0]):
-        if not np.isfinite(x[i]):
-            return False
-    for i in range(3):
-        if abs(x[i]) > 1e6 or abs(x[3 + i]) > 1e4 or abs(x[10 + i]) > 1e4:
-            return False
+def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds):
+    """The status a guard gives the state ``x`` against the reference row, or ``_GOING``."""
+    px, py, pz, _, _, _ = call_kinematics(plant_key, x)
+    if pz < limits[0]:
+        return _CRASHED
+    ex, ey, ez = px - ref[0], py - ref[1], pz - ref[2]
+    if ex * ex + ey * ey + ez * ez > limits[1] * limits[1]:
+        return _LOST
+    if touches(px, py, pz, limits[2], boxes, planes, faces, hulls, bounds):
+        return _COLLIDED
+    return _GOING
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _keep_previous(v, row, control_out, applied_out):
+    """The row of a step whose command is not kept holds the last valid command."""
+    for i in range(control_out.shape[2]):
+        control_out[v, row, i] = control_out[v, row - 1, i] if row > 0 else 0.0
+    for i in range(applied_out.shape[2]):
+        applied_out[v, row, i] = applied_out[v, row - 1, i] if row > 0 else 0.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _before_control(plant_key, estimator_key, v, k, x, ref, limits, world_boxes, world_planes, world_faces,
+                    world_hulls, world_bounds, est_params, est_memory, inputs, noise_row, dt, stride,
+                    states_out, control_out, applied_out, estimates_out, status, end_step, meas):
+    """Steps 1-2 of the module docstring for vehicle ``v``; False when it stopped."""
+    record = k % stride == 0
+    row = k // stride
+    if record:
+        for i in range(x.shape[0]):
+            states_out[v, row, i] = x[i]
+    code = _guard(plant_key, x, ref, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds)
+    if code != _GOING:
+        status[v] = code
+        end_step[v] = k
+        if record:
+            _keep_previous(v, row, control_out, applied_out)
+        return False
+    call_estimate(estimator_key, k, dt, x, noise_row, est_params, est_memory, inputs, meas)
+    if record and estimates_out.shape[1] == states_out.shape[1]:
+        for i in range(meas.shape[0]):
+            estimates_out[v, row, i] = meas[i]
     return True
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _rotor_inputs(f, plant, motors, speed_min, speed_max, u):
-    if motors:
-        kt = plant[_KT]
-        for i in range(4):
-            u[i] = min(max(np.sqrt(max(f[i], 0.0) / kt), speed_min), speed_max)
-    else:
-        for i in range(4):
-            u[i] = f[i]
+def _after_control(plant_key, v, k, x, ctrl, plant, inputs, applied, wind_row, force_row, torque_row, dt,
+                   steps, stride, control_out, applied_out, status, end_step, saturated_steps, x_next, work):
+    """Steps 3-4 for vehicle ``v`` given its command ``ctrl``; False when it stopped or finished.
 
-
-@nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_closed_loop(kind, x0, refs, ref_index, gains, models, plants, wind, wind_index,
-                    force, force_index, torque, torque_index, noise, noise_index,
-                    motors, speed_min, speed_max, dt, steps, stride,
-                    states_out, control_out, thrust_out, status, end_step, saturated_steps):
-    """Run ``steps`` steps for every vehicle (in parallel over vehicles).
-
-    ``x0`` (N, n); ``refs`` (R, steps + 1, 18) with ``ref_index`` (N,); ``gains`` (N, G);
-    ``models``/``plants`` (N, PLANT_DIM); disturbances (S, steps + 1 or 1, 3 | 13) with an index
-    (N,) each. Outputs, vehicle-major so each vehicle writes contiguous
-    memory: ``states_out`` (N, M, n), ``control_out`` (N, M, 5), ``thrust_out`` (N, M, 4) with
-    ``M = steps // stride + 1``; ``status``, ``end_step``, ``saturated_steps`` (N,).
+    On success ``x`` holds the next state.
     """
-    for v in nb.prange(x0.shape[0]):
-        _fly_one(v, kind, x0, refs[ref_index[v]], gains[v], models[v], plants[v], wind[wind_index[v]],
-                 force[force_index[v]], torque[torque_index[v]], noise[noise_index[v]],
-                 motors, speed_min, speed_max, dt, steps, stride,
-                 states_out, control_out, thrust_out, status, end_step, saturated_steps)
+    record = k % stride == 0
+    row = k // stride
+    for i in range(ctrl.shape[0]):
+        if not np.isfinite(ctrl[i]):
+            status[v] = _NONFINITE
+            end_step[v] = k
+            if record:
+                _keep_previous(v, row, control_out, applied_out)
+            return False
+    if call_actuate(plant_key, ctrl, plant, inputs, applied) and k < steps:
+        saturated_steps[v] += 1
+    if record:
+        for i in range(ctrl.shape[0]):
+            control_out[v, row, i] = ctrl[i]
+        for i in range(applied.shape[0]):
+            applied_out[v, row, i] = applied[i]
+    if k == steps:
+        return False
+    call_step(plant_key, x, inputs, plant, wind_row, force_row, torque_row, dt, x_next, work)
+    if not call_state_ok(plant_key, x_next):
+        status[v] = _DIVERGED
+        end_step[v] = k
+        return False
+    for i in range(x.shape[0]):
+        x[i] = x_next[i]
+    return True
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _fly_one(v, kind, x0, ref_v, gains_v, model_v, plant, wind_v, force_v, torque_v, noise_v,
-             motors, speed_min, speed_max, dt, steps, stride,
-             states_out, control_out, thrust_out, status, end_step, saturated_steps):
-    """The closed loop of vehicle ``v``; writes its column of the outputs."""
-    n = x0.shape[1]
-    A_inv = np.empty((4, 4))
-    x = np.empty(n)
-    x_next = np.empty(n)
-    meas = np.empty(n)
-    ctrl = np.empty(5)
-    f = np.empty(4)
-    u = np.empty(4)
-    work = np.empty((5, n))
-    for r in range(4):
-        for c in range(4):
-            A_inv[r, c] = plant[_A_INV + 4 * r + c]
-    fmin, fmax = plant[_FMIN], plant[_FMAX]
-    for i in range(n):
+def _finish(plant_key, v, x, stride, states_out, control_out, applied_out, estimates_out, end_step,
+            end_kinematics):
+    """Repeat the last recorded row to the end; the end kinematics from the last valid state."""
+    last = end_step[v] // stride
+    for row in range(last + 1, states_out.shape[1]):
+        for i in range(states_out.shape[2]):
+            states_out[v, row, i] = states_out[v, last, i]
+        for i in range(control_out.shape[2]):
+            control_out[v, row, i] = control_out[v, last, i]
+        for i in range(applied_out.shape[2]):
+            applied_out[v, row, i] = applied_out[v, last, i]
+        if estimates_out.shape[1] == states_out.shape[1]:
+            for i in range(estimates_out.shape[2]):
+                estimates_out[v, row, i] = estimates_out[v, last, i]
+    kin = call_kinematics(plant_key, x)
+    for i in range(6):
+        end_kinematics[v, i] = kin[i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _start(v, x0, inputs, status, end_step, saturated_steps, steps, x):
+    for i in range(x.shape[0]):
         x[i] = x0[v, i]
-    status[v] = STATUS_COMPLETE
+    for i in range(inputs.shape[0]):
+        inputs[i] = 0.0
+    status[v] = _COMPLETE
     end_step[v] = steps
     saturated_steps[v] = 0
-    last_row = 0
+
+
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_index, gains, models, plants,
+                    est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
+                    noise, noise_index, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds,
+                    dt, steps, stride, states_out, control_out, applied_out, estimates_out,
+                    status, end_step, saturated_steps, end_kinematics):
+    """Run ``steps`` steps for every vehicle, in parallel over vehicles (shapes in the module docstring)."""
+    literally(plant_key)
+    literally(estimator_key)
+    literally(controller_key)
+    for v in nb.prange(x0.shape[0]):
+        _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v], plants[v],
+                 est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
+                 noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
+                 world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
+                 status, end_step, saturated_steps, end_kinematics)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, plant, est_params_v,
+             est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes, world_faces,
+             world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
+             status, end_step, saturated_steps, end_kinematics):
+    """The closed loop of vehicle ``v``; writes its rows of the outputs."""
+    n = x0.shape[1]
+    x = np.empty(n)
+    x_next = np.empty(n)
+    meas = np.empty(estimates_out.shape[2])
+    ctrl = np.empty(control_out.shape[2])
+    applied = np.empty(applied_out.shape[2])
+    inputs = np.empty(applied_out.shape[2])
+    work = np.empty((5, n))
+    _start(v, x0, inputs, status, end_step, saturated_steps, steps, x)
     for k in range(steps + 1):
-        record = k % stride == 0
-        row = k // stride
-        if record:
-            for i in range(n):
-                states_out[v, row, i] = x[i]
-            last_row = row
-        nk = _row(noise_v, k)
-        for i in range(n):
-            meas[i] = x[i] + (nk[i] if i < 13 else 0.0)
-        controller_kernel(kind, meas, ref_v[k], gains_v, model_v, ctrl)
-        finite = True
-        for i in range(5):
-            if not np.isfinite(ctrl[i]):
-                finite = False
-        if not finite:
-            status[v] = STATUS_NONFINITE
-            end_step[v] = k
-            if record:  # the command that failed is not kept; the row holds the last valid one
-                for i in range(5):
-                    control_out[v, row, i] = control_out[v, row - 1, i] if row > 0 else 0.0
-                for i in range(4):
-                    thrust_out[v, row, i] = thrust_out[v, row - 1, i] if row > 0 else 0.0
+        if not _before_control(plant_key, estimator_key, v, k, x, ref_v[k], limits_v, world_boxes, world_planes,
+                               world_faces, world_hulls, world_bounds, est_params_v, est_memory_v, inputs,
+                               _row(noise_v, k), dt, stride, states_out, control_out, applied_out, estimates_out,
+                               status, end_step, meas):
             break
-        if allocate_one(ctrl, A_inv, fmin, fmax, f) and k < steps:
-            saturated_steps[v] += 1
-        if record:
-            for i in range(5):
-                control_out[v, row, i] = ctrl[i]
-            for i in range(4):
-                thrust_out[v, row, i] = f[i]
-        if k == steps:
+        call_controller(controller_key, meas, ref_v[k], gains_v, model_v, ctrl)
+        if not _after_control(plant_key, v, k, x, ctrl, plant, inputs, applied, _row(wind_v, k), _row(force_v, k),
+                              _row(torque_v, k), dt, steps, stride, control_out, applied_out, status, end_step,
+                              saturated_steps, x_next, work):
             break
-        _rotor_inputs(f, plant, motors, speed_min, speed_max, u)
-        quad_rk4_one(x, u, plant, _row(wind_v, k), _row(force_v, k), _row(torque_v, k), motors, dt, x_next, work)
-        if not _state_ok(x_next):
-            status[v] = STATUS_DIVERGED
-            end_step[v] = k
-            break
-        for i in range(n):
-            x[i] = x_next[i]
-    for row in range(last_row + 1, states_out.shape[1]):
-        for i in range(n):
-            states_out[v, row, i] = states_out[v, last_row, i]
-        for i in range(5):
-            control_out[v, row, i] = control_out[v, last_row, i]
-        for i in range(4):
-            thrust_out[v, row, i] = thrust_out[v, last_row, i]
+    _finish(plant_key, v, x, stride, states_out, control_out, applied_out, estimates_out, end_step, end_kinematics)
+
+
+# ---- the slower path for a controller written in Python: the same steps, one batch call each -----
+
+@nb.njit(cache=True, error_model="numpy")
+def start_batch(x0, inputs, status, end_step, saturated_steps, steps, x):
+    """Initialize every vehicle's state ``x (N, n)`` and inputs ``(N, U)`` for the Python path."""
+    for v in range(x0.shape[0]):
+        _start(v, x0, inputs[v], status, end_step, saturated_steps, steps, x[v])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def before_control_batch(plant_key, estimator_key, k, active, x, refs, ref_index, limits, world_boxes,
+                         world_planes, world_faces, world_hulls, world_bounds, est_params, est_memory, inputs,
+                         noise, noise_index, dt, stride, states_out, control_out, applied_out, estimates_out,
+                         status, end_step, meas):
+    """Steps 1-2 for every vehicle still ``active`` (N,) bool (cleared when one stops); ``meas (N, m)``."""
+    literally(plant_key)
+    literally(estimator_key)
+    for v in range(x.shape[0]):
+        if active[v]:
+            active[v] = _before_control(plant_key, estimator_key, v, k, x[v], refs[ref_index[v], k], limits[v],
+                                        world_boxes, world_planes, world_faces, world_hulls, world_bounds,
+                                        est_params[v], est_memory[v], inputs[v], _row(noise[noise_index[v]], k),
+                                        dt, stride, states_out, control_out, applied_out, estimates_out, status,
+                                        end_step, meas[v])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def after_control_batch(plant_key, k, active, x, ctrl, plants, inputs, applied, wind, wind_index, force,
+                        force_index, torque, torque_index, dt, steps, stride, control_out, applied_out, status,
+                        end_step, saturated_steps):
+    """Steps 3-4 for every ``active`` vehicle given the commands ``ctrl (N, 5)``."""
+    literally(plant_key)
+    n = x.shape[1]
+    x_next = np.empty(n)
+    work = np.empty((5, n))
+    for v in range(x.shape[0]):
+        if active[v]:
+            active[v] = _after_control(plant_key, v, k, x[v], ctrl[v], plants[v], inputs[v], applied[v],
+                                       _row(wind[wind_index[v]], k), _row(force[force_index[v]], k),
+                                       _row(torque[torque_index[v]], k), dt, steps, stride, control_out,
+                                       applied_out, status, end_step, saturated_steps, x_next, work)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def finish_batch(plant_key, x, stride, states_out, control_out, applied_out, estimates_out, end_step,
+                 end_kinematics):
+    """Fill every vehicle's tail rows and end kinematics after the Python path's last step."""
+    literally(plant_key)
+    for v in range(x.shape[0]):
+        _finish(plant_key, v, x[v], stride, states_out, control_out, applied_out, estimates_out, end_step,
+                end_kinematics)

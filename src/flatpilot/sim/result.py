@@ -16,18 +16,27 @@ from pathlib import Path
 import numpy as np
 
 from flatpilot.errors import FileFormatError, InvalidInput
-from flatpilot.vehicles.layout import FLAT_POS, POS
+from flatpilot.vehicles.layout import FLAT_POS, POS, VEL
 
 __all__ = ["ExitStatus", "SimulationResult"]
 
 
 class ExitStatus(enum.IntEnum):
-    """How a vehicle's simulation ended."""
+    """How a vehicle's simulation ended (``COMPLETE`` only if it flew the whole duration).
+
+    ``COLLIDED``: its body sphere touched an obstacle or left the bounds of the world given to
+    :func:`~flatpilot.sim.simulate` (never produced without a world); ``DIVERGED``: its state
+    left the finite range; ``NONFINITE_COMMAND``: the controller wrote a non-finite number;
+    ``CRASHED``: it went below the ground plane; ``LOST_TRACK``: its distance to the reference
+    exceeded the tracking limit (:mod:`flatpilot.sim.guards`).
+    """
 
     COMPLETE = 0
     COLLIDED = 1
     DIVERGED = 2
     NONFINITE_COMMAND = 3
+    CRASHED = 4
+    LOST_TRACK = 5
 
     def __bool__(self):
         return self is ExitStatus.COMPLETE
@@ -53,6 +62,14 @@ class SimulationResult:
         Time (s) each vehicle stopped (the duration when complete).
     saturated_fraction : numpy.ndarray, shape (N,)
         Fraction of steps in which allocation had to give.
+    dt : float
+        The step (s).
+    end_position, end_velocity : numpy.ndarray, shape (N, 3)
+        Where each vehicle was and how fast it moved (m, m/s, world) at ``end_time``: the place
+        and speed of a crash or collision.
+    estimates_batch : numpy.ndarray, shape (K, N, m), optional
+        The state each controller was given, recorded when an estimator other than the
+        measured state ran.
     single : bool
         Whether the simulation was of one vehicle (drops the vehicle axis in the properties).
     """
@@ -67,7 +84,17 @@ class SimulationResult:
     end_time: np.ndarray
     saturated_fraction: np.ndarray
     dt: float
+    end_position: np.ndarray | None = None
+    end_velocity: np.ndarray | None = None
+    estimates_batch: np.ndarray | None = None
     single: bool = False
+
+    def __post_init__(self):
+        last = self.states_batch[-1]
+        if self.end_position is None:
+            self.end_position = np.array(last[:, POS])
+        if self.end_velocity is None:
+            self.end_velocity = np.array(last[:, VEL])
 
     def _out(self, a):
         return a[:, 0] if self.single else a
@@ -113,6 +140,17 @@ class SimulationResult:
         return statuses[0] if self.single else np.array(statuses, dtype=object)
 
     @property
+    def end_speed(self):
+        """Speed (m/s) at ``end_time``: a float (single) or shape (N,)."""
+        speed = np.linalg.norm(self.end_velocity, axis=-1)
+        return float(speed[0]) if self.single else speed
+
+    @property
+    def estimates(self):
+        """The state each controller was given, (K, m) or (K, N, m); None when not recorded."""
+        return None if self.estimates_batch is None else self._out(self.estimates_batch)
+
+    @property
     def position_error(self) -> np.ndarray:
         """``p - p_ref`` (m), (K, 3) or (K, N, 3)."""
         ref = np.swapaxes(self.refs[self.ref_index][:, :, FLAT_POS], 0, 1)
@@ -138,6 +176,8 @@ class SimulationResult:
             tmp, time=self.time, states=self.states_batch, control=self.control_batch,
             thrusts=self.thrusts_batch, refs=self.refs, ref_index=self.ref_index,
             status=self.status_codes, end_time=self.end_time, saturated_fraction=self.saturated_fraction,
+            end_position=self.end_position, end_velocity=self.end_velocity,
+            **({} if self.estimates_batch is None else {"estimates": self.estimates_batch}),
             meta=np.array(json.dumps({"dt": self.dt, "single": self.single, "format": "flatpilot-sim-1"})),
         )
         tmp.replace(path)
@@ -161,7 +201,10 @@ class SimulationResult:
                     time=z["time"], states_batch=z["states"], control_batch=z["control"],
                     thrusts_batch=z["thrusts"], refs=z["refs"], ref_index=z["ref_index"],
                     status_codes=z["status"], end_time=z["end_time"],
-                    saturated_fraction=z["saturated_fraction"], dt=float(meta["dt"]), single=bool(meta["single"]),
+                    saturated_fraction=z["saturated_fraction"], dt=float(meta["dt"]),
+                    end_position=z["end_position"] if "end_position" in z else None,
+                    end_velocity=z["end_velocity"] if "end_velocity" in z else None,
+                    estimates_batch=z["estimates"] if "estimates" in z else None, single=bool(meta["single"]),
                 )
         except (OSError, KeyError, ValueError) as exc:
             raise FileFormatError(path, f"not a flatpilot simulation result ({exc})") from None
@@ -174,7 +217,8 @@ class SimulationResult:
         return SimulationResult(
             self.time, self.states_batch[:, sl], self.control_batch[:, sl], self.thrusts_batch[:, sl],
             self.refs, self.ref_index[sl], self.status_codes[sl], self.end_time[sl],
-            self.saturated_fraction[sl], self.dt, single=True,
+            self.saturated_fraction[sl], self.dt, self.end_position[sl], self.end_velocity[sl],
+            None if self.estimates_batch is None else self.estimates_batch[:, sl], single=True,
         )
 
     def plot(self, path=None, **kwargs):

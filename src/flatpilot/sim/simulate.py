@@ -1,4 +1,10 @@
-"""Closed-loop simulation of one quadrotor or a batch: :func:`simulate`.
+"""Closed-loop simulation of one vehicle or a batch: :func:`simulate`.
+
+The plant, the estimator and the controller are registered kinds (:mod:`flatpilot.sim.kinds`,
+:mod:`flatpilot.control.dispatch`) flown by one compiled loop (:mod:`flatpilot.sim.closed_loop`).
+A controller that is not a registered kind but has a method ``wrench(states, refs)`` is flown
+through a slower path: the same compiled plant, estimator and guards, with one Python call to
+``wrench`` per step for the whole batch.
 
 Examples
 --------
@@ -22,26 +28,28 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
-from flatpilot.control.dispatch import check_reference
+from flatpilot.control.dispatch import check_reference, controller_kind
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.sim.closed_loop import run_closed_loop
+from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, run_closed_loop,
+                                       start_batch)
 from flatpilot.sim.disturbances import Disturbances
+from flatpilot.sim.guards import pack_world
+from flatpilot.sim.kinds import Measured, estimator_kind, plant_kind
 from flatpilot.sim.reference import evaluate_reference
 from flatpilot.sim.result import SimulationResult
-from flatpilot.vehicles.layout import FLAT_POS, FLAT_YAW
-from flatpilot.vehicles.quadrotor import Quadrotor
+from flatpilot.sim.stability import largest_stable_step, spectral_radius
+from flatpilot.vehicles.layout import CONTROL_OUT_DIM, FLAT_POS, FLAT_YAW, QUAT
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "TRACK_LIMIT_DIAMETERS"]
+
+#: The default tracking limit, in body diameters (2 x the plant kind's body radius).
+TRACK_LIMIT_DIAMETERS = 10.0
 
 
-def _as_list(name, value, kind):
+def _as_list(name, value, kind=None):
     items = list(value) if isinstance(value, Sequence) and not isinstance(value, (str, np.ndarray)) else [value]
     if not items:
         raise InvalidInput(f"{name}: empty sequence")
-    for item in items:
-        if kind is not None and not isinstance(item, kind):
-            raise InvalidInput(f"{name}: expected {kind.__name__}, got {type(item).__name__}")
     return items
 
 
@@ -63,27 +71,33 @@ def _initial_states(initial_state, vehicles, ref_starts, n):
     x0 = np.atleast_2d(x0)
     if x0.ndim != 2 or x0.shape[1] != dim:
         raise InvalidInput(f"initial_state: expected shape ({dim},) or (N, {dim}), got {np.shape(initial_state)}")
-    q = np.linalg.norm(x0[:, 6:10], axis=1)
+    q = np.linalg.norm(x0[:, QUAT], axis=1)
     if np.any(q < 1e-9):
         raise InvalidInput("initial_state: quaternion part is zero")
     x0 = np.broadcast_to(x0, (n, dim)).copy()
-    x0[:, 6:10] /= np.linalg.norm(x0[:, 6:10], axis=1, keepdims=True)
+    x0[:, QUAT] /= np.linalg.norm(x0[:, QUAT], axis=1, keepdims=True)
     return x0
 
 
 def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *, initial_state=None,
-             disturbances: Disturbances | None = None, record_every: int = 1) -> SimulationResult:
+             disturbances: Disturbances | None = None, record_every: int = 1, world=None, floor="auto",
+             track_limit="auto", estimator=None, check_step: bool = True) -> SimulationResult:
     """Fly one vehicle, or a batch, in closed loop with fixed-step RK4.
 
     Parameters
     ----------
-    vehicle : Quadrotor or sequence of Quadrotor
-        The plant(s). A sequence gives each vehicle of the batch its own parameters (all with the
-        same ``motor_dynamics``).
-    controller : QuadController or sequence of QuadController
-        A sequence must hold controllers of one class (per-vehicle gains or models).
+    vehicle : Quadrotor (or another registered plant kind), or a sequence of them
+        The plant(s). A sequence gives each vehicle of the batch its own parameters (all of one
+        plant kind, e.g. the same ``motor_dynamics``).
+    controller : QuadController, sequence of QuadController, or an object with ``wrench``
+        A sequence must hold controllers of one class (per-vehicle gains or models). Any other
+        object with a method ``wrench(states (N, m), refs (N, 18)) -> (N, 5) or (N, 4)``
+        (``[F, Mx, My, Mz(, Psi)]``, N and N m; m the estimator's output width, 13 or 17 for the
+        quadrotor) is flown for the whole batch through the slower Python path; its optional
+        attribute ``needs`` (0..4) is checked against the references.
     reference : reference or sequence of references
-        Objects with ``duration`` and ``flat_outputs(t) -> (K, 18)``.
+        Objects with ``duration`` and ``flat_outputs(t) -> (K, 18)``; each distinct object is
+        evaluated once and shared through an index.
     duration : float, optional
         Simulated time (s); defaults to the longest finite reference duration.
     dt : float
@@ -95,36 +109,57 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     record_every : int
         Keep every ``record_every``-th step in the result (the last step is always reachable when
         it divides the step count).
+    world : World, optional
+        A 3-D world: a vehicle whose body sphere touches an obstacle or leaves the bounds stops
+        with ``COLLIDED``. Without a world that status is never produced.
+    floor : float, None or "auto"
+        Height (m) of the ground plane: a vehicle whose centre goes below it stops with
+        ``CRASHED``. ``"auto"``: the world's lower z bound, or 0 without a world; ``None``: no
+        ground.
+    track_limit : float, None or "auto"
+        Distance (m) from the reference beyond which a vehicle stops with ``LOST_TRACK``.
+        ``"auto"``: 10 body diameters (:data:`TRACK_LIMIT_DIAMETERS`; the quadrotor's body radius
+        is 1.5 arm lengths); ``None``: no limit.
+    estimator : object, optional
+        A registered estimator kind between the plant and the controller; default
+        :class:`~flatpilot.sim.kinds.Measured` (the true state plus the sampled sensor noise).
+    check_step : bool
+        Refuse a ``dt`` above the largest stable step of the plant and controller
+        (:mod:`flatpilot.sim.stability`); on by default.
 
     Returns
     -------
     SimulationResult
-        Vehicle axis dropped when every argument described a single vehicle.
+        Vehicle axis dropped when every argument described a single vehicle. ``end_time``,
+        ``end_position`` and ``end_velocity`` say when, where and how fast each vehicle stopped.
 
     Raises
     ------
     InvalidInput
-        For wrong types, shapes, non-finite values, ``dt <= 0``, mismatched batch sizes, or a
-        missing duration, before anything is simulated.
+        For wrong types, shapes, non-finite values, ``dt <= 0``, a ``dt`` above the largest stable
+        step (the message gives that step), mismatched batch sizes, or a missing duration, before
+        anything is simulated.
     """
-    vehicles = _as_list("vehicle", vehicle, Quadrotor)
-    controllers = _as_list("controller", controller, QuadController)
-    references = _as_list("reference", reference, None)
-    if len({type(c) for c in controllers}) > 1:
-        raise InvalidInput("controller: a batch must use one controller class")
-    if len({v.motor_dynamics for v in vehicles}) > 1:
-        raise InvalidInput("vehicle: a batch must agree on motor_dynamics")
+    vehicles = _as_list("vehicle", vehicle)
+    plant = plant_kind(vehicles[0])
+    if any(plant_kind(v) is not plant for v in vehicles):
+        raise InvalidInput("vehicle: a batch must be of one plant kind (e.g. agree on motor_dynamics)")
+    python_law = _python_law(controller)
+    controllers = [controller] if python_law else _as_list("controller", controller)
+    if not python_law:
+        if len({type(c) for c in controllers}) > 1:
+            raise InvalidInput("controller: a batch must use one controller class")
+        control = controller_kind(controllers[0])
+        if control.reads != plant.provides:
+            raise InvalidInput(f"controller: {control.cls.__name__} reads a {control.reads!r} state; "
+                               f"the plant kind {plant.name!r} provides {plant.provides!r}")
+    references = _as_list("reference", reference)
     for ref in references:
         check_reference(controllers[0], ref)
     dt = check_positive("dt", dt)
     if not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise InvalidInput(f"record_every: expected a positive integer, got {record_every!r}")
-    if duration is None:
-        finite = [r.duration for r in references if np.isfinite(getattr(r, "duration", np.inf))]
-        if not finite:
-            raise InvalidInput("duration: required when every reference is open-ended")
-        duration = max(finite)
-    duration = check_positive("duration", duration)
+    duration = _duration(duration, references)
     steps = int(round(duration / dt))
     if steps < 1:
         raise InvalidInput(f"duration: {duration} s is shorter than one step dt = {dt} s")
@@ -132,11 +167,85 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     n_states = 1 if initial_state is None else np.atleast_2d(np.asarray(initial_state)).shape[0]
     n = _batch_size(vehicle=len(vehicles), controller=len(controllers), reference=len(references),
                     initial_state=n_states)
+    estimator = Measured() if estimator is None else estimator
+    estimate = estimator_kind(estimator)
+    packed_world = pack_world(world)
+    limits = _limits(plant, vehicles, world, floor, track_limit, n)
+    if check_step and not python_law:
+        _check_step(plant, vehicles, controllers, dt)
     refs, ref_index = _distinct_references(references, t, n)
     x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
     single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
     dist = (disturbances or Disturbances()).sample(t, n)
-    return _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, int(record_every), t, single)
+    flight = _Flight(plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, packed_world, dt,
+                     steps, int(record_every))
+    if python_law:
+        flight.fly_python(controller)
+    else:
+        flight.fly_compiled(control, controllers)
+    return flight.result(t, single)
+
+
+def _python_law(controller) -> bool:
+    """Whether ``controller`` goes through the Python path (not a registered kind, has ``wrench``)."""
+    if isinstance(controller, Sequence) and not isinstance(controller, (str, np.ndarray)):
+        return False
+    try:
+        controller_kind(controller)
+        return False
+    except InvalidInput:
+        if callable(getattr(controller, "wrench", None)):
+            return True
+        raise
+
+
+def _duration(duration, references):
+    if duration is None:
+        finite = [r.duration for r in references if np.isfinite(getattr(r, "duration", np.inf))]
+        if not finite:
+            raise InvalidInput("duration: required when every reference is open-ended")
+        duration = max(finite)
+    return check_positive("duration", duration)
+
+
+def _limits(plant, vehicles, world, floor, track_limit, n):
+    """``(N, 3)`` ``[floor z, tracking limit, body radius]`` per vehicle."""
+    radius = np.array([plant.size(v) for v in vehicles], dtype=float)
+    if isinstance(floor, str) and floor == "auto":
+        floor = float(world.bounds.lower[2]) if world is not None else 0.0
+    floor = -np.inf if floor is None else check_array("floor", floor, shape=())
+    if isinstance(track_limit, str) and track_limit == "auto":
+        track = TRACK_LIMIT_DIAMETERS * 2.0 * radius
+    elif track_limit is None:
+        track = np.full(radius.shape, np.inf)
+    else:
+        track = np.full(radius.shape, check_positive("track_limit", track_limit))
+    out = np.empty((n, 3))
+    out[:, 0] = floor
+    out[:, 1] = np.broadcast_to(track, (n,)) if track.size in (1, n) else track[0]
+    out[:, 2] = np.broadcast_to(radius, (n,)) if radius.size in (1, n) else radius[0]
+    return out
+
+
+def _check_step(plant, vehicles, controllers, dt):
+    """Refuse ``dt`` above the largest stable step of any (vehicle, controller) pair of the batch."""
+    seen = {}
+    for i in range(max(len(vehicles), len(controllers))):
+        v, c = vehicles[i % len(vehicles)], controllers[i % len(controllers)]
+        gains = getattr(c, "loop_gains", None)
+        loops = np.asarray(gains(), float).reshape(-1, 2) if callable(gains) else np.zeros((0, 2))
+        tau = plant.lag(v)
+        seen.setdefault((tau, loops.tobytes()), (v, c, loops, tau))
+    for v, c, loops, tau in seen.values():
+        ab = loops if loops.size else np.zeros((1, 2))
+        if np.all(spectral_radius(ab[:, 0], ab[:, 1], tau, dt) <= 1.0 + 1e-12):
+            continue
+        limit = largest_stable_step(loops, tau)
+        name = getattr(getattr(v, "params", None), "name", type(v).__name__)
+        raise InvalidInput(
+            f"dt: {dt} s is above the largest stable step {limit:.6g} s for {type(c).__name__} on {name!r} "
+            f"(linearized feedback loops under RK4 with the command held over the step"
+            f"{f', motor time constant {tau} s' if tau else ''}); use dt <= {limit:.6g}")
 
 
 def _distinct_references(references, t, n):
@@ -153,31 +262,91 @@ def _index(count, n):
     return np.arange(n, dtype=np.int64) if count > 1 else np.zeros(n, dtype=np.int64)
 
 
-def _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, stride, t, single):
-    n, dim = x0.shape
-    gains = np.stack([c.gains_vector() for c in controllers])
-    models = np.stack([c.packed_model() for c in controllers])
-    plants = np.stack([v.plant for v in vehicles])
-    take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
-    rows = steps // stride + 1
-    states = np.empty((n, rows, dim))
-    control = np.empty((n, rows, CONTROL_OUT_DIM))
-    thrusts = np.empty((n, rows, 4))
-    status = np.empty(n, dtype=np.int64)
-    end_step = np.empty(n, dtype=np.int64)
-    sat = np.empty(n, dtype=np.int64)
-    p0 = vehicles[0].params
-    motors = vehicles[0].motor_dynamics
-    run_closed_loop(
-        controllers[0].kind, x0, refs, ref_index, take(gains), take(models), take(plants),
-        dist["wind"], _index(len(dist["wind"]), n), dist["force"], _index(len(dist["force"]), n),
-        dist["torque"], _index(len(dist["torque"]), n), dist["noise"], _index(len(dist["noise"]), n),
-        motors, p0.rotor_speed_min or 0.0, p0.rotor_speed_max or 0.0, dt, steps, stride,
-        states, control, thrusts, status, end_step, sat,
-    )
-    return SimulationResult(
-        time=t[::stride][:rows], states_batch=states.swapaxes(0, 1), control_batch=control.swapaxes(0, 1),
-        thrusts_batch=thrusts.swapaxes(0, 1),
-        refs=np.ascontiguousarray(refs[:, ::stride][:, :rows]), ref_index=ref_index,
-        status_codes=status, end_time=end_step * dt, saturated_fraction=sat / steps, dt=dt, single=single,
-    )
+class _Flight:
+    """The arrays of one simulate call, flown by the compiled loop or the Python path."""
+
+    def __init__(self, plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, world, dt, steps,
+                 stride):
+        n, dim = x0.shape
+        take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
+        self.take = take
+        self.plant, self.estimate = plant, estimate
+        self.refs, self.ref_index, self.x0, self.dist, self.limits, self.world = refs, ref_index, x0, dist, limits, world
+        self.dt, self.steps, self.stride = dt, steps, stride
+        self.plants = take(np.stack([plant.pack(v) for v in vehicles]))
+        self.est_params = take(np.atleast_2d(estimate.params(estimator)))
+        self.est_memory = np.ascontiguousarray(estimate.memory(estimator, x0))
+        self.rows = steps // stride + 1
+        m = estimate.output_dim(estimator, dim)
+        self.states = np.empty((n, self.rows, dim))
+        self.control = np.empty((n, self.rows, CONTROL_OUT_DIM))
+        self.applied = np.empty((n, self.rows, plant.applied_dim))
+        self.estimates = np.empty((n, self.rows if estimate.name != "measured" else 1, m))
+        self.status = np.empty(n, dtype=np.int64)
+        self.end_step = np.empty(n, dtype=np.int64)
+        self.sat = np.empty(n, dtype=np.int64)
+        self.end_kinematics = np.empty((n, 6))
+        self.disturbance_args = []
+        for name in ("wind", "force", "torque", "noise"):
+            self.disturbance_args += [dist[name], _index(len(dist[name]), n)]
+
+    def fly_compiled(self, control, controllers):
+        """The whole flight in the compiled loop."""
+        gains = self.take(np.stack([c.gains_vector() for c in controllers]))
+        models = self.take(np.stack([c.packed_model() for c in controllers]))
+        run_closed_loop(
+            self.plant.key, self.estimate.key, control.key, self.x0, self.refs, self.ref_index, gains, models,
+            self.plants, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
+            self.dt, self.steps, self.stride, self.states, self.control, self.applied, self.estimates,
+            self.status, self.end_step, self.sat, self.end_kinematics)
+
+    def fly_python(self, law):
+        """The flight with ``law.wrench`` called from Python once per step for every flying vehicle."""
+        n = self.x0.shape[0]
+        x = self.x0.copy()
+        inputs = np.zeros((n, self.plant.input_dim))
+        applied = np.zeros((n, self.plant.applied_dim))
+        meas = np.zeros((n, self.estimates.shape[2]))
+        ctrl = np.zeros((n, CONTROL_OUT_DIM))
+        active = np.ones(n, dtype=np.bool_)
+        wind, wind_i, force, force_i, torque, torque_i, noise, noise_i = self.disturbance_args
+        start_batch(self.x0, inputs, self.status, self.end_step, self.sat, self.steps, x)
+        for k in range(self.steps + 1):
+            before_control_batch(self.plant.key, self.estimate.key, k, active, x, self.refs, self.ref_index,
+                                 self.limits, *self.world, self.est_params, self.est_memory, inputs, noise, noise_i,
+                                 self.dt, self.stride, self.states, self.control, self.applied, self.estimates,
+                                 self.status, self.end_step, meas)
+            if not active.any():
+                break
+            ctrl[active] = _law_output(law, meas[active], self.refs[self.ref_index[active], k])
+            after_control_batch(self.plant.key, k, active, x, ctrl, self.plants, inputs, applied, wind, wind_i,
+                                force, force_i, torque, torque_i, self.dt, self.steps, self.stride, self.control,
+                                self.applied, self.status, self.end_step, self.sat)
+            if not active.any():
+                break
+        finish_batch(self.plant.key, x, self.stride, self.states, self.control, self.applied, self.estimates,
+                     self.end_step, self.end_kinematics)
+
+    def result(self, t, single):
+        """The :class:`SimulationResult` of the flight."""
+        rows, stride = self.rows, self.stride
+        return SimulationResult(
+            time=t[::stride][:rows], states_batch=self.states.swapaxes(0, 1), control_batch=self.control.swapaxes(0, 1),
+            thrusts_batch=self.applied.swapaxes(0, 1),
+            refs=np.ascontiguousarray(self.refs[:, ::stride][:, :rows]), ref_index=self.ref_index,
+            status_codes=self.status, end_time=self.end_step * self.dt, saturated_fraction=self.sat / self.steps,
+            dt=self.dt, end_position=self.end_kinematics[:, :3].copy(), end_velocity=self.end_kinematics[:, 3:].copy(),
+            estimates_batch=self.estimates.swapaxes(0, 1) if self.estimates.shape[1] == rows else None,
+            single=single,
+        )
+
+
+def _law_output(law, states, refs):
+    """``law.wrench(states, refs)`` checked: shape (N, 4) or (N, 5); Psi 0 when not given."""
+    out = np.asarray(law.wrench(states, refs), dtype=float)
+    if out.ndim != 2 or out.shape[0] != states.shape[0] or out.shape[1] not in (4, CONTROL_OUT_DIM):
+        raise InvalidInput(f"controller.wrench: expected shape ({states.shape[0]}, 4) or "
+                           f"({states.shape[0]}, {CONTROL_OUT_DIM}), got {out.shape}")
+    if out.shape[1] == 4:
+        out = np.hstack([out, np.zeros((out.shape[0], 1))])
+    return out

@@ -28,14 +28,16 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.layout import STATE_DIM, STATE_DIM_WITH_MOTORS
+from flatpilot.vehicles.layout import (
+    PLANT_DIM, PLANT_DRAG as _DRAG, PLANT_GRAVITY as _G, PLANT_INERTIA as _J, PLANT_INERTIA_INV as _JINV,
+    PLANT_K_THRUST as _KT, PLANT_MASS as _M, PLANT_MIXING as _MIX, PLANT_MIXING_INV as _AINV,
+    PLANT_MOTOR_TAU as _TAU, PLANT_THRUST_MAX as _FMAX, PLANT_THRUST_MIN as _FMIN, STATE_DIM, STATE_DIM_WITH_MOTORS,
+)
 from flatpilot.vehicles.params import QuadrotorParams
 
 __all__ = ["Quadrotor", "pack_plant", "PLANT_DIM"]
 
-# Packed plant vector for compiled kernels (indices private to this module and the simulator).
-_M, _G, _J, _JINV, _MIX, _DRAG, _KT, _TAU, _FMIN, _FMAX, _AINV = 0, 1, 2, 11, 20, 36, 39, 40, 41, 42, 43
-PLANT_DIM = 59
+# Packed plant vector for compiled kernels: offsets named in flatpilot.vehicles.layout.
 
 
 def pack_plant(params: QuadrotorParams) -> np.ndarray:
