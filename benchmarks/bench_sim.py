@@ -4,7 +4,8 @@ SE(3) tracking (Lee controller) against RotorPy's SE3Control, with flatpilot's h
 the same run as a yardstick.
 
 Every run tracks the same moving reference (a 0.5 m circle at 1.5 rad/s with a yaw rate, all
-derivatives up to snap) from a 0.1 m offset, crazyflie parameters, 500 Hz.
+derivatives up to snap) from a 0.1 m offset, 500 Hz; flatpilot flies the hummingbird preset
+(``PRESET``), RotorPy its crazyflie.
 
 - One vehicle: flatpilot's compiled closed loop (``SE3Controller``, rotor allocation, RK4) against
   RotorPy's ``Multirotor`` + ``SE3Control`` stepped one control period at a time (its ``simulate``
@@ -13,7 +14,10 @@ derivatives up to snap) from a 0.1 m offset, crazyflie parameters, 500 Hz.
   ``BatchedSE3Control`` on the CPU (torch), flat outputs precomputed as tensors.
 
 The hover PD on the same reference is timed in the same run as a yardstick: on a shared machine
-the absolute rates move with the load, the SE(3)/hover ratio much less.
+the absolute rates move with the load, the SE(3)/hover ratio much less. Every run asserts it solved
+the problem: all vehicles ``COMPLETE``, final tracking error below 5 cm on both sides, and each
+vehicle of a batch bit-identical to the single-vehicle flight. A per-step cost breakdown (one
+thread) closes the run.
 
 Run: ``python benchmarks/bench_sim.py`` (needs the ``bench`` extra; torch for the batched peer).
 Ratios are printed; the numbers go to ``benchmarks/RESULTS.md`` (section Simulation). RotorPy is
@@ -29,10 +33,14 @@ import time
 import numpy as np
 
 from flatpilot.control import HoverPD, SE3Controller
-from flatpilot.sim import simulate
+from flatpilot.sim import ExitStatus, simulate
 from flatpilot.vehicles import Quadrotor, preset
 
 DT = 0.002
+#: flatpilot's vehicle. With motor dynamics on, the crazyflie preset's 0.05 s motor lag under the
+#: default SE(3) gains loses the circle and crashes within 40 s (reported as CRASHED, no longer as
+#: COMPLETE); the hummingbird (5 ms lag) tracks it to 2e-5 m.
+PRESET = "hummingbird"
 
 
 class Circle:
@@ -62,16 +70,75 @@ def best_of(fn, repeats=3):
     return min(times)
 
 
-def flatpilot_rate(n_vehicles: int, steps: int, controller=SE3Controller) -> float:
-    p = preset("crazyflie")
-    quad = Quadrotor(p)
+def flatpilot_flight(n_vehicles: int, steps: int, controller=SE3Controller, motors: bool = True):
+    """Vehicle-steps per second of one ``simulate`` call (best of 3) and its result."""
+    p = preset(PRESET)
+    quad = Quadrotor(p, motor_dynamics=motors)
     x0 = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
     ctrl = controller(p)
     stride = 1 if n_vehicles == 1 else steps  # a batch keeps the first and last state only
     run = lambda: simulate(quad, ctrl, Circle(), duration=steps * DT, dt=DT,  # noqa: E731
                            initial_state=x0[0] if n_vehicles == 1 else x0, record_every=stride)
-    run()  # compile / load the cache outside the timing
-    return n_vehicles * steps / best_of(run)
+    result = run()  # compile / load the cache outside the timing
+    return n_vehicles * steps / best_of(run), result
+
+
+def check_flight(result, steps, single=None):
+    """Assert every vehicle completed and tracked; with ``single``, that each is bit-identical to it."""
+    status = [result.status] if result.single else list(result.status)
+    assert all(s is ExitStatus.COMPLETE for s in status), f"not every vehicle completed: {set(status)}"
+    error = np.linalg.norm(np.atleast_2d(result.end_position) - Circle().flat_outputs(steps * DT)[0, :3], axis=-1)
+    assert np.all(error < 0.05), f"final tracking error {error.max():.3g} m"
+    if single is not None:
+        last = single.states[-1]
+        assert np.array_equal(result.states_batch[-1], np.broadcast_to(last, result.states_batch[-1].shape)), \
+            "batch differs from the single-vehicle path"
+    return float(error.max())
+
+
+def step_breakdown(n_vehicles: int = 10_000, repeats: int = 20):
+    """Nanoseconds per vehicle-step of each part of the loop, one thread, ``n_vehicles`` states."""
+    import numba
+
+    from flatpilot.control.dispatch import controller_batch, controller_kind
+    from flatpilot.sim.integrate import quad_rk4_batch
+    from flatpilot.vehicles.mixing import allocate_batch
+
+    p = preset(PRESET)
+    quad = Quadrotor(p, motor_dynamics=True)
+    ctrl = SE3Controller(p)
+    rng = np.random.default_rng(0)
+    x = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
+    x[:, :3] += rng.normal(0, 0.05, (n_vehicles, 3))
+    refs = np.ascontiguousarray(np.broadcast_to(Circle().flat_outputs(np.zeros(1)), (n_vehicles, 18)))
+    gains = np.ascontiguousarray(np.broadcast_to(ctrl.gains_vector(), (n_vehicles, 4)))
+    models = np.ascontiguousarray(np.broadcast_to(ctrl.packed_model(), (n_vehicles, ctrl.packed_model().size)))
+    out = np.empty((n_vehicles, 5))
+    f = np.empty((n_vehicles, 4))
+    sat = np.empty(n_vehicles, dtype=np.bool_)
+    A_inv = np.ascontiguousarray(np.linalg.inv(p.mixing_matrix))
+    zeros = np.zeros((n_vehicles, 3))
+    u = np.full((n_vehicles, 4), 1800.0)
+    x_next = np.empty_like(x)
+    key = controller_kind(ctrl).key
+    parts = {
+        "SE(3) controller": lambda: controller_batch(key, x, refs, gains, models, out),
+        "allocation": lambda: allocate_batch(out[:, :4], A_inv, p.rotor_thrust_min, p.rotor_thrust_max, f, sat),
+        "RK4 step (4 derivatives, motors on)": lambda: quad_rk4_batch(x, u, quad.plant, zeros, zeros, zeros, True,
+                                                                       DT, x_next),
+    }
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        timings = {}
+        for name, fn in parts.items():
+            fn()
+            timings[name] = best_of(lambda: [fn() for _ in range(repeats)]) / (repeats * n_vehicles) * 1e9
+        whole, _ = flatpilot_flight(n_vehicles // 10, 200)
+        timings["whole loop, one thread (guards, records, estimator included)"] = 1e9 / whole
+    finally:
+        numba.set_num_threads(threads)
+    return timings
 
 
 def _flat_dicts(steps):
@@ -99,8 +166,12 @@ def rotorpy_single_rate(steps: int) -> float | None:
         state = {k: v.copy() for k, v in x0.items()}
         for k in range(steps):
             state = vehicle.step(state, ctrl.update(k * DT, state, flats[k]), DT)
+        return state
 
-    return steps / best_of(run, repeats=2)
+    rate = steps / best_of(run, repeats=2)
+    error = np.linalg.norm(run()["x"] - Circle().flat_outputs(steps * DT)[0, :3])
+    assert error < 0.05, f"RotorPy did not track the circle (final error {error:.3g} m)"
+    return rate
 
 
 def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
@@ -129,29 +200,44 @@ def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
         state = {k: v.clone() for k, v in x0.items()}
         for k in range(steps):
             state = vehicle.step(state, ctrl.update(k * DT, state, flats[k]), DT)
+        return state
 
-    return n_vehicles * steps / best_of(run, repeats=2)
+    rate = n_vehicles * steps / best_of(run, repeats=2)
+    error = np.linalg.norm(run()["x"].numpy() - Circle().flat_outputs(steps * DT)[0, :3], axis=-1).max()
+    assert error < 0.05, f"RotorPy batched did not track the circle (final error {error:.3g} m)"
+    return rate
 
 
 def main():
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}")
-    print("SE(3) tracking, one vehicle, closed loop, 500 Hz")
-    ours = flatpilot_rate(1, 20_000)
-    hover = flatpilot_rate(1, 20_000, HoverPD)
+    print("SE(3) tracking, one vehicle, closed loop, 500 Hz, motor dynamics on")
+    ours, single = flatpilot_flight(1, 20_000)
+    err = check_flight(single, 20_000)
+    off, _ = flatpilot_flight(1, 20_000, motors=False)
+    hover, _ = flatpilot_flight(1, 20_000, HoverPD)
     peer = rotorpy_single_rate(500)
-    print(f"  flatpilot  {ours:12,.0f} steps/s   (hover PD in this run: {hover:,.0f})")
+    print(f"  flatpilot  {ours:12,.0f} steps/s  final error {err:.2e} m  (motors off {off:,.0f}; "
+          f"hover PD {hover:,.0f})")
     if peer:
         print(f"  RotorPy    {peer:12,.0f} steps/s   ratio {ours / peer:,.0f}x  (target >= 100x)")
     for n in (1_000, 10_000):
-        print(f"SE(3) tracking, batch of {n:,} vehicles")
-        ours = flatpilot_rate(n, 1_000 if n == 1_000 else 200)
-        hover = flatpilot_rate(n, 1_000 if n == 1_000 else 200, HoverPD)
+        steps = 1_000 if n == 1_000 else 200
+        print(f"SE(3) tracking, batch of {n:,} vehicles, motor dynamics on")
+        ours, batch = flatpilot_flight(n, steps)
+        _, reference = flatpilot_flight(1, steps)
+        err = check_flight(batch, steps, single=reference)
+        off, _ = flatpilot_flight(n, steps, motors=False)
+        hover, _ = flatpilot_flight(n, steps, HoverPD)
         peer = rotorpy_batch_rate(n, 50 if n == 1_000 else 10)
-        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 2,000,000; hover PD in this run: {hover:,.0f})")
+        print(f"  flatpilot  {ours:12,.0f} vehicle-steps/s  (target >= 10,000,000; bit-identical to one vehicle; "
+              f"final error {err:.2e} m; motors off {off:,.0f}; hover PD {hover:,.0f})")
         if peer:
             print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x "
                   f"(hover PD {hover / peer:,.0f}x; target >= 100x)")
+    print("per vehicle-step cost, one thread, 10,000 vehicles (ns)")
+    for name, ns in step_breakdown().items():
+        print(f"  {name:60s} {ns:8.1f}")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 Full instance (flatpilot only): 32 particles x 50 iterations x 4 flights of 10 s at 500 Hz,
 32 million vehicle-steps, Crazyflie, for the hover PD (seed 001's controller) and Lee's SE(3);
-wall time of the whole ``tune`` call (held-out validation included). Target: under 60 s.
+wall time of the whole ``tune`` call (held-out validation included). Target: under 5 s. Each run
+asserts it solved the problem: every held-out flight completed and the tuned gains track no worse
+than the defaults; the peer's best RMSE is finite and tracks (below 1 m), as does flatpilot's.
 
 Small instance, side by side: 4 particles x 2 iterations x 1 circle of 1 s at 500 Hz.
 flatpilot tunes its SE(3) controller; the peer is ``pyswarms.single.GlobalBestPSO`` calling one
@@ -46,6 +48,15 @@ def flatpilot_run(controller: str, settings: dict, executor: str):
     return time.perf_counter() - t0, result
 
 
+def check_tuned(result, label):
+    """Assert the tuning ran to the end: every held-out flight completed, the tuned gains no worse."""
+    v = result.validation
+    assert np.all(v.default_status == 0) and np.all(v.tuned_status == 0), f"{label}: a held-out flight did not complete"
+    assert np.all(np.isfinite(v.tuned_rmse)) and v.tuned_rmse.mean() <= v.default_rmse.mean() * (1 + 1e-9), \
+        f"{label}: tuned gains track worse than the defaults"
+    return v
+
+
 def peer_rate(settings: dict) -> float | None:
     """Vehicle-steps per second of pyswarms + RotorPy on ``settings``, or None when not installed."""
     try:
@@ -83,8 +94,10 @@ def peer_rate(settings: dict) -> float | None:
     swarm = pyswarms.single.GlobalBestPSO(settings["particles"], default.size,
                                           options={"c1": 1.49618, "c2": 1.49618, "w": 0.7298}, bounds=bounds)
     t0 = time.perf_counter()
-    swarm.optimize(lambda x: np.array([rmse(row) for row in x]), iters=settings["iterations"], verbose=False)
-    return vehicle_steps(settings) / (time.perf_counter() - t0)
+    best, _ = swarm.optimize(lambda x: np.array([rmse(row) for row in x]), iters=settings["iterations"], verbose=False)
+    seconds = time.perf_counter() - t0
+    assert np.isfinite(best) and best < 1.0, f"pyswarms + RotorPy did not track the circle (RMSE {best:.3g} m)"
+    return vehicle_steps(settings) / seconds
 
 
 def main():
@@ -97,11 +110,12 @@ def main():
     print(f"full instance: 32 particles x 50 iterations x 4 flights x 10 s at 500 Hz = {n / 1e6:.0f} M vehicle-steps")
     for controller in ("pd", "se3"):
         seconds, result = flatpilot_run(controller, FULL, args.executor)
-        v = result.validation
+        v = check_tuned(result, controller)
         print(f"  flatpilot {controller:4s} {seconds:7.1f} s  {n / seconds:12,.0f} vehicle-steps/s  "
-              f"(target < 60 s)  held-out RMSE {v.default_rmse.mean():.4f} -> {v.tuned_rmse.mean():.4f} m")
+              f"(target < 5 s)  held-out RMSE {v.default_rmse.mean():.4f} -> {v.tuned_rmse.mean():.4f} m")
     print("small instance: 4 particles x 2 iterations x 1 flight x 1 s at 500 Hz")
-    seconds, _ = flatpilot_run("se3", SMALL, args.executor)
+    seconds, small = flatpilot_run("se3", SMALL, args.executor)
+    assert small.validation.tuned_rmse.mean() < 1.0, "flatpilot did not track the circle"
     ours = vehicle_steps(SMALL) / seconds
     print(f"  flatpilot se3          {ours:12,.0f} vehicle-steps/s")
     peer = peer_rate(SMALL)

@@ -74,7 +74,7 @@ def test_divergence_and_nonfinite_commands_stop_with_a_status_and_no_nan():
             out[:, 0] = np.where(t > 0.5, 1e308, 0.0)
             return out
 
-    res = simulate(QUAD, HoverPD(P), FarAway(), dt=0.01)
+    res = simulate(QUAD, HoverPD(P), FarAway(), dt=0.01, track_limit=None)  # the command, not the guard
     assert res.status is ExitStatus.NONFINITE_COMMAND and np.isclose(res.end_time[0], 0.51)
     assert np.all(np.isfinite(res.states)) and np.all(np.isfinite(res.rotor_thrusts))
 

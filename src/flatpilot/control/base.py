@@ -149,7 +149,7 @@ class QuadController:
         numpy.ndarray, shape (N, 5) or (5,)
             ``[F, Mx, My, Mz, Psi]`` per vehicle (N, N m, dimensionless).
         """
-        from flatpilot.control.dispatch import controller_batch, controller_kind
+        from flatpilot.control.dispatch import controller_batch, controller_kind, specialized
 
         x = check_array("states", states)
         single = x.ndim == 1
@@ -164,5 +164,6 @@ class QuadController:
         gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, self.gains_vector().size)))
         models = np.ascontiguousarray(np.broadcast_to(self.packed_model(), (n, self.packed_model().size)))
         out = np.empty((n, CONTROL_OUT_DIM))
-        controller_batch(controller_kind(self).key, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains, models, out)
+        specialized(controller_batch, (controller_kind(self).key,), np.ascontiguousarray(x[:, :STATE_DIM]), r, gains,
+                    models, out)
         return out[0] if single else out

@@ -7,8 +7,9 @@ class following the contract in ``docs/develop.md``) with a compiled kernel::
 
 writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`). It is registered with one
 line, :func:`register_controller`; the simulator's compiled loop is specialized per kind at
-compile time (:func:`call_controller` resolves the kernel from the registry while numba types
-the loop, so there is no run-time branch and numba's on-disk cache keeps each specialization):
+compile time (:func:`call_controller` resolves the kernel from the registry, by the kind's
+integer-literal key, while numba types the loop, so there is no run-time branch and numba's
+on-disk cache keeps each specialization):
 
 =========== ========================================== ==============================
 kind        class                                      kernel
@@ -18,7 +19,7 @@ kind        class                                      kernel
 ``se3``     :class:`~flatpilot.control.SE3Controller`  :func:`~flatpilot.control.se3.se3_kernel`
 =========== ========================================== ==============================
 
-The specialization key is the kind's name plus a digest of the kernel's source, so editing a
+The specialization key is a digest of the kind's name and its kernel's source, so editing a
 registered kernel compiles a new loop instead of loading a stale one (kernels it calls in turn
 follow numba's usual rule: clear the cache after editing them).
 
@@ -57,7 +58,7 @@ from numba.extending import overload
 from flatpilot.errors import InvalidInput
 
 __all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
-           "call_controller", "controller_batch", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
+           "call_controller", "controller_batch", "specialized", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
            "kernel_key"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
@@ -80,23 +81,26 @@ class ControllerKind:
     reads : str
         The state layout the kernel reads (the first entries of the state it is given):
         ``"quadrotor"`` is the 13-entry layout of :mod:`flatpilot.vehicles.layout`.
-    key : str
-        The compiled loop's specialization key (name and kernel digest).
+    key : int
+        The compiled loop's specialization key (digest of the name and the kernel's source).
     """
 
     name: str
     cls: type
     kernel: object
     reads: str
-    key: str
+    key: int
 
 
 _BY_CLASS: dict[type, ControllerKind] = {}
 _BY_KEY: dict[str, ControllerKind] = {}
 
 
-def kernel_key(name: str, *kernels) -> str:
-    """``name@digest``: a kind's specialization key (digest of its kernels' Python source).
+def kernel_key(name: str, *kernels) -> int:
+    """A kind's specialization key: a 62-bit digest of its name and its kernels' Python source.
+
+    An integer, not a string: a literal integer costs nothing at run time, where a string literal
+    would be materialized at every call of a kernel.
 
     Parameters
     ----------
@@ -112,7 +116,7 @@ def kernel_key(name: str, *kernels) -> str:
             digest.update(inspect.getsource(func).encode())
         except (OSError, TypeError):
             digest.update(func.__qualname__.encode())
-    return f"{name}@{digest.hexdigest()[:12]}"
+    return int(digest.hexdigest()[:15], 16) >> 2
 
 
 def register_controller(cls, kernel, *, reads: str = "quadrotor") -> ControllerKind:
@@ -176,14 +180,40 @@ def controller_kind(controller) -> ControllerKind:
                        "(register_controller(cls, kernel), or give simulate an object with wrench(states, refs))")
 
 
+_ENTRIES: dict = {}
+
+
+def specialized(dispatcher, keys, *args):
+    """Call ``dispatcher(*keys, *args)`` through its compiled specialization for the literal ``keys``.
+
+    A function that forces its leading arguments to be literals retypes itself on every call
+    from Python before it finds the literal specialization; this compiles (or loads from the
+    disk cache) the specialization once and then calls it directly.
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        A compiled function whose leading ``len(keys)`` arguments are integer-literal keys.
+    keys : tuple of int
+        The keys.
+    *args
+        The remaining arguments.
+    """
+    sig = tuple(types.literal(k) for k in keys) + tuple(nb.typeof(a) for a in args)
+    entry = _ENTRIES.get((dispatcher, sig))
+    if entry is None:
+        entry = _ENTRIES[(dispatcher, sig)] = dispatcher.compile(sig)
+    return entry(*keys, *args)
+
+
 def call_controller(key, x, ref, gains, model, out):
-    """Compiled-code entry: the kernel registered under ``key`` (a string literal) on one vehicle."""
+    """Compiled-code entry: the kernel registered under ``key`` (an integer literal) on one vehicle."""
     raise NotImplementedError("call_controller runs inside compiled code only")
 
 
 @overload(call_controller)
 def _call_controller(key, x, ref, gains, model, out):
-    if not isinstance(key, types.StringLiteral):
+    if not isinstance(key, types.IntegerLiteral):
         return None
     kernel = _BY_KEY[key.literal_value].kernel
 
@@ -274,8 +304,8 @@ def wrench_batch(controllers, states, refs):
     gains = np.stack([c.gains_vector() for c in controllers])
     models = np.stack([c.packed_model() for c in controllers])
     out = np.empty((n, CONTROL_OUT_DIM))
-    controller_batch(controller_kind(controllers[0]).key, np.ascontiguousarray(x[:, :STATE_DIM]), r, gains,
-                     models, out)
+    specialized(controller_batch, (controller_kind(controllers[0]).key,), np.ascontiguousarray(x[:, :STATE_DIM]), r,
+                gains, models, out)
     return out
 
 

@@ -1,7 +1,7 @@
 """The compiled closed loop: plant -> estimator -> controller -> actuation -> RK4, for a batch.
 
 One loop serves every registered (plant, estimator, controller) combination: the three kinds'
-keys are string literals (:mod:`flatpilot.sim.kinds`, :mod:`flatpilot.control.dispatch`), so
+keys are integer literals (:mod:`flatpilot.sim.kinds`, :mod:`flatpilot.control.dispatch`), so
 numba compiles (and caches on disk) one specialization per combination, with no run-time branch.
 
 Per vehicle and step ``k`` (time ``t_k = k dt``):
@@ -20,7 +20,7 @@ repeat the last recorded ones (never NaN).
 
 Array arguments (N vehicles, n state entries, ``M = steps // stride + 1`` recorded rows):
 ``x0 (N, n)``; ``refs (R, steps + 1, 18)`` with ``ref_index (N,)``; ``gains (N, G)``;
-``models (N, P)``; ``plants (N, Q)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
+``models (N, P)``; ``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
 place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)``; ``limits (N, 3)``
 ``[floor z, tracking limit, body radius]``; the packed world (:func:`flatpilot.sim.guards.pack_world`).
 Outputs, vehicle-major so each vehicle writes its own memory: ``states_out (N, M, n)``,
@@ -101,7 +101,7 @@ def _before_control(plant_key, estimator_key, v, k, x, ref, limits, world_boxes,
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _after_control(plant_key, v, k, x, ctrl, plant, inputs, applied, wind_row, force_row, torque_row, dt,
+def _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, wind_row, force_row, torque_row, dt,
                    steps, stride, control_out, applied_out, status, end_step, saturated_steps, x_next, work):
     """Steps 3-4 for vehicle ``v`` given its command ``ctrl``; False when it stopped or finished.
 
@@ -116,7 +116,7 @@ def _after_control(plant_key, v, k, x, ctrl, plant, inputs, applied, wind_row, f
             if record:
                 _keep_previous(v, row, control_out, applied_out)
             return False
-    if call_actuate(plant_key, ctrl, plant, inputs, applied) and k < steps:
+    if call_actuate(plant_key, ctrl, plant, actuator, inputs, applied) and k < steps:
         saturated_steps[v] += 1
     if record:
         for i in range(ctrl.shape[0]):
@@ -168,7 +168,7 @@ def _start(v, x0, inputs, status, end_step, saturated_steps, steps, x):
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_index, gains, models, plants,
-                    est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
+                    actuators, est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
                     noise, noise_index, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds,
                     dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                     status, end_step, saturated_steps, end_kinematics):
@@ -178,14 +178,14 @@ def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_inde
     literally(controller_key)
     for v in nb.prange(x0.shape[0]):
         _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v], plants[v],
-                 est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
+                 actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
                  noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
                  world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                  status, end_step, saturated_steps, end_kinematics)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, plant, est_params_v,
+def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, plant, actuator, est_params_v,
              est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes, world_faces,
              world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
              status, end_step, saturated_steps, end_kinematics):
@@ -206,7 +206,7 @@ def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, mo
                                status, end_step, meas):
             break
         call_controller(controller_key, meas, ref_v[k], gains_v, model_v, ctrl)
-        if not _after_control(plant_key, v, k, x, ctrl, plant, inputs, applied, _row(wind_v, k), _row(force_v, k),
+        if not _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, _row(wind_v, k), _row(force_v, k),
                               _row(torque_v, k), dt, steps, stride, control_out, applied_out, status, end_step,
                               saturated_steps, x_next, work):
             break
@@ -240,7 +240,7 @@ def before_control_batch(plant_key, estimator_key, k, active, x, refs, ref_index
 
 
 @nb.njit(cache=True, error_model="numpy")
-def after_control_batch(plant_key, k, active, x, ctrl, plants, inputs, applied, wind, wind_index, force,
+def after_control_batch(plant_key, k, active, x, ctrl, plants, actuators, inputs, applied, wind, wind_index, force,
                         force_index, torque, torque_index, dt, steps, stride, control_out, applied_out, status,
                         end_step, saturated_steps):
     """Steps 3-4 for every ``active`` vehicle given the commands ``ctrl (N, 5)``."""
@@ -250,7 +250,7 @@ def after_control_batch(plant_key, k, active, x, ctrl, plants, inputs, applied, 
     work = np.empty((5, n))
     for v in range(x.shape[0]):
         if active[v]:
-            active[v] = _after_control(plant_key, v, k, x[v], ctrl[v], plants[v], inputs[v], applied[v],
+            active[v] = _after_control(plant_key, v, k, x[v], ctrl[v], plants[v], actuators[v], inputs[v], applied[v],
                                        _row(wind[wind_index[v]], k), _row(force[force_index[v]], k),
                                        _row(torque[torque_index[v]], k), dt, steps, stride, control_out,
                                        applied_out, status, end_step, saturated_steps, x_next, work)

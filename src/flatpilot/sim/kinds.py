@@ -65,6 +65,8 @@ class PlantKind:
         Whether a vehicle object is of this kind (the first registered kind that accepts wins).
     pack : callable ``(vehicle) -> ndarray (Q,)``
         The vehicle's plant row, read by the kernels.
+    actuator : callable ``(vehicle) -> ndarray (R, C)``
+        A per-vehicle constant matrix handed to ``actuate`` (the quadrotor's inverse mixing matrix).
     size : callable ``(vehicle) -> float``
         Radius (m) of the sphere that holds the body: collisions, and the default tracking limit.
     lag : callable ``(vehicle) -> float``
@@ -74,7 +76,7 @@ class PlantKind:
     input_dim, applied_dim : int
         Widths of the plant inputs and of the recorded applied actuation (rotor thrusts).
     actuate, step, state_ok, kinematics : numba dispatchers
-        ``actuate(command (5,), plant (Q,), inputs (U,), applied (A,)) -> bool`` (saturated);
+        ``actuate(command (5,), plant (Q,), actuator (R, C), inputs (U,), applied (A,)) -> bool`` (saturated);
         ``step(x (n,), inputs (U,), plant (Q,), wind (3,), force (3,), torque (3,), dt, out (n,), work (5, n))``;
         ``state_ok(x (n,)) -> bool`` (within the finite range);
         ``kinematics(x (n,)) -> (px, py, pz, vx, vy, vz)`` of the tracked point (m, m/s, world).
@@ -83,6 +85,7 @@ class PlantKind:
     name: str
     accepts: Callable
     pack: Callable
+    actuator: Callable
     size: Callable
     lag: Callable
     provides: str
@@ -92,7 +95,7 @@ class PlantKind:
     step: object
     state_ok: object
     kinematics: object
-    key: str = ""
+    key: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,7 +125,7 @@ class EstimatorKind:
     params: Callable
     output_dim: Callable
     kernel: object
-    key: str = ""
+    key: int = 0
 
 
 _PLANTS: dict[str, PlantKind] = {}
@@ -220,7 +223,7 @@ def estimator_kind(estimator) -> EstimatorKind:
 
 # ---- compiled-code entries: resolved from a string-literal key while numba types the loop -----
 
-def call_actuate(key, command, plant, inputs, applied):
+def call_actuate(key, command, plant, actuator, inputs, applied):
     """Compiled-code entry: the plant kind ``key``'s ``actuate``."""
     raise NotImplementedError("compiled code only")
 
@@ -246,17 +249,17 @@ def call_estimate(key, k, dt, x, noise, params, memory, inputs, out):
 
 
 def _kernel(key, role):
-    if not isinstance(key, types.StringLiteral):
+    if not isinstance(key, types.IntegerLiteral):
         return None
     return getattr(_BY_KEY[key.literal_value], role)
 
 
 @overload(call_actuate)
-def _actuate(key, command, plant, inputs, applied):
+def _actuate(key, command, plant, actuator, inputs, applied):
     kernel = _kernel(key, "actuate")
     if kernel is None:
         return None
-    return lambda key, command, plant, inputs, applied: kernel(command, plant, inputs, applied)
+    return lambda key, command, plant, actuator, inputs, applied: kernel(command, plant, actuator, inputs, applied)
 
 
 @overload(call_step)
@@ -321,7 +324,7 @@ def _register_builtin():
     from flatpilot.vehicles.quadrotor import Quadrotor
 
     size = lambda v: 1.5 * v.params.arm_length  # noqa: E731  (the planner's default body radius)
-    common = dict(pack=qp.plant_row, size=size, provides="quadrotor", input_dim=4, applied_dim=4,
+    common = dict(pack=qp.plant_row, actuator=qp.actuator_matrix, size=size, provides="quadrotor", input_dim=4, applied_dim=4,
                   state_ok=qp.state_ok, kinematics=qp.kinematics)
     register_plant(PlantKind(
         name="quadrotor", accepts=lambda v: isinstance(v, Quadrotor) and not v.motor_dynamics,

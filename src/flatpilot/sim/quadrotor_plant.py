@@ -8,7 +8,7 @@ share these kernels: ``quadrotor`` (rotor thrusts held over the step) and ``quad
 
 Kernel signatures (the plant contract of ``docs/develop.md``)::
 
-    actuate(command (5,), plant (Q,), inputs (4,), applied (4,)) -> saturated (bool)
+    actuate(command (5,), plant (Q,), actuator (4, 4), inputs (4,), applied (4,)) -> saturated (bool)
     step(x (n,), inputs (4,), plant (Q,), wind (3,), force (3,), torque (3,), dt, out (n,), work (5, n))
     state_ok(x (n,)) -> bool
     kinematics(x (n,)) -> (px, py, pz, vx, vy, vz)
@@ -18,9 +18,9 @@ Examples
 >>> import numpy as np
 >>> from flatpilot.vehicles import Quadrotor, preset
 >>> quad = Quadrotor(preset("crazyflie"))
->>> row = plant_row(quad)
+>>> row, A_inv = plant_row(quad), actuator_matrix(quad)
 >>> f, u = np.empty(4), np.empty(4)
->>> bool(actuate_thrusts(np.array([quad.params.weight, 0, 0, 0, 0.0]), row, u, f)), np.allclose(f, quad.params.hover_thrust)
+>>> bool(actuate_thrusts(np.array([quad.params.weight, 0, 0, 0, 0.0]), row, A_inv, u, f)), np.allclose(f, quad.params.hover_thrust)
 (False, True)
 """
 
@@ -36,7 +36,7 @@ from flatpilot.vehicles.layout import (
 )
 from flatpilot.vehicles.mixing import allocate_one
 
-__all__ = ["plant_row", "actuate_thrusts", "actuate_speeds", "step_thrusts", "step_speeds", "state_ok",
+__all__ = ["plant_row", "actuator_matrix", "actuate_thrusts", "actuate_speeds", "step_thrusts", "step_speeds", "state_ok",
            "kinematics", "MAX_POSITION", "MAX_SPEED", "MAX_BODY_RATE"]
 
 #: The finite range of the state (m, m/s, rad/s): beyond it a flight has ``DIVERGED``.
@@ -57,26 +57,29 @@ def plant_row(vehicle) -> np.ndarray:
     return row
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _allocate(command, plant, applied):
-    """Rotor thrusts within limits for the wrench ``command[0:4]``; returns whether it saturated."""
-    A_inv = plant[PLANT_MIXING_INV:PLANT_MIXING_INV + 16].reshape((4, 4))
-    return allocate_one(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], applied)
+def actuator_matrix(vehicle) -> np.ndarray:
+    """The inverse mixing matrix of the plant row (``PLANT_MIXING_INV``), shape (4, 4).
+
+    Parameters
+    ----------
+    vehicle : Quadrotor
+    """
+    return vehicle.plant[PLANT_MIXING_INV:PLANT_MIXING_INV + 16].reshape(4, 4).copy()
 
 
 @nb.njit(cache=True, error_model="numpy")
-def actuate_thrusts(command, plant, inputs, applied):
+def actuate_thrusts(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are the rotor thrusts themselves (N)."""
-    saturated = _allocate(command, plant, applied)
+    saturated = allocate_one(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], applied)
     for i in range(4):
         inputs[i] = applied[i]
     return saturated
 
 
 @nb.njit(cache=True, error_model="numpy")
-def actuate_speeds(command, plant, inputs, applied):
+def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
-    saturated = _allocate(command, plant, applied)
+    saturated = allocate_one(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], applied)
     kt, lo, hi = plant[PLANT_K_THRUST], plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX]
     for i in range(4):
         inputs[i] = min(max(np.sqrt(max(applied[i], 0.0) / kt), lo), hi)

@@ -28,7 +28,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flatpilot.control.dispatch import check_reference, controller_kind
+from flatpilot.control.dispatch import check_reference, controller_kind, specialized
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, run_closed_loop,
                                        start_batch)
@@ -37,7 +37,7 @@ from flatpilot.sim.guards import pack_world
 from flatpilot.sim.kinds import Measured, estimator_kind, plant_kind
 from flatpilot.sim.reference import evaluate_reference
 from flatpilot.sim.result import SimulationResult
-from flatpilot.sim.stability import largest_stable_step, spectral_radius
+from flatpilot.sim.stability import check_step as refuse_unstable_step
 from flatpilot.vehicles.layout import CONTROL_OUT_DIM, FLAT_POS, FLAT_YAW, QUAT
 
 __all__ = ["simulate", "TRACK_LIMIT_DIAMETERS"]
@@ -172,7 +172,7 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     packed_world = pack_world(world)
     limits = _limits(plant, vehicles, world, floor, track_limit, n)
     if check_step and not python_law:
-        _check_step(plant, vehicles, controllers, dt)
+        refuse_unstable_step(vehicles, controllers, dt)
     refs, ref_index = _distinct_references(references, t, n)
     x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
     single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
@@ -227,27 +227,6 @@ def _limits(plant, vehicles, world, floor, track_limit, n):
     return out
 
 
-def _check_step(plant, vehicles, controllers, dt):
-    """Refuse ``dt`` above the largest stable step of any (vehicle, controller) pair of the batch."""
-    seen = {}
-    for i in range(max(len(vehicles), len(controllers))):
-        v, c = vehicles[i % len(vehicles)], controllers[i % len(controllers)]
-        gains = getattr(c, "loop_gains", None)
-        loops = np.asarray(gains(), float).reshape(-1, 2) if callable(gains) else np.zeros((0, 2))
-        tau = plant.lag(v)
-        seen.setdefault((tau, loops.tobytes()), (v, c, loops, tau))
-    for v, c, loops, tau in seen.values():
-        ab = loops if loops.size else np.zeros((1, 2))
-        if np.all(spectral_radius(ab[:, 0], ab[:, 1], tau, dt) <= 1.0 + 1e-12):
-            continue
-        limit = largest_stable_step(loops, tau)
-        name = getattr(getattr(v, "params", None), "name", type(v).__name__)
-        raise InvalidInput(
-            f"dt: {dt} s is above the largest stable step {limit:.6g} s for {type(c).__name__} on {name!r} "
-            f"(linearized feedback loops under RK4 with the command held over the step"
-            f"{f', motor time constant {tau} s' if tau else ''}); use dt <= {limit:.6g}")
-
-
 def _distinct_references(references, t, n):
     """Each distinct reference object evaluated once on ``t``: ``(R, K, 18)`` and an index (N,)."""
     slot = {}
@@ -274,6 +253,7 @@ class _Flight:
         self.refs, self.ref_index, self.x0, self.dist, self.limits, self.world = refs, ref_index, x0, dist, limits, world
         self.dt, self.steps, self.stride = dt, steps, stride
         self.plants = take(np.stack([plant.pack(v) for v in vehicles]))
+        self.actuators = take(np.stack([plant.actuator(v) for v in vehicles]))
         self.est_params = take(np.atleast_2d(estimate.params(estimator)))
         self.est_memory = np.ascontiguousarray(estimate.memory(estimator, x0))
         self.rows = steps // stride + 1
@@ -294,9 +274,9 @@ class _Flight:
         """The whole flight in the compiled loop."""
         gains = self.take(np.stack([c.gains_vector() for c in controllers]))
         models = self.take(np.stack([c.packed_model() for c in controllers]))
-        run_closed_loop(
-            self.plant.key, self.estimate.key, control.key, self.x0, self.refs, self.ref_index, gains, models,
-            self.plants, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
+        specialized(
+            run_closed_loop, (self.plant.key, self.estimate.key, control.key), self.x0, self.refs, self.ref_index, gains, models,
+            self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
             self.dt, self.steps, self.stride, self.states, self.control, self.applied, self.estimates,
             self.status, self.end_step, self.sat, self.end_kinematics)
 
@@ -310,21 +290,21 @@ class _Flight:
         ctrl = np.zeros((n, CONTROL_OUT_DIM))
         active = np.ones(n, dtype=np.bool_)
         wind, wind_i, force, force_i, torque, torque_i, noise, noise_i = self.disturbance_args
-        start_batch(self.x0, inputs, self.status, self.end_step, self.sat, self.steps, x)
+        specialized(start_batch, (), self.x0, inputs, self.status, self.end_step, self.sat, self.steps, x)
         for k in range(self.steps + 1):
-            before_control_batch(self.plant.key, self.estimate.key, k, active, x, self.refs, self.ref_index,
+            specialized(before_control_batch, (self.plant.key, self.estimate.key), k, active, x, self.refs, self.ref_index,
                                  self.limits, *self.world, self.est_params, self.est_memory, inputs, noise, noise_i,
                                  self.dt, self.stride, self.states, self.control, self.applied, self.estimates,
                                  self.status, self.end_step, meas)
             if not active.any():
                 break
             ctrl[active] = _law_output(law, meas[active], self.refs[self.ref_index[active], k])
-            after_control_batch(self.plant.key, k, active, x, ctrl, self.plants, inputs, applied, wind, wind_i,
+            specialized(after_control_batch, (self.plant.key,), k, active, x, ctrl, self.plants, self.actuators, inputs, applied, wind, wind_i,
                                 force, force_i, torque, torque_i, self.dt, self.steps, self.stride, self.control,
                                 self.applied, self.status, self.end_step, self.sat)
             if not active.any():
                 break
-        finish_batch(self.plant.key, x, self.stride, self.states, self.control, self.applied, self.estimates,
+        specialized(finish_batch, (self.plant.key,), x, self.stride, self.states, self.control, self.applied, self.estimates,
                      self.end_step, self.end_kinematics)
 
     def result(self, t, single):

@@ -17,6 +17,8 @@ is not a proof for large manoeuvres (those also end with a status, never silentl
 Examples
 --------
 >>> import numpy as np
+
+from flatpilot.errors import InvalidInput
 >>> h = largest_stable_step(np.array([[625.0, 45.0]]), 0.0)     # 25 rad/s attitude loop, no lag
 >>> bool(0.03 < h < 0.05), bool(spectral_radius(625.0, 45.0, 0.0, 0.9 * h) <= 1.0)
 (True, True)
@@ -26,7 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["spectral_radius", "largest_stable_step", "sampled_loop"]
+from flatpilot.errors import InvalidInput
+
+__all__ = ["spectral_radius", "largest_stable_step", "sampled_loop", "check_step"]
 
 
 def sampled_loop(a, b, tau, h) -> np.ndarray:
@@ -108,3 +112,44 @@ def largest_stable_step(loops, tau, *, upper: float = 10.0) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return float(lo)
+
+
+def check_step(vehicles, controllers, dt) -> None:
+    """Refuse ``dt`` above the largest stable step of any (vehicle, controller) pair of a batch.
+
+    Parameters
+    ----------
+    vehicles : sequence of vehicles
+        Registered plant kinds (their ``lag`` is the actuator time constant).
+    controllers : sequence of controllers
+        Their optional ``loop_gains()`` (L, 2); a controller without it adds no loop.
+    dt : float
+        The step (s).
+
+    Raises
+    ------
+    InvalidInput
+        Naming the largest stable step, when ``dt`` is above it for some pair.
+    """
+    from flatpilot.sim.kinds import plant_kind
+
+    pairs = {}
+    for i in range(max(len(vehicles), len(controllers))):
+        v, c = vehicles[i % len(vehicles)], controllers[i % len(controllers)]
+        pairs.setdefault((id(v), id(c)), (v, c))
+    seen = {}
+    for v, c in pairs.values():
+        gains = getattr(c, "loop_gains", None)
+        loops = np.asarray(gains(), float).reshape(-1, 2) if callable(gains) else np.zeros((0, 2))
+        tau = plant_kind(v).lag(v)
+        seen.setdefault((tau, loops.tobytes()), (v, c, loops, tau))
+    for v, c, loops, tau in seen.values():
+        ab = loops if loops.size else np.zeros((1, 2))
+        if np.all(spectral_radius(ab[:, 0], ab[:, 1], tau, dt) <= 1.0 + 1e-12):
+            continue
+        limit = largest_stable_step(loops, tau)
+        name = getattr(getattr(v, "params", None), "name", type(v).__name__)
+        raise InvalidInput(
+            f"dt: {dt} s is above the largest stable step {limit:.6g} s for {type(c).__name__} on {name!r} "
+            f"(linearized feedback loops under RK4 with the command held over the step"
+            f"{f', motor time constant {tau} s' if tau else ''}); use dt <= {limit:.6g}")

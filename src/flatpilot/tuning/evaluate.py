@@ -4,7 +4,9 @@
 ``j = p S + s`` flies scenario ``s`` with the gains of particle ``p``), flown by a single
 :func:`flatpilot.sim.simulate` call for the longest scenario window, each vehicle starting on its
 reference plus the scenario's offset (unless the scenario gives an initial state); each flight is scored over its
-own window (:mod:`flatpilot.tuning.costs`). Each scenario's reference is sampled once on the
+own window (:mod:`flatpilot.tuning.costs`). The step is checked against the template's
+largest stable step once; a particle whose gains are unstable at that step is not refused: its
+flight ends early (``DIVERGED``, ``CRASHED``, ``LOST_TRACK``) and is scored as such. Each scenario's reference is sampled once on the
 simulation's time grid and reused by every particle and iteration (the same numbers the reference
 itself gives). Vehicles of a batch never interact, so a chunk of
 particles costs exactly what it costs inside the whole swarm: executors may split the swarm at
@@ -33,6 +35,7 @@ import numpy as np
 from flatpilot.control import QuadController
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim import simulate
+from flatpilot.sim.stability import check_step
 from flatpilot.tuning.costs import CostModel, flight_costs, particle_costs
 from flatpilot.trajectory.flatness import flat_state
 from flatpilot.tuning.references import Scenario
@@ -128,6 +131,7 @@ class SwarmEvaluator:
         object.__setattr__(self, "_sampled", tuple(SampledReference(s.reference) for s in scenarios))
         object.__setattr__(self, "vehicle", self.vehicle or Quadrotor(self.template.model))
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
+        check_step([self.vehicle], [self.template], self.dt)
         if not isinstance(self.record_every, (int, np.integer)) or self.record_every < 1:
             raise InvalidInput(f"record_every: expected a positive integer, got {self.record_every!r}")
 
@@ -154,7 +158,8 @@ class SwarmEvaluator:
         references = list(self._sampled) * g.shape[0]
         hover = [s.initial_state if s.initial_state is not None else self._start(s) for s in self.scenarios]
         return simulate(self.vehicle, controllers, references, duration=self.flight_time, dt=self.dt,
-                        initial_state=np.tile(np.stack(hover), (g.shape[0], 1)), record_every=self.record_every)
+                        initial_state=np.tile(np.stack(hover), (g.shape[0], 1)), record_every=self.record_every,
+                        check_step=False)
 
     def flight_costs(self, gains) -> np.ndarray:
         """Cost of each particle on each scenario, shape (P, S) (see :mod:`flatpilot.tuning.costs`)."""
