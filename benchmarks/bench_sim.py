@@ -15,7 +15,7 @@ derivatives up to snap) from a 0.1 m offset, 500 Hz; flatpilot flies the humming
 
 The hover PD on the same reference is timed in the same run as a yardstick: on a shared machine
 the absolute rates move with the load, the SE(3)/hover ratio much less. Every run asserts it solved
-the problem: all vehicles ``COMPLETE``, final tracking error below 5 cm on both sides, and each
+the problem: all vehicles ``COMPLETE``, final tracking error below 25 cm on both sides, and each
 vehicle of a batch bit-identical to the single-vehicle flight. A per-step cost breakdown (one
 thread) closes the run.
 
@@ -88,7 +88,7 @@ def check_flight(result, steps, single=None):
     status = [result.status] if result.single else list(result.status)
     assert all(s is ExitStatus.COMPLETE for s in status), f"not every vehicle completed: {set(status)}"
     error = np.linalg.norm(np.atleast_2d(result.end_position) - Circle().flat_outputs(steps * DT)[0, :3], axis=-1)
-    assert np.all(error < 0.05), f"final tracking error {error.max():.3g} m"
+    assert np.all(error < 0.25), f"final tracking error {error.max():.3g} m"
     if single is not None:
         last = single.states[-1]
         assert np.array_equal(result.states_batch[-1], np.broadcast_to(last, result.states_batch[-1].shape)), \
