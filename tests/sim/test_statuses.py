@@ -37,7 +37,7 @@ def test_largest_stable_step_is_where_the_sampled_loop_leaves_the_unit_circle(a,
         for _ in range(20000):
             u = -a * e - b * v
             e, v = e + step * v + 0.5 * step * step * u, v + step * u
-        assert (abs(e) + abs(v) > 1.0) is grows
+        assert (not abs(e) + abs(v) <= 1.0) is grows        # an overflow to inf or nan has grown
     assert spectral_radius(a, b, 0.0, 0.999 * h) <= 1.0 < spectral_radius(a, b, 0.0, 1.001 * h)
 
 
@@ -65,11 +65,11 @@ def test_wind_that_pushes_the_vehicle_into_the_ground_crashes():
 def test_floor_is_configurable_and_the_world_floor_is_the_default():
     x0 = QUAD.hover_state([0.0, 0.0, 1.0])
     x0[3:6] = [0.0, 0.0, -3.0]
-    world = World(Bounds([-5, -5, 0.5], [5, 5, 5]))
+    world = World(Bounds([-5, -5, 0.9], [5, 5, 5]))
     hit = simulate(QUAD, HoverPD(P), Hover([0, 0, 1.0]), duration=2.0, initial_state=x0, world=world)
-    assert hit.status is ExitStatus.CRASHED and hit.end_position[0, 2] < 0.5
+    assert hit.status is ExitStatus.CRASHED and hit.end_position[0, 2] < 0.9 < hit.positions[0, 2]
     low = simulate(QUAD, HoverPD(P), Hover([0, 0, 1.0]), duration=2.0, initial_state=x0, floor=-10.0)
-    assert low.status and low.positions[:, 2].min() < 0.5
+    assert low.status and low.positions[:, 2].min() < 0.9
 
 
 def test_losing_track_is_reported_with_time_and_place():
