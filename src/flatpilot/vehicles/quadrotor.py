@@ -45,15 +45,17 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
 from flatpilot.vehicles import layout as L
-from flatpilot.vehicles.layout import PLANT_DIM, STATE_DIM, STATE_DIM_WITH_MOTORS
+from flatpilot.vehicles.layout import (
+    PLANT_DIM, PLANT_DRAG as _DRAG, PLANT_GRAVITY as _G, PLANT_INERTIA as _J, PLANT_INERTIA_INV as _JINV,
+    PLANT_K_THRUST as _KT, PLANT_MASS as _M, PLANT_MIXING as _MIX, PLANT_MIXING_INV as _AINV,
+    PLANT_MOTOR_TAU as _TAU, PLANT_THRUST_MAX as _FMAX, PLANT_THRUST_MIN as _FMIN, STATE_DIM, STATE_DIM_WITH_MOTORS,
+)
 from flatpilot.vehicles.params import QuadrotorParams
 
 __all__ = ["Quadrotor", "pack_plant", "PLANT_DIM", "aero_wrench"]
 
-# Offsets into the packed plant vector (layout.PLANT_*), as integers for the kernels' slicing.
-_M, _G, _KT, _TAU = L.PLANT_MASS, L.PLANT_GRAVITY, L.PLANT_K_THRUST, L.PLANT_MOTOR_TAU
-_J, _JINV, _MIX, _DRAG = L.PLANT_INERTIA.start, L.PLANT_INERTIA_INV.start, L.PLANT_MIXING.start, L.PLANT_LINEAR_DRAG.start
-_RPOS, _CD = L.PLANT_ROTOR_POSITIONS.start, L.PLANT_PARASITIC_DRAG.start
+# Packed plant vector for compiled kernels: offsets named in flatpilot.vehicles.layout.
+_RPOS, _CD = L.PLANT_ROTOR_POSITIONS, L.PLANT_PARASITIC_DRAG
 _KD, _KZ, _KH, _KF, _AERO = L.PLANT_ROTOR_DRAG, L.PLANT_INFLOW, L.PLANT_LIFT, L.PLANT_FLAPPING, L.PLANT_AERO
 
 
@@ -64,16 +66,16 @@ def pack_plant(params: QuadrotorParams) -> np.ndarray:
     """
     v = np.zeros(PLANT_DIM)
     v[L.PLANT_MASS], v[L.PLANT_GRAVITY] = params.mass, params.gravity
-    v[L.PLANT_INERTIA] = params.inertia.ravel()
-    v[L.PLANT_INERTIA_INV] = np.linalg.inv(params.inertia).ravel()
-    v[L.PLANT_MIXING] = params.mixing_matrix.ravel()
-    v[L.PLANT_LINEAR_DRAG] = params.drag_coefficients
+    v[_J:_J + 9] = params.inertia.ravel()
+    v[_JINV:_JINV + 9] = np.linalg.inv(params.inertia).ravel()
+    v[_MIX:_MIX + 16] = params.mixing_matrix.ravel()
+    v[_DRAG:_DRAG + 3] = params.drag_coefficients
     v[L.PLANT_K_THRUST] = params.k_thrust or 0.0
     v[L.PLANT_MOTOR_TAU] = params.motor_time_constant or 0.0
     v[L.PLANT_THRUST_MIN], v[L.PLANT_THRUST_MAX] = params.rotor_thrust_min, params.rotor_thrust_max
-    v[L.PLANT_MIXING_INV] = np.linalg.inv(params.mixing_matrix).ravel()
-    v[L.PLANT_ROTOR_POSITIONS] = params.rotor_positions.ravel()
-    v[L.PLANT_PARASITIC_DRAG] = params.parasitic_drag
+    v[_AINV:_AINV + 16] = np.linalg.inv(params.mixing_matrix).ravel()
+    v[_RPOS:_RPOS + 12] = params.rotor_positions.ravel()
+    v[_CD:_CD + 3] = params.parasitic_drag
     v[L.PLANT_ROTOR_DRAG] = params.rotor_drag_coefficient
     v[L.PLANT_INFLOW] = params.induced_inflow_coefficient
     v[L.PLANT_LIFT] = params.translational_lift_coefficient
