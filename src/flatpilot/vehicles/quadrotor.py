@@ -48,7 +48,7 @@ from flatpilot.vehicles import layout as L
 from flatpilot.vehicles.layout import (
     PLANT_DIM, PLANT_DRAG as _DRAG, PLANT_GRAVITY as _G, PLANT_INERTIA as _J, PLANT_INERTIA_INV as _JINV,
     PLANT_K_THRUST as _KT, PLANT_MASS as _M, PLANT_MIXING as _MIX, PLANT_MIXING_INV as _AINV,
-    PLANT_MOTOR_TAU as _TAU, PLANT_THRUST_MAX as _FMAX, PLANT_THRUST_MIN as _FMIN, STATE_DIM, STATE_DIM_WITH_MOTORS,
+    PLANT_MOTOR_TAU as _TAU, STATE_DIM, STATE_DIM_WITH_MOTORS,
 )
 from flatpilot.vehicles.params import QuadrotorParams
 
