@@ -12,7 +12,7 @@ __version__ = "0.1.0"
 
 _SUBPACKAGES = {
     "errors", "geometry", "vehicles", "world", "planning", "trajectory", "control",
-    "sim", "tuning", "teams", "viz", "scenario",
+    "sim", "estimation", "tuning", "teams", "viz", "scenario",
 }
 
 
