@@ -72,6 +72,9 @@ class FlightReport:
         Seconds per stage.
     report_dir : Path or None
         Set by :func:`flatpilot.scenario.report.write_report`.
+    estimation : EstimatedFlight or None
+        Truth, estimate and covariance when the scenario flies on a filter (``[estimation]``);
+        ``metrics`` then also holds ``estimation_rmse`` (m), ``nees_mean`` and ``tracking_rmse`` (m).
     """
 
     scenario: object
@@ -87,6 +90,7 @@ class FlightReport:
     target: np.ndarray | None = None
     radius: float = 0.0
     report_dir: object = None
+    estimation: object = None
 
 
 class _Stages:
@@ -378,11 +382,31 @@ def _fly_into(report, stages, params):
         controller = build_controller(s.controller, params)
         traj = report.trajectory
         x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
-        report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
-                                 dt=s.simulation.dt, initial_state=x0,
-                                 disturbances=build_disturbances(s.disturbances, s.seed))
+        disturbances = build_disturbances(s.disturbances, s.seed)
+        if s.estimation.filter == "none":
+            report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
+                                     dt=s.simulation.dt, initial_state=x0, disturbances=disturbances)
+        else:
+            report.estimation = _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances)
+            report.result = report.estimation.simulation
     with stages.stage("metrics"):
         _judge(report)
+        if report.estimation is not None:
+            report.metrics.update(estimation_rmse=report.estimation.estimation_rmse(),
+                                  nees_mean=report.estimation.nees_mean(),
+                                  tracking_rmse=report.metrics["position_rmse"])
+
+
+def _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances):
+    """The flight with the controller on the ``[estimation]`` filter (``ekf`` is the MEKF)."""
+    from flatpilot.estimation.flight import fly_on_estimates
+    from flatpilot.estimation.setup import quad_sensors
+
+    sensors = quad_sensors(s.estimation, s.vehicle.preset)
+    kind = {"ekf": "mekf", "complementary": "complementary"}[s.estimation.filter]
+    return fly_on_estimates(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
+                            dt=s.simulation.dt, initial_state=x0, disturbances=disturbances, sensors=sensors,
+                            estimator=kind, seed=s.seed)
 
 
 def _judge(report):

@@ -35,7 +35,7 @@ from flatpilot.errors import FileFormatError, InvalidInput
 
 __all__ = [
     "Scenario", "WorldSpec", "VehicleSpec", "MissionSpec", "PlannerSpec", "TrajectorySpec",
-    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "parse_scenario", "load_scenario",
+    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "EstimationSpec", "parse_scenario", "load_scenario",
 ]
 
 PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
@@ -43,6 +43,7 @@ TIME_ALLOCATIONS = ("trapezoidal", "optimize")
 YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
 ROBOTS = ("quadrotor", "unicycle")
+FILTERS = {"quadrotor": ("none", "ekf", "complementary"), "unicycle": ("none", "ekf", "ukf")}
 
 
 @dataclass(frozen=True)
@@ -140,6 +141,33 @@ class SimulationSpec:
 
 
 @dataclass(frozen=True)
+class EstimationSpec:
+    """What the controller reads: the truth (``filter = "none"``) or a filter's estimate.
+
+    Quadrotors: ``"ekf"`` (the multiplicative EKF on SO(3)) or ``"complementary"``; ground robots:
+    ``"ekf"`` or ``"ukf"``. Sensor keys left out keep the defaults of
+    :mod:`flatpilot.estimation.sensors` (the vehicle preset's IMU, motion capture, a magnetometer;
+    for ground robots odometry and GPS, landmarks when given).
+    """
+
+    filter: str = "none"
+    imu: str | None = None               # bmi088 | mpu6000 (default: the vehicle preset's)
+    position_rate: float | None = None   # Hz, position fixes (motion capture / GPS)
+    position_noise: float | None = None  # m per axis
+    position_latency: float | None = None  # s
+    position_dropout: float | None = None  # probability a fix is lost
+    heading_rate: float | None = None    # Hz, magnetometer (quadrotor)
+    heading_noise: float | None = None   # rad
+    odometry_noise: tuple | None = None  # [m/s, rad/s] wheel odometry (ground robots)
+    slip: float | None = None            # relative speed error per sample
+    landmarks: tuple | None = None       # [[x, y], ...] m, range-bearing beacons (ground robots)
+    range_noise: float | None = None     # m
+    bearing_noise: float | None = None   # rad
+    max_range: float | None = None       # m
+    landmark_rate: float | None = None   # Hz
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; ``source`` is the file (or label) it came from."""
 
@@ -155,6 +183,7 @@ class Scenario:
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     disturbances: DisturbanceSpec = field(default_factory=DisturbanceSpec)
     simulation: SimulationSpec = field(default_factory=SimulationSpec)
+    estimation: EstimationSpec = field(default_factory=EstimationSpec)
     source: str = "<scenario>"
 
     def replace(self, **changes) -> "Scenario":
@@ -165,7 +194,7 @@ class Scenario:
 _TABLES = {
     "world": WorldSpec, "vehicle": VehicleSpec, "mission": MissionSpec, "planner": PlannerSpec,
     "trajectory": TrajectorySpec, "controller": ControllerSpec, "disturbances": DisturbanceSpec,
-    "simulation": SimulationSpec,
+    "simulation": SimulationSpec, "estimation": EstimationSpec,
 }
 _TOP = {"name", "description", "seed", "robot"}
 
@@ -337,6 +366,48 @@ def _generic(w, table, d):
     return out
 
 
+_ESTIMATION_RATES = ("position_rate", "heading_rate", "landmark_rate", "max_range")
+_ESTIMATION_NOISES = ("position_noise", "position_latency", "heading_noise", "slip", "range_noise", "bearing_noise")
+
+
+def _estimation(w, d):
+    out = {}
+    for key, value in d.items():
+        if key == "filter":
+            out[key] = _choice(w, key, value, ("none", "ekf", "ukf", "complementary"))
+        elif key == "imu":
+            out[key] = _choice(w, key, value, ("bmi088", "mpu6000"))
+        elif key in _ESTIMATION_RATES:
+            out[key] = float(_number(w, key, value, positive=True))
+        elif key in _ESTIMATION_NOISES:
+            out[key] = float(_number(w, key, value, non_negative=True))
+        elif key == "position_dropout":
+            out[key] = float(_number(w, key, value, non_negative=True))
+            if out[key] >= 1.0:
+                w.fail(key, f"expected a probability in [0, 1), got {value!r}")
+        elif key == "odometry_noise":
+            out[key] = _vector(w, key, value, 2)
+            if min(out[key]) < 0:
+                w.fail(key, f"expected non-negative [m/s, rad/s], got {value!r}")
+        elif key == "landmarks":
+            if not isinstance(value, list) or not value:
+                w.fail(key, f"expected a list of [x, y] positions, got {value!r}")
+            out[key] = tuple(_vector(w, key, v, 2) for v in value)
+    return out
+
+
+def _check_filter_robot(source, scenario):
+    allowed = FILTERS[scenario.robot]
+    chosen = scenario.estimation.filter
+    w = _Where(source, "estimation")
+    if chosen not in allowed:
+        w.fail("filter", f"{chosen!r} is not a filter for a {scenario.robot}; expected one of: {', '.join(allowed)}")
+    for key in ("position_rate", "heading_rate", "landmark_rate"):
+        rate = getattr(scenario.estimation, key)
+        if rate is not None and rate * scenario.simulation.dt > 1.0 + 1e-9:
+            w.fail(key, f"{rate:g} Hz is above the loop rate {1.0 / scenario.simulation.dt:g} Hz ([simulation] dt)")
+
+
 def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scenario:
     """Validate TOML text into a :class:`Scenario`.
 
@@ -366,7 +437,7 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
                 top.fail(key, "expected a table")
             w = _Where(source, key)
             _check_keys(w, value, _TABLES[key])
-            parse = {"world": _world, "vehicle": _vehicle, "mission": _mission}.get(key)
+            parse = {"world": _world, "vehicle": _vehicle, "mission": _mission, "estimation": _estimation}.get(key)
             fields = parse(w, value) if parse else _generic(w, key, value)
             kwargs[key] = _TABLES[key](**fields)
         elif key in ("name", "description"):
@@ -380,6 +451,7 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
     if "mission" not in kwargs:
         _Where(source, "mission").fail("start", "missing; a scenario needs [mission] start and goal")
     scenario = Scenario(**kwargs)
+    _check_filter_robot(source, scenario)
     return _resolve_paths(scenario, Path(base_dir) if base_dir else None)
 
 
