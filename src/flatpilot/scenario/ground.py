@@ -71,6 +71,20 @@ def _check_pose(grid, name, pose):
         raise InvalidInput(f"{name}: {list(pose)} is inside an obstacle")
 
 
+def _estimator(s):
+    """The ``[estimation]`` filter of a ground scenario (or None) and the parking tolerances it allows."""
+    if s.estimation.filter == "none":
+        return None, {}
+    from flatpilot.estimation.ground import GroundEstimator
+    from flatpilot.estimation.setup import ground_sensors
+
+    odometry, gps, rb = ground_sensors(s.estimation)
+    estimator = GroundEstimator(s.estimation.filter, s.mission.start, odometry=odometry, gps=gps,
+                                landmarks=s.estimation.landmarks, range_bearing=rb, seed=s.seed)
+    # parking stops on the estimate: within half the accepted error, the rest is left to the filter
+    return estimator, {"position_tol": 0.5 * s.mission.landing_tolerance, "heading_tol": 0.05}
+
+
 def fly_ground(report):
     """Fill a :class:`~flatpilot.scenario.pipeline.FlightReport` for a ground-robot scenario."""
     from flatpilot.scenario.pipeline import MissionStatus
@@ -84,9 +98,11 @@ def fly_ground(report):
     _check_pose(grid, "mission.start", s.mission.start)
     _check_pose(grid, "mission.goal", s.mission.goal)
     report.target = np.array(s.mission.goal)
+    estimator, tolerances = _estimator(s)
     try:
         result = fly_ground_mission(grid, s.mission.start, s.mission.goal, footprint_radius=radius,
-                                    v_max=s.trajectory.v_max, a_max=s.trajectory.a_max, dt=0.01)
+                                    v_max=s.trajectory.v_max, a_max=s.trajectory.a_max, dt=0.01,
+                                    estimator=estimator, **tolerances)
     except InfeasibleProblem as exc:
         report.status, report.message = MissionStatus.NO_PATH, str(exc)
         return report
@@ -97,9 +113,14 @@ def fly_ground(report):
         "max_tracking_error": result.max_tracking_error, "min_clearance": result.min_clearance,
         "duration": float(result.time[-1]), "trajectory_duration": result.duration,
     })
+    if estimator is not None:
+        report.estimation = estimator
+        report.metrics.update(estimation_rmse=estimator.estimation_rmse(), nees_mean=float(np.mean(estimator.nees())),
+                              tracking_rmse=float(np.sqrt(np.mean(np.sum(
+                                  (result.states[~result.parking, :2] - result.reference[~result.parking]) ** 2, axis=1)))))
     if not result.status:
         report.status, report.message = MissionStatus.COLLIDED, "the footprint touched an obstacle"
-    elif not result.reached_goal or result.position_error > s.mission.landing_tolerance:
+    elif (not result.reached_goal and estimator is None) or result.position_error > s.mission.landing_tolerance:
         report.status = MissionStatus.MISSED_GOAL
         report.message = f"parked {result.position_error:.3f} m / {result.heading_error:.3f} rad from the goal pose"
     else:

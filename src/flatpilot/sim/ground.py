@@ -292,7 +292,7 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
                        a_max: float = 0.5, w_max: float = 1.5, kp: float = 4.0, kd: float = 4.0,
                        pose_gains: tuple[float, float, float] = (1.0, 6.0, 8.0), dt: float = 0.01,
                        park_time: float = 20.0, position_tol: float = 1e-3,
-                       heading_tol: float = 1e-2) -> GroundMissionResult:
+                       heading_tol: float = 1e-2, estimator=None) -> GroundMissionResult:
     """Plan a unicycle from ``start`` to ``goal`` on a map, fly it, and park at the goal pose.
 
     Parameters
@@ -317,6 +317,10 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
         Longest parking phase (s).
     position_tol, heading_tol : float, optional
         Parking ends within these (m, rad).
+    estimator : object, optional
+        Fly on estimates: a :class:`flatpilot.estimation.ground.GroundEstimator` (see
+        :func:`track_flat_reference`); parking then ends when the *estimate* is within the
+        tolerances.
 
     Returns
     -------
@@ -347,9 +351,9 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
     path, waypoints = _fit_path(waypoints, cell_path, start[2], goal[2], clear, grid.resolution / 4)
     duration = minimum_duration(path, v_max=v_max, a_max=a_max, w_max=w_max, profile="quintic")
     timed = TimedPath(path, TimeScaling(path.duration, duration, "quintic"))
-    track = track_flat_reference(timed, start, tracker=FlatPDTracker(kp=kp, kd=kd), dt=dt)
+    track = track_flat_reference(timed, start, tracker=FlatPDTracker(kp=kp, kd=kd), dt=dt, estimator=estimator)
     park = park_at_pose(track.states[-1, :3], goal, law=AicardiPoseController(*pose_gains), dt=dt,
-                        max_time=park_time, position_tol=position_tol, heading_tol=heading_tol)
+                        max_time=park_time, position_tol=position_tol, heading_tol=heading_tol, estimator=estimator)
     return _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track, park,
                    position_tol, heading_tol)
 
@@ -404,7 +408,7 @@ def _fit_path(waypoints, cell_path, start_heading, goal_heading, clear, step, re
 
 
 def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | None = None,
-                         dt: float = 0.01) -> TrackingRun:
+                         dt: float = 0.01, estimator=None) -> TrackingRun:
     """Follow a timed path with the flat-output PD law on the dynamically extended unicycle (RK4).
 
     The reference is evaluated once at every half step, where RK4's stages fall, and the law
@@ -420,6 +424,10 @@ def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | No
         Default ``FlatPDTracker(kp=4, kd=4)``.
     dt : float, optional
         Step (s).
+    estimator : object, optional
+        With ``estimate(pose, inputs, dt) -> pose_hat`` (a
+        :class:`flatpilot.estimation.ground.GroundEstimator`): the law reads the estimated pose
+        (and its own speed state) once per step and its command is held over the step.
 
     Returns
     -------
@@ -452,9 +460,18 @@ def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | No
 
     x = np.concatenate([start, [0.0] * (5 - start.size)])      # time rides along as the last state
     states, inputs = [x], []
+    seen = x.copy()
     for _ in range(steps):
-        inputs.append(command(x))
-        x = rk4_step(closed_loop, x, None, dt)
+        if estimator is None:
+            inputs.append(command(x))
+            x = rk4_step(closed_loop, x, None, dt)
+        else:
+            held = command(seen)
+            inputs.append(held)
+            x_prev = x
+            x = rk4_step(lambda state, _: np.append(model.derivative(state[:4], held), 1.0), x, None, dt)
+            seen = x.copy()
+            seen[:3] = estimator.estimate(x[:3], [0.5 * (x_prev[3] + x[3]), held[1]], dt)
         states.append(x)
     states = np.array(states)
     return TrackingRun(time=states[:, 4], states=states[:, :4], inputs=np.array(inputs),
@@ -462,7 +479,8 @@ def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | No
 
 
 def park_at_pose(pose, goal, *, law: AicardiPoseController | None = None, dt: float = 0.01,
-                 max_time: float = 20.0, position_tol: float = 1e-3, heading_tol: float = 1e-2) -> ParkingRun:
+                 max_time: float = 20.0, position_tol: float = 1e-3, heading_tol: float = 1e-2,
+                 estimator=None) -> ParkingRun:
     """Drive a unicycle to a pose with Aicardi's Lyapunov law (RK4), backing in when the goal is behind.
 
     The direction is chosen once, from ``alpha`` at the start (backward when ``|alpha| > pi/2``),
@@ -483,6 +501,9 @@ def park_at_pose(pose, goal, *, law: AicardiPoseController | None = None, dt: fl
         Longest manoeuvre (s).
     position_tol, heading_tol : float, optional
         Stop within these (m, rad).
+    estimator : object, optional
+        As in :func:`track_flat_reference`: the law and the stopping test read the estimated pose
+        once per step (starting from the estimator's latest estimate); the command is held.
 
     Returns
     -------
@@ -509,12 +530,19 @@ def park_at_pose(pose, goal, *, law: AicardiPoseController | None = None, dt: fl
     f = lambda x, _: Unicycle().derivative(x, law.command(x[None], goal, reverse=reverse)[0])  # noqa: E731
     floor = 1e6 * np.finfo(float).eps * (1.0 + np.abs(goal[:2]).max())
     states, inputs = [x], []
+    seen = x if estimator is None else estimator.estimates[-1]
     for _ in range(int(math.ceil(max_time / dt))):
-        position_error, heading_error = _errors(x, goal)
+        position_error, heading_error = _errors(seen, goal)
         if (position_error < position_tol and heading_error < heading_tol) or position_error < floor:
             break
-        inputs.append(law.command(x[None], goal, reverse=reverse)[0])
-        x = rk4_step(f, x, None, dt)
+        inputs.append(law.command(seen[None], goal, reverse=reverse)[0])
+        if estimator is None:
+            x = rk4_step(f, x, None, dt)
+            seen = x
+        else:
+            held = inputs[-1]
+            x = rk4_step(lambda state, _: Unicycle().derivative(state, held), x, None, dt)
+            seen = estimator.estimate(x, held, dt)
         states.append(x)
     states = np.array(states)
     return ParkingRun(time=dt * np.arange(len(states)), states=states, inputs=np.array(inputs).reshape(-1, 2),
