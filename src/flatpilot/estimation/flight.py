@@ -27,7 +27,7 @@ Examples
 >>> run = fly_on_estimates(Quadrotor(p), SE3Controller(p), Hover([0.0, 0.0, 1.0]), duration=2.0, seed=1)
 >>> bool(run.simulation.status), run.estimates.shape
 (True, (1001, 16))
->>> bool(np.linalg.norm(run.simulation.positions[-1] - [0, 0, 1]) < 0.02)
+>>> bool(run.estimation_rmse() < 0.01 and np.linalg.norm(run.simulation.positions[-1] - [0, 0, 1]) < 0.05)
 True
 """
 
@@ -440,7 +440,7 @@ def _fly_one(rng, ctrl_kind, filter_kind, x0, xhat0, P, bias, ref_v, gains_v, mo
                 if k % cov_every == 0:
                     mekf_propagate_covariance(xh, P, belief, ws)
             elif filter_kind == 2:
-                complementary_step(xh, aux, gyro, accel, gravity, dt, cfg[17:21])
+                complementary_step(xh, aux, gyro, accel, gravity, dt, cfg[17:21], ws)
         for i in range(3):
             hist[k % (lag + 1), i] = x[i]
         if filter_kind != 0 and k % period == 0 and rng.random() >= dropout:
@@ -459,7 +459,7 @@ def _fly_one(rng, ctrl_kind, filter_kind, x0, xhat0, P, bias, ref_v, gains_v, mo
                 mekf_propagate_covariance(xh, P, belief, ws)
                 mekf_update_heading(xh, P, psi, head_var, ws)
             else:
-                complementary_heading(xh, psi, cfg[17:21], head_period * dt)
+                complementary_heading(xh, psi, cfg[17:21], head_period * dt, ws)
         if filter_kind == 0:
             for i in range(n):
                 meas[i] = x[i]

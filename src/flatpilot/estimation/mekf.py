@@ -231,6 +231,26 @@ def _scalar_update(P, dx, h, residual, variance, ph):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _unit_update(P, dx, i, residual, variance, ph):
+    """:func:`_scalar_update` for the row ``h = e_i`` (a directly measured component): ``P h`` is column i."""
+    for r in range(_N):
+        ph[r] = P[r, i]
+    s = P[i, i] + variance
+    innov = residual - dx[i]
+    inv_s = 1.0 / s
+    for r in range(_N):
+        dx[r] += ph[r] * inv_s * innov
+    for r in range(_N):
+        kr = ph[r] * inv_s
+        for c in range(r, _N):
+            kc = ph[c] * inv_s
+            v = P[r, c] - kr * ph[c] - ph[r] * kc + s * kr * kc
+            P[r, c] = v
+            P[c, r] = v
+    return innov * innov * inv_s
+
+
+@nb.njit(cache=True, error_model="numpy")
 def mekf_inject(x, P, dx, ws):
     """Add the error estimate ``dx`` (15,) to the nominal state and reset the covariance (in place)."""
     dq = ws[3, 0, 0:4]
@@ -276,17 +296,13 @@ def mekf_inject(x, P, dx, ws):
 @nb.njit(cache=True, error_model="numpy")
 def mekf_update_position(x, P, z, variance, ws):
     """Fuse a position fix ``z`` (3,) (m, world) with per-axis noise ``variance`` (m^2); returns its NIS."""
-    h = ws[3, 3]
     dx = ws[3, 4]
     ph = ws[3, 5]
     nis = 0.0
     for r in range(_N):
         dx[r] = 0.0
     for i in range(3):
-        for r in range(_N):
-            h[r] = 0.0
-        h[i] = 1.0
-        nis += _scalar_update(P, dx, h, z[i] - x[i], variance, ph)
+        nis += _unit_update(P, dx, i, z[i] - x[i], variance, ph)
     mekf_inject(x, P, dx, ws)
     return nis
 
