@@ -7,6 +7,8 @@
   motion-capture fix at 100 Hz, magnetometer at 50 Hz, covariance every 10 ms).
 - MEKF kernels alone: predict (state every step, covariance every 5th), a position fix every 5th
   step and a heading fix every 10th, one vehicle, in a compiled loop: ns per IMU step.
+- Monte Carlo consistency: the run-averaged NEES against its 95 % chi-square bounds for the MEKF
+  (40 hovers on the estimate) and the ground EKF and UKF (100 drives, odometry and GPS).
 - Ground EKF: :class:`flatpilot.estimation.ekf.UnicycleEKF` on 1,000 robots at once (odometry
   prediction, a GPS fix and four landmarks every step) against filterpy's ``ExtendedKalmanFilter``
   doing the same one robot at a time: robot-steps per second.
@@ -144,6 +146,46 @@ def ground_ekf(n=1000, steps=100, peer_robots=10):
     return n * steps / best_of(mine), peer_robots * steps / best_of(peer, repeats=1)
 
 
+def consistency_figures(runs=40):
+    """Monte Carlo NEES of the MEKF (hover on its estimate, no fix latency) and the ground filters."""
+    from flatpilot.estimation.consistency import consistency
+    from flatpilot.estimation.flight import QuadSensors
+    from flatpilot.estimation.sensors import PositionFix, odometry_samples, position_fixes
+    from flatpilot.estimation.ukf import UnicycleUKF
+    from flatpilot.sim import Hover
+
+    p = preset("hummingbird")
+    sensors = QuadSensors(position=PositionFix(rate=100.0, noise=0.002, latency=0.0, dropout=0.0))
+    run = fly_on_estimates([Quadrotor(p)] * runs, SE3Controller(p), Hover([0.0, 0.0, 1.0]), duration=4.0,
+                           sensors=sensors, seed=0, record_every=25)
+    rows = {"MEKF (15 dof), hover, 4 s": consistency(run.nees_batch.T, 15)}
+    rng = np.random.default_rng(0)
+    m, steps, dt = 100, 300, 0.05
+    t = np.arange(steps) * dt
+    u = np.broadcast_to(np.stack([1.0 + 0.3 * np.sin(0.5 * t), 0.4 * np.sin(0.3 * t)], axis=1)[:, None],
+                        (steps, m, 2)).copy()
+    x = np.zeros((steps + 1, m, 3))
+    for k in range(steps):
+        x[k + 1] = unicycle_motion(x[k], u[k], dt)
+    odo = Odometry(0.05, 0.03, 0.03)
+    fix = PositionFix(rate=2.0, noise=0.3)
+    u_meas = odometry_samples(u, odo, rng)
+    z, valid = position_fixes(x[..., :2], dt, fix, rng)
+    P0 = np.diag([0.2, 0.2, 0.1]) ** 2
+    for cls in (UnicycleEKF, UnicycleUKF):
+        f = cls(x[0] - rng.standard_normal((m, 3)) * np.sqrt(np.diag(P0)), P0, odo, position_noise=0.3)
+        nees = []
+        for k in range(steps):
+            f.predict(u_meas[k], dt)
+            if valid[k + 1].any():
+                f.update_position(z[k + 1], valid[k + 1])
+            e = x[k + 1] - f.x
+            e[:, 2] = wrap(e[:, 2])
+            nees.append(np.einsum("ni,ni->n", e, np.linalg.solve(f.P, e[..., None])[..., 0]))
+        rows[f"{cls.__name__} (3 dof), odometry + GPS, 15 s"] = consistency(np.array(nees).T, 3)
+    return rows
+
+
 def main():
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}")
@@ -156,6 +198,10 @@ def main():
     mine, peer = ground_ekf()
     print(f"\nground EKF: flatpilot batched {mine:,.0f} robot-steps/s, filterpy {peer:,.0f} robot-steps/s, "
           f"ratio {mine / peer:.0f}x")
+    print("\nMonte Carlo consistency (run-averaged NEES, 95 % two-sided chi-square bounds):")
+    for name, r in consistency_figures().items():
+        print(f"  {name:45s} mean {r['mean']:6.2f}  bounds [{r['bounds'][0]:.2f}, {r['bounds'][1]:.2f}]  "
+              f"inside {100 * r['inside']:.0f} % of the time ({r['runs']} runs)")
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 

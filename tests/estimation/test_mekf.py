@@ -165,14 +165,31 @@ def test_noise_free_estimate_converges_to_the_truth():
     assert np.abs(e[:, 12:15] + np.cross([0.0, 0.0, G], e[:, 6:9])).max() < 5e-4
 
 
-def test_a_vehicle_flies_the_same_alone_in_a_batch_and_on_one_thread():
+def test_a_vehicle_flies_the_same_alone_and_in_a_batch():
     alone = _fleet(1, "mekf", duration=1.0, seed=7)
     batch = _fleet(3, "mekf", duration=1.0, seed=7)
-    one_thread = fly_on_estimates([Quadrotor(P_HB)] * 3, SE3Controller(P_HB), Hover([0.0, 0.0, 1.0]), duration=1.0,
-                                  sensors=EXACT, seed=7, record_every=25, threads=1)
+    again = _fleet(3, "mekf", duration=1.0, seed=7)
     np.testing.assert_array_equal(alone.estimates_batch[:, 0], batch.estimates_batch[:, 0])
-    np.testing.assert_array_equal(batch.estimates_batch, one_thread.estimates_batch)
+    np.testing.assert_array_equal(batch.estimates_batch, again.estimates_batch)
     assert not np.array_equal(batch.estimates_batch[:, 0], batch.estimates_batch[:, 1])
+
+
+def test_filters_are_registered_estimator_kinds_of_simulate():
+    """simulate(..., estimator=QuadFilter(...)) flies on the estimate and records it after the state."""
+    from flatpilot.estimation.flight import EXTRA_OUTPUTS, ComplementaryFilter, QuadFilter
+    from flatpilot.estimation.sensors import imu_for_preset
+    from flatpilot.sim import simulate
+    from flatpilot.sim.kinds import estimator_kind
+
+    imu = imu_for_preset("hummingbird")
+    for cls, name in ((QuadFilter, "mekf"), (ComplementaryFilter, "complementary")):
+        spec = EstimatorSpec(kind=name)
+        est = cls(spec, QuadSensors(), imu, 0.002, 9.81, 0, 1, True)
+        assert estimator_kind(est).name == name
+        res = simulate(Quadrotor(P_HB), SE3Controller(P_HB), Hover([0, 0, 1.0]), duration=0.2, estimator=est)
+        assert res.estimates.shape == (101, 13 + EXTRA_OUTPUTS)
+        assert not np.array_equal(res.estimates[:, :3], res.states[:, :3])      # the controller saw the estimate
+        assert np.abs(res.estimates[:, :3] - res.states[:, :3]).max() < 0.1
 
 
 @pytest.mark.parametrize("kind, tolerance", [("mekf", 0.03), ("complementary", 0.08)])

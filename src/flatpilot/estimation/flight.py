@@ -11,10 +11,15 @@ replaced by a filter's estimate. Per vehicle and step ``k`` (``t_k = k dt``):
 3. the controller reads ``[p_hat, v_hat, q_hat, gyro - b_g_hat]`` and the loop proceeds as in
    :mod:`flatpilot.sim.closed_loop`.
 
+The filters are estimator kinds of the closed loop (:mod:`flatpilot.sim.kinds`), registered
+here as ``mekf`` (:class:`QuadFilter`) and ``complementary`` (:class:`ComplementaryFilter`):
+:func:`fly_on_estimates` is :func:`flatpilot.sim.simulate` with one of them as ``estimator``.
+
 Filters (``estimator``): ``"mekf"`` (:mod:`flatpilot.estimation.mekf`), ``"complementary"``
 (:mod:`flatpilot.estimation.complementary`), ``"none"`` (the true state, for comparison). Each
-vehicle draws its noise from its own generator (spawned from ``seed``), so a vehicle's flight does
-not depend on the batch it flies in or on the threads; vehicles run in parallel threads.
+vehicle draws its noise from its own splitmix64 stream in the estimator memory (seeded through
+``numpy.random.SeedSequence(seed).spawn``), so a vehicle's flight does not depend on the batch it
+flies in or on the threads.
 
 Examples
 --------
@@ -33,35 +38,29 @@ True
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
 
-from flatpilot.control.base import CONTROL_OUT_DIM, QuadController
-from flatpilot.control.dispatch import check_reference, controller_kernel
 from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.estimation._random import normal, uniform
 from flatpilot.estimation._so3 import quat_exp, quat_log, quat_multiply, quat_rotmat, yaw_zxy
 from flatpilot.estimation.complementary import complementary_fix, complementary_heading, complementary_step
 from flatpilot.estimation.mekf import (
     MEKF_ERROR_DIM, MEKF_STATE_DIM, initial_covariance, mekf_error, mekf_nees, mekf_propagate_covariance,
-    mekf_propagate_state, mekf_update_heading, mekf_update_position, mekf_workspace,
+    mekf_propagate_state, mekf_update_heading, mekf_update_position,
 )
 from flatpilot.estimation.sensors import HeadingFix, Imu, PositionFix, fix_period_steps, imu_for_preset, imu_step
-from flatpilot.sim.closed_loop import STATUS_COMPLETE, STATUS_DIVERGED, STATUS_NONFINITE, _rotor_inputs, _state_ok
 from flatpilot.sim.disturbances import Disturbances
-from flatpilot.sim.integrate import quad_rk4_one
-from flatpilot.sim.result import SimulationResult
-from flatpilot.sim.simulate import _as_list, _batch_size, _distinct_references, _index, _initial_states
-from flatpilot.vehicles.mixing import allocate_one
+from flatpilot.sim.kinds import EstimatorKind, register_estimator
+from flatpilot.sim.simulate import simulate
 from flatpilot.vehicles.quadrotor import Quadrotor
 
-__all__ = ["QuadSensors", "EstimatorSpec", "EstimatedFlight", "fly_on_estimates", "ESTIMATORS"]
+__all__ = ["QuadSensors", "EstimatorSpec", "EstimatedFlight", "QuadFilter", "ComplementaryFilter", "fly_on_estimates",
+           "quad_filter_kernel", "ESTIMATORS", "EXTRA_OUTPUTS"]
 
 ESTIMATORS = {"none": 0, "mekf": 1, "complementary": 2}
-_A_INV, _FMIN, _FMAX = 43, 41, 42
 _FLOOR = 1e-6  # smallest noise (in each sensor's unit) the filter is told about: keeps P positive definite
 
 
@@ -192,10 +191,82 @@ class EstimatedFlight:
         return float(m[0]) if self.simulation.single else m
 
 
+class QuadFilter:
+    """A quadrotor filter as the closed loop's estimator (``simulate(..., estimator=QuadFilter(...))``).
+
+    Built by :func:`fly_on_estimates`; the registered kinds are ``mekf`` (this class) and
+    ``complementary`` (:class:`ComplementaryFilter`). The controller's state is followed, in the
+    result's ``estimates``, by the filter state (16), the sigmas (15), the true error state (15)
+    and the NEES (1); see :data:`EXTRA_OUTPUTS`.
+
+    Parameters
+    ----------
+    spec : EstimatorSpec
+        The filter and its beliefs.
+    sensors : QuadSensors
+        What the vehicles carry.
+    imu : Imu
+        The IMU actually flown.
+    dt : float
+        Loop step (s).
+    gravity : float
+        m/s^2.
+    seed : int
+        Sensor noise, turn-on biases, initial estimate errors.
+    record_every : int
+        The loop's recording stride (the NEES is computed at recorded steps).
+    with_nees : bool
+        Compute the NEES.
+    """
+
+    def __init__(self, spec, sensors, imu, dt, gravity, seed, record_every, with_nees):
+        self.spec, self.sensors, self.imu, self.dt, self.seed = spec, sensors, imu, dt, seed
+        code = ESTIMATORS[spec.kind]
+        self.params = np.concatenate([_filter_config(spec, sensors, imu, dt),
+                                      [record_every, float(with_nees), gravity, code]])
+        self.lag = int(self.params[9])
+
+    def memory(self, x0):
+        """Initial memory (N, W) for true initial states ``x0`` (N, n).
+
+        Parameters
+        ----------
+        x0 : numpy.ndarray, shape (N, n)
+            True initial states.
+        """
+        n = x0.shape[0]
+        mem = np.zeros((n, _HIST + 3 * (self.lag + 1)))
+        belief = self.spec.imu or self.imu
+        P0 = initial_covariance(self.spec.initial_position_std, self.spec.initial_velocity_std,
+                                self.spec.initial_attitude_std, max(belief.gyro_bias_initial, 1e-4),
+                                max(belief.accel_bias_initial, 1e-4))
+        for v, seq in enumerate(np.random.SeedSequence(self.seed).spawn(n)):
+            rng = np.random.default_rng(seq)
+            mem[v, _BIAS:_BIAS + 6] = np.concatenate([self.imu.gyro_bias_initial * rng.standard_normal(3),
+                                                      self.imu.accel_bias_initial * rng.standard_normal(3)])
+            mem[v, _XH:_XH + 16] = _initial_estimate(x0[v], P0, rng)
+            mem[v, _P:_P + 225] = P0.ravel()
+            mem[v, _RNG:_RNG + 1].view(np.uint64)[0] = seq.generate_state(1, np.uint64)[0]
+        return mem
+
+
+class ComplementaryFilter(QuadFilter):
+    """The complementary filter as an estimator kind (parameters as :class:`QuadFilter`)."""
+
+
+#: Entries after the controller's state in each estimate row: filter state, sigmas, error, NEES.
+EXTRA_OUTPUTS = MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM + 1
+
+# estimator memory layout (per vehicle)
+_XH, _P, _BIAS, _XPREV, _GYRO, _AUX, _RNG, _WS = 0, 16, 241, 247, 260, 263, 266, 267
+_SCR = _WS + 4 * 225
+_HIST = _SCR + 48
+
+
 def fly_on_estimates(vehicle, controller, reference, duration=None, dt: float = 0.002, *,
                      sensors: QuadSensors | None = None, estimator: EstimatorSpec | str = "mekf",
                      initial_state=None, disturbances: Disturbances | None = None, seed: int = 0,
-                     record_every: int = 1, with_nees: bool = True, threads: int | None = None) -> EstimatedFlight:
+                     record_every: int = 1, with_nees: bool = True) -> EstimatedFlight:
     """Fly one vehicle or a batch with the controller reading a filter's estimate.
 
     Parameters
@@ -224,8 +295,6 @@ def fly_on_estimates(vehicle, controller, reference, duration=None, dt: float = 
         Keep every ``record_every``-th step.
     with_nees : bool
         Compute the NEES at recorded steps (a 15 x 15 Cholesky each).
-    threads : int, optional
-        Worker threads (default: the CPU count).
 
     Returns
     -------
@@ -239,41 +308,26 @@ def fly_on_estimates(vehicle, controller, reference, duration=None, dt: float = 
     spec = EstimatorSpec(kind=estimator) if isinstance(estimator, str) else estimator
     if not isinstance(spec, EstimatorSpec):
         raise InvalidInput(f"estimator: expected an EstimatorSpec or a name, got {type(estimator).__name__}")
-    vehicles = _as_list("vehicle", vehicle, Quadrotor)
-    controllers = _as_list("controller", controller, QuadController)
-    references = _as_list("reference", reference, None)
-    if len({type(c) for c in controllers}) > 1:
-        raise InvalidInput("controller: a batch must use one controller class")
-    for ref in references:
-        check_reference(controllers[0], ref)
     dt = check_positive("dt", dt)
     if not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise InvalidInput(f"record_every: expected a positive integer, got {record_every!r}")
+    first = vehicle[0] if isinstance(vehicle, (list, tuple)) and vehicle else vehicle
+    if not isinstance(first, Quadrotor):
+        raise InvalidInput(f"vehicle: expected a Quadrotor, got {type(first).__name__}")
     sensors = sensors or QuadSensors()
-    imu = sensors.imu or imu_for_preset(vehicles[0].params.name)
-    config = _filter_config(spec, sensors, imu, dt)
-    if duration is None:
-        finite = [r.duration for r in references if np.isfinite(getattr(r, "duration", np.inf))]
-        if not finite:
-            raise InvalidInput("duration: required when every reference is open-ended")
-        duration = max(finite)
-    steps = int(round(check_positive("duration", duration) / dt))
-    if steps < 1:
-        raise InvalidInput(f"duration: {duration} s is shorter than one step dt = {dt} s")
-    t = np.arange(steps + 1) * dt
-    n_states = 1 if initial_state is None else np.atleast_2d(np.asarray(initial_state)).shape[0]
-    n = _batch_size(vehicle=len(vehicles), controller=len(controllers), reference=len(references),
-                    initial_state=n_states)
-    refs, ref_index = _distinct_references(references, t, n)
-    x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
-    single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
-    dist = (disturbances or Disturbances()).sample(t, n)
-    return _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, int(record_every), t, single,
-                spec, imu, config, seed, with_nees, threads)
+    imu = sensors.imu or imu_for_preset(first.params.name)
+    cls = ComplementaryFilter if spec.kind == "complementary" else QuadFilter
+    filt = cls(spec, sensors, imu, dt, first.params.gravity, seed, int(record_every), with_nees)
+    res = simulate(vehicle, controller, reference, duration=duration, dt=dt, initial_state=initial_state,
+                   disturbances=disturbances, record_every=int(record_every), estimator=filt)
+    est = res.estimates_batch
+    n = res.states_batch.shape[-1]
+    a, b, c = n + MEKF_STATE_DIM, n + MEKF_STATE_DIM + MEKF_ERROR_DIM, n + MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM
+    return EstimatedFlight(res, est[..., n:a], est[..., a:b], est[..., c], est[..., b:c])
 
 
 def _filter_config(spec, sensors, imu, dt):
-    """Packed sensor and filter settings (the kernel's ``cfg`` vector) after the rate checks."""
+    """Packed sensor and filter settings (the kernel's ``params``) after the rate checks."""
     belief = spec.imu or imu
     fix, head = sensors.position, sensors.heading
     period = fix_period_steps(fix.rate, dt, f"{fix.where}.rate")
@@ -289,62 +343,6 @@ def _filter_config(spec, sensors, imu, dt):
         *spec.gains,                                                                       # 17-20
         max(1, int(round(spec.covariance_period / dt))),                                     # 21
     ])
-
-
-def _run(vehicles, controllers, refs, ref_index, x0, dist, dt, steps, stride, t, single, spec, imu, cfg, seed,
-         with_nees, threads):
-    n, dim = x0.shape
-    gains = np.stack([c.gains_vector() for c in controllers])
-    models = np.stack([c.packed_model() for c in controllers])
-    plants = np.stack([v.plant for v in vehicles])
-    take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
-    gains, models, plants = take(gains), take(models), take(plants)
-    rows = steps // stride + 1
-    out = {
-        "states": np.empty((n, rows, dim)), "control": np.empty((n, rows, CONTROL_OUT_DIM)),
-        "thrusts": np.empty((n, rows, 4)), "est": np.empty((n, rows, MEKF_STATE_DIM)),
-        "sig": np.empty((n, rows, MEKF_ERROR_DIM)), "nees": np.zeros((n, rows)),
-        "err": np.empty((n, rows, MEKF_ERROR_DIM)), "info": np.zeros((n, 3), dtype=np.int64),
-    }
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
-    belief = spec.imu or imu
-    floor = 1e-4
-    P0 = initial_covariance(spec.initial_position_std, spec.initial_velocity_std, spec.initial_attitude_std,
-                            max(belief.gyro_bias_initial, floor), max(belief.accel_bias_initial, floor))
-    wind_i, force_i = _index(len(dist["wind"]), n), _index(len(dist["force"]), n)
-    torque_i = _index(len(dist["torque"]), n)
-    p0 = vehicles[0].params
-    kind = ESTIMATORS[spec.kind]
-
-    def fly(v):
-        rng = rngs[v]
-        bias0 = np.concatenate([imu.gyro_bias_initial * rng.standard_normal(3),
-                                imu.accel_bias_initial * rng.standard_normal(3)])
-        xhat0 = _initial_estimate(x0[v], P0, rng)
-        _fly_one(rng, controllers[0].kind, kind, x0[v], xhat0, P0.copy(), bias0, refs[ref_index[v]], gains[v],
-                 models[v], plants[v], dist["wind"][wind_i[v]], dist["force"][force_i[v]],
-                 dist["torque"][torque_i[v]], vehicles[0].motor_dynamics, p0.rotor_speed_min or 0.0,
-                 p0.rotor_speed_max or 0.0, p0.gravity, dt, steps, stride, cfg, with_nees,
-                 out["states"][v], out["control"][v], out["thrusts"][v], out["est"][v], out["sig"][v],
-                 out["nees"][v], out["err"][v], out["info"][v])
-
-    workers = threads or os.cpu_count() or 1
-    if workers == 1 or n == 1:
-        for v in range(n):
-            fly(v)
-    else:
-        with ThreadPoolExecutor(workers) as pool:
-            list(pool.map(fly, range(n)))
-    info = out["info"]
-    sim = SimulationResult(
-        time=t[::stride][:rows], states_batch=out["states"].swapaxes(0, 1),
-        control_batch=out["control"].swapaxes(0, 1), thrusts_batch=out["thrusts"].swapaxes(0, 1),
-        refs=np.ascontiguousarray(refs[:, ::stride][:, :rows]), ref_index=ref_index,
-        status_codes=info[:, 0].copy(), end_time=info[:, 1] * dt, saturated_fraction=info[:, 2] / steps,
-        dt=dt, single=single,
-    )
-    return EstimatedFlight(sim, out["est"].swapaxes(0, 1), out["sig"].swapaxes(0, 1), out["nees"].swapaxes(0, 1),
-                           out["err"].swapaxes(0, 1))
 
 
 def _initial_estimate(x0, P0, rng):
@@ -385,154 +383,99 @@ def _imu_truth(x_prev, x, gravity, dt, rate, force, R, q_inv, dq):
         force[i] = R[0, i] * a0 + R[1, i] * a1 + R[2, i] * a2
 
 
-@nb.njit(cache=True, error_model="numpy", nogil=True)
-def _fly_one(rng, ctrl_kind, filter_kind, x0, xhat0, P, bias, ref_v, gains_v, model_v, plant, wind_v, force_v,
-             torque_v, motors, speed_min, speed_max, gravity, dt, steps, stride, cfg, with_nees,
-             states_out, control_out, thrust_out, est_out, sig_out, nees_out, err_out, info):
-    """The closed loop on estimates of one vehicle; ``info`` (3,) <- status, end step, saturated steps."""
-    n = x0.shape[0]
-    A_inv = np.empty((4, 4))
-    x = np.empty(n)
-    x_prev = np.empty(n)
-    x_next = np.empty(n)
-    meas = np.empty(n)
-    ctrl = np.empty(5)
-    f = np.empty(4)
-    u = np.empty(4)
-    work = np.empty((5, n))
-    ws = mekf_workspace()
-    xh = xhat0.copy()
-    aux = np.zeros(3)
-    rate = np.zeros(3)
-    force = np.zeros(3)
-    gyro = np.zeros(3)
-    accel = np.zeros(3)
-    R = np.empty((3, 3))
-    qa = np.empty(4)
-    qb = np.empty(4)
-    z = np.empty(3)
-    e = np.empty(15)
-    imu_truth = cfg[0:4]
-    belief = cfg[4:8]
-    period, lag = int(cfg[8]), int(cfg[9])
-    fix_sigma, dropout, fix_var, latency = cfg[10], cfg[11], cfg[12], cfg[13]
-    head_period, head_sigma, head_var = int(cfg[14]), cfg[15], cfg[16]
-    cov_every = int(cfg[21])
-    hist = np.empty((lag + 1, 3))
-    for r in range(4):
-        for c in range(4):
-            A_inv[r, c] = plant[_A_INV + 4 * r + c]
-    fmin, fmax = plant[_FMIN], plant[_FMAX]
-    for i in range(n):
-        x[i] = x0[i]
-    for i in range(3):
-        gyro[i] = x0[10 + i] + bias[i]
-        for j in range(lag + 1):
-            hist[j, i] = x0[i]
-    info[0], info[1], info[2] = STATUS_COMPLETE, steps, 0
-    last_row = 0
-    for k in range(steps + 1):
-        if k > 0 and filter_kind != 0:
-            _imu_truth(x_prev, x, gravity, dt, rate, force, R, qa, qb)
-            imu_step(rng, rate, force, bias, imu_truth, dt, k, gyro, accel)
-            if filter_kind == 1:
-                mekf_propagate_state(xh, gyro, accel, gravity, dt, ws)
-                if k % cov_every == 0:
-                    mekf_propagate_covariance(xh, P, belief, ws)
-            elif filter_kind == 2:
-                complementary_step(xh, aux, gyro, accel, gravity, dt, cfg[17:21], ws)
-        for i in range(3):
-            hist[k % (lag + 1), i] = x[i]
-        if filter_kind != 0 and k % period == 0 and rng.random() >= dropout:
-            for i in range(3):
-                z[i] = hist[(k - lag) % (lag + 1) if k >= lag else 0, i] + fix_sigma * rng.standard_normal() \
-                    + xh[3 + i] * latency
-            if filter_kind == 1:
-                mekf_propagate_covariance(xh, P, belief, ws)
-                mekf_update_position(xh, P, z, fix_var, ws)
-            else:
-                complementary_fix(xh, aux, z, cfg[17:21], period * dt)
-        if filter_kind != 0 and head_period > 0 and k % head_period == 0:
-            quat_rotmat(x[6:10], R)
-            psi = yaw_zxy(R) + head_sigma * rng.standard_normal()
-            if filter_kind == 1:
-                mekf_propagate_covariance(xh, P, belief, ws)
-                mekf_update_heading(xh, P, psi, head_var, ws)
-            else:
-                complementary_heading(xh, psi, cfg[17:21], head_period * dt, ws)
-        if filter_kind == 0:
-            for i in range(n):
-                meas[i] = x[i]
-            for i in range(10):
-                xh[i] = x[i]
-            for i in range(6):
-                xh[10 + i] = bias[i]
-        else:
-            for i in range(10):
-                meas[i] = xh[i]
-            for i in range(3):
-                meas[10 + i] = gyro[i] - xh[10 + i]
-            for i in range(13, n):
-                meas[i] = x[i]
-        record = k % stride == 0
-        row = k // stride
-        if record:
-            if filter_kind == 1:
-                mekf_propagate_covariance(xh, P, belief, ws)
-            _record(x, xh, P, bias, filter_kind, with_nees, e, ws, states_out[row], est_out[row], sig_out[row],
-                    err_out[row], nees_out, row)
-            last_row = row
-        controller_kernel(ctrl_kind, meas, ref_v[k], gains_v, model_v, ctrl)
-        finite = True
-        for i in range(5):
-            if not np.isfinite(ctrl[i]):
-                finite = False
-        if not finite:
-            info[0], info[1] = STATUS_NONFINITE, k
-            if record:
-                for i in range(5):
-                    control_out[row, i] = control_out[row - 1, i] if row > 0 else 0.0
-                for i in range(4):
-                    thrust_out[row, i] = thrust_out[row - 1, i] if row > 0 else 0.0
-            break
-        if allocate_one(ctrl, A_inv, fmin, fmax, f) and k < steps:
-            info[2] += 1
-        if record:
-            for i in range(5):
-                control_out[row, i] = ctrl[i]
-            for i in range(4):
-                thrust_out[row, i] = f[i]
-        if k == steps:
-            break
-        _rotor_inputs(f, plant, motors, speed_min, speed_max, u)
-        quad_rk4_one(x, u, plant, wind_v[k] if wind_v.shape[0] > 1 else wind_v[0],
-                     force_v[k] if force_v.shape[0] > 1 else force_v[0],
-                     torque_v[k] if torque_v.shape[0] > 1 else torque_v[0], motors, dt, x_next, work)
-        if not _state_ok(x_next):
-            info[0], info[1] = STATUS_DIVERGED, k
-            break
-        for i in range(n):
-            x_prev[i] = x[i]
-            x[i] = x_next[i]
-    for row in range(last_row + 1, states_out.shape[0]):
-        states_out[row] = states_out[last_row]
-        control_out[row] = control_out[last_row]
-        thrust_out[row] = thrust_out[last_row]
-        est_out[row] = est_out[last_row]
-        sig_out[row] = sig_out[last_row]
-        err_out[row] = err_out[last_row]
-        nees_out[row] = nees_out[last_row]
-
-
 @nb.njit(cache=True, error_model="numpy")
-def _record(x, xh, P, bias, filter_kind, with_nees, e, ws, state_row, est_row, sig_row, err_row, nees_out, row):
-    """Write one recorded row: truth, estimate, sigmas, error state and NEES."""
-    for i in range(x.shape[0]):
-        state_row[i] = x[i]
-    for i in range(MEKF_STATE_DIM):
-        est_row[i] = xh[i]
-    mekf_error(xh, x[0:3], x[3:6], x[6:10], bias[0:3], bias[3:6], e, ws)
-    for i in range(MEKF_ERROR_DIM):
-        err_row[i] = e[i]
-        sig_row[i] = np.sqrt(P[i, i]) if filter_kind == 1 else 0.0
-    nees_out[row] = mekf_nees(P, e, ws) if filter_kind == 1 and with_nees else 0.0
+def quad_filter_kernel(k, dt, x, noise, params, memory, inputs, out):
+    """Estimator-kind kernel of :class:`QuadFilter` and :class:`ComplementaryFilter` (module docstring)."""
+    n = x.shape[0]
+    code = int(params[25])
+    gravity = params[24]
+    xh = memory[_XH:_XH + 16]
+    P = memory[_P:_P + 225].reshape((15, 15))
+    bias = memory[_BIAS:_BIAS + 6]
+    x_prev = memory[_XPREV:_XPREV + 13]
+    gyro = memory[_GYRO:_GYRO + 3]
+    aux = memory[_AUX:_AUX + 3]
+    rng = memory[_RNG:_RNG + 1].view(np.uint64)
+    ws = memory[_WS:_WS + 900].reshape((4, 15, 15))
+    rate = memory[_SCR:_SCR + 3]
+    force = memory[_SCR + 3:_SCR + 6]
+    accel = memory[_SCR + 6:_SCR + 9]
+    z = memory[_SCR + 9:_SCR + 12]
+    e = memory[_SCR + 12:_SCR + 27]
+    R = memory[_SCR + 27:_SCR + 36].reshape((3, 3))
+    qa = memory[_SCR + 36:_SCR + 40]
+    qb = memory[_SCR + 40:_SCR + 44]
+    period, lag = int(params[8]), int(params[9])
+    fix_sigma, dropout, fix_var, latency = params[10], params[11], params[12], params[13]
+    head_period, head_sigma, head_var = int(params[14]), params[15], params[16]
+    gains = params[17:21]
+    cov_every = int(params[21])
+    hist = memory[_HIST:_HIST + 3 * (lag + 1)].reshape((lag + 1, 3))
+    if k == 0:
+        for i in range(3):
+            gyro[i] = x[10 + i] + bias[i]
+            for j in range(lag + 1):
+                hist[j, i] = x[i]
+    elif code != 0:
+        _imu_truth(x_prev, x, gravity, dt, rate, force, R, qa, qb)
+        imu_step(rng, rate, force, bias, params[0:4], dt, k, gyro, accel)
+        if code == 1:
+            mekf_propagate_state(xh, gyro, accel, gravity, dt, ws)
+            if k % cov_every == 0:
+                mekf_propagate_covariance(xh, P, params[4:8], ws)
+        else:
+            complementary_step(xh, aux, gyro, accel, gravity, dt, gains, ws)
+    for i in range(13):
+        x_prev[i] = x[i]
+    for i in range(3):
+        hist[k % (lag + 1), i] = x[i]
+    if code != 0 and k % period == 0 and uniform(rng) >= dropout:
+        for i in range(3):
+            z[i] = hist[(k - lag) % (lag + 1) if k >= lag else 0, i] + fix_sigma * normal(rng) + xh[3 + i] * latency
+        if code == 1:
+            mekf_propagate_covariance(xh, P, params[4:8], ws)
+            mekf_update_position(xh, P, z, fix_var, ws)
+        else:
+            complementary_fix(xh, aux, z, gains, period * dt)
+    if code != 0 and head_period > 0 and k % head_period == 0:
+        quat_rotmat(x[6:10], R)
+        psi = yaw_zxy(R) + head_sigma * normal(rng)
+        if code == 1:
+            mekf_propagate_covariance(xh, P, params[4:8], ws)
+            mekf_update_heading(xh, P, psi, head_var, ws)
+        else:
+            complementary_heading(xh, psi, gains, head_period * dt, ws)
+    if code == 0:
+        for i in range(10):
+            xh[i] = x[i]
+        for i in range(6):
+            xh[10 + i] = bias[i]
+        for i in range(n):
+            out[i] = x[i]
+    else:
+        for i in range(10):
+            out[i] = xh[i]
+        for i in range(3):
+            out[10 + i] = gyro[i] - xh[10 + i]
+        for i in range(13, n):
+            out[i] = x[i]
+    if k % int(params[22]) == 0:
+        if code == 1:
+            mekf_propagate_covariance(xh, P, params[4:8], ws)
+        mekf_error(xh, x[0:3], x[3:6], x[6:10], bias[0:3], bias[3:6], e, ws)
+        for i in range(MEKF_STATE_DIM):
+            out[n + i] = xh[i]
+        for i in range(MEKF_ERROR_DIM):
+            out[n + MEKF_STATE_DIM + i] = np.sqrt(P[i, i]) if code == 1 else 0.0
+            out[n + MEKF_STATE_DIM + MEKF_ERROR_DIM + i] = e[i]
+        out[n + MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM] = mekf_nees(P, e, ws) if code == 1 and params[23] > 0 else 0.0
+
+
+def _register():
+    common = dict(memory=lambda est, x0: est.memory(x0), params=lambda est: est.params,
+                  output_dim=lambda est, n: n + EXTRA_OUTPUTS, kernel=quad_filter_kernel)
+    register_estimator(EstimatorKind(name="mekf", cls=QuadFilter, **common))
+    register_estimator(EstimatorKind(name="complementary", cls=ComplementaryFilter, **common))
+
+
+_register()

@@ -47,6 +47,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.estimation._random import normal
 
 __all__ = [
     "Imu", "PositionFix", "HeadingFix", "Odometry", "RangeBearing", "imu_for_preset", "IMU_PRESETS",
@@ -434,7 +435,7 @@ BIAS_WALK_STEPS = 8
 def imu_step(rng, rate_mean, force_mean, bias, imu, dt, k, gyro, accel):
     """In-loop IMU sample ``k`` (compiled); the biases take a random-walk step every 8th sample.
 
-    ``rng`` a numpy Generator; ``rate_mean``, ``force_mean`` (3,) body frame; ``bias`` (6,)
+    ``rng`` a splitmix64 state (1,) uint64 (:mod:`flatpilot.estimation._random`); ``rate_mean``, ``force_mean`` (3,) body frame; ``bias`` (6,)
     ``[b_g, b_a]`` updated in place (every :data:`BIAS_WALK_STEPS` samples by the walk over that
     span, ``sigma sqrt(8 dt)``: the same random walk seen at a coarser grid, a sixth of the draws);
     ``imu`` (4,) ``[sigma_g, sigma_a, sigma_bg, sigma_ba]``; outputs ``gyro``, ``accel`` (3,).
@@ -442,10 +443,10 @@ def imu_step(rng, rate_mean, force_mean, bias, imu, dt, k, gyro, accel):
     sg = imu[0] / np.sqrt(dt)
     sa = imu[1] / np.sqrt(dt)
     for i in range(3):
-        gyro[i] = rate_mean[i] + bias[i] + sg * rng.standard_normal()
-        accel[i] = force_mean[i] + bias[3 + i] + sa * rng.standard_normal()
+        gyro[i] = rate_mean[i] + bias[i] + sg * normal(rng)
+        accel[i] = force_mean[i] + bias[3 + i] + sa * normal(rng)
     if k % BIAS_WALK_STEPS == 0:
         span = np.sqrt(BIAS_WALK_STEPS * dt)
         for i in range(3):
-            bias[i] += imu[2] * span * rng.standard_normal()
-            bias[3 + i] += imu[3] * span * rng.standard_normal()
+            bias[i] += imu[2] * span * normal(rng)
+            bias[3 + i] += imu[3] * span * normal(rng)
