@@ -46,9 +46,15 @@ class Trajectory:
         Position (m), three outputs.
     yaw : PiecewisePolynomial or float, optional
         Yaw profile (rad, one output, spanning the same time interval) or a constant heading.
+    derivatives : int, optional
+        The highest position derivative the trajectory provides (0..4), inferred from the
+        spline's continuity when not given. Give it for a trajectory whose higher derivatives are
+        exact within each segment but jump at the knots by design, as a time-optimal
+        trajectory's acceleration jumps with the held rotor thrusts
+        (:func:`flatpilot.optimal.shooting_trajectory`).
     """
 
-    def __init__(self, position: PiecewisePolynomial, yaw=0.0):
+    def __init__(self, position: PiecewisePolynomial, yaw=0.0, *, derivatives: int | None = None):
         if not isinstance(position, PiecewisePolynomial) or position.dim != 3:
             raise InvalidInput("position: expected a PiecewisePolynomial with 3 outputs (x, y, z)")
         if isinstance(yaw, PiecewisePolynomial):
@@ -59,9 +65,12 @@ class Trajectory:
                 raise InvalidInput("yaw: must span the same time interval as position")
         else:
             yaw = float(check_array("yaw", yaw, shape=()))
+        if derivatives is not None and (not isinstance(derivatives, (int, np.integer)) or not 0 <= derivatives <= 4):
+            raise InvalidInput(f"derivatives: expected an integer in 0..4, got {derivatives!r}")
         self.position = position
         self.yaw = yaw
-        self._derivatives = None
+        self._declared = None if derivatives is None else int(derivatives)
+        self._derivatives = self._declared
 
     # ---- reference protocol ----------------------------------------------------------------
     @property
@@ -145,12 +154,15 @@ class Trajectory:
     def scaled(self, factor: float) -> "Trajectory":
         """The same path ``factor`` times slower (every duration times ``factor``)."""
         yaw = self.yaw.scaled(factor) if isinstance(self.yaw, PiecewisePolynomial) else self.yaw
-        return Trajectory(self.position.scaled(factor), yaw)
+        return Trajectory(self.position.scaled(factor), yaw, derivatives=self._declared)
 
     def to_dict(self) -> dict:
         """JSON-friendly dictionary with a ``format`` tag (see :meth:`from_dict`)."""
         yaw = self.yaw.to_dict() if isinstance(self.yaw, PiecewisePolynomial) else self.yaw
-        return {"format": FORMAT, "version": 1, "position": self.position.to_dict(), "yaw": yaw}
+        out = {"format": FORMAT, "version": 1, "position": self.position.to_dict(), "yaw": yaw}
+        if self._declared is not None:
+            out["derivatives"] = self._declared
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Trajectory":
@@ -159,7 +171,7 @@ class Trajectory:
             raise InvalidInput(f"trajectory: expected a dictionary with format {FORMAT!r}")
         yaw = data.get("yaw", 0.0)
         yaw = PiecewisePolynomial.from_dict(yaw) if isinstance(yaw, dict) else yaw
-        return cls(PiecewisePolynomial.from_dict(data["position"]), yaw)
+        return cls(PiecewisePolynomial.from_dict(data["position"]), yaw, derivatives=data.get("derivatives"))
 
     def save(self, path) -> None:
         """Write the trajectory as JSON to ``path`` (exact round trip through :meth:`load`)."""

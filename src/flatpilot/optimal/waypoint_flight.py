@@ -1,0 +1,269 @@
+"""Time-optimal quadrotor flight through waypoints at the rotor limits (direct multiple shooting).
+
+The problem (after Foehn, Romero & Scaramuzza, "Time-optimal planning for quadrotor waypoint
+flight", Science Robotics 2021, with the waypoint order and the node of each waypoint fixed in
+advance instead of their progress variables)::
+
+    min  sum_i T_i
+    s.t. x' = f(x, f_rotor)                  the rigid body, rotor thrusts as inputs
+         f_min <= f_rotor <= f_max           at every interval (the true limits, or a fraction)
+         |p(t_i) - w_i| <= tolerance        at the last node of phase i (waypoint i + 1)
+         start at rest, level, heading 0 at w_0; end so at the last waypoint
+         optional at every node and RK4 substep: |v| <= v_max, tilt <= max_tilt,
+         |w_B|_inf <= max_body_rate, obstacle clearance (see below), inside the world's bounds
+
+One phase per waypoint-to-waypoint segment with its own free duration ``T_i`` and ``N`` shooting
+intervals. The warm start is minimum snap through the waypoints scaled to the same limits
+(:func:`flatpilot.trajectory.scale_to_limits`): its node states and rotor thrusts through the
+flatness map, its segment durations as ``T_i``. That scaled trajectory is also the answer kept
+when the solver does not converge: it is feasible by construction.
+
+Obstacle clearance at the nodes uses, for each convex obstacle ``{x : A x <= b}`` (unit normals),
+the face distance ``max_j (a_j . p - b_j)``, a lower bound of the Euclidean distance outside, in a
+smooth conservative form ``LSE_k(a . p - b) - log(m) / k >= r`` (``LSE_k`` the log-sum-exp at
+sharpness ``k``; since ``max >= LSE - log(m) / k``, the constraint implies ``max >= r``).
+Between nodes the clearance is verified afterwards at dense samples.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flatpilot.vehicles import preset
+>>> from flatpilot.optimal import time_optimal_waypoints
+>>> W = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+>>> result = time_optimal_waypoints(W, preset("crazyflie"), intervals=20)
+>>> bool(result), bool(result.lap_time < result.warm_start_time)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.optimal.models import casadi_module, quadrotor
+from flatpilot.optimal.shooting import MultipleShooting, OCPSolution
+from flatpilot.optimal.shooting_trajectory import shooting_trajectory
+from flatpilot.trajectory.flatness import flat_state
+from flatpilot.trajectory.reference import Trajectory, min_snap_trajectory
+from flatpilot.trajectory.timing import scale_to_limits, trapezoidal_durations
+from flatpilot.vehicles.params import QuadrotorParams
+
+__all__ = ["TimeOptimalStatus", "TimeOptimalResult", "time_optimal_waypoints"]
+
+_SHARPNESS = 40.0  # 1/m, log-sum-exp sharpness of the clearance constraint
+
+
+class TimeOptimalStatus(enum.Enum):
+    """How a time-optimal plan ended."""
+
+    SOLVED = "solved"
+    NOT_CONVERGED = "solver did not converge"
+    INFEASIBLE = "infeasible course"
+    CLEARANCE_VIOLATED = "clearance violated between nodes"
+
+
+@dataclass(frozen=True, eq=False)
+class TimeOptimalResult:
+    """What :func:`time_optimal_waypoints` found; truthy only when solved and verified.
+
+    Attributes
+    ----------
+    status : TimeOptimalStatus
+    reason : str
+        The solver's return status and, on failure, what was kept.
+    trajectory : Trajectory
+        The time-optimal trajectory when solved, else the best feasible one it had (the scaled
+        minimum-snap warm start).
+    solution : OCPSolution
+        Node states, inputs, durations and solver statistics.
+    warm_start : Trajectory
+        Minimum snap scaled to the same limits.
+    params : QuadrotorParams
+        The vehicle, with ``rotor_thrust_max`` as the plan used it.
+    """
+
+    status: TimeOptimalStatus
+    reason: str
+    trajectory: Trajectory
+    solution: OCPSolution
+    warm_start: Trajectory
+    params: QuadrotorParams
+
+    def __bool__(self) -> bool:
+        return self.status is TimeOptimalStatus.SOLVED
+
+    @property
+    def lap_time(self) -> float:
+        """Duration of :attr:`trajectory` (s)."""
+        return float(self.trajectory.duration)
+
+    @property
+    def warm_start_time(self) -> float:
+        """Duration of the scaled minimum-snap warm start (s)."""
+        return float(self.warm_start.duration)
+
+
+def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: float = 0.01, intervals: int = 30,
+                           thrust_fraction: float = 0.9, max_speed=None, max_tilt=1.2, max_body_rate=None,
+                           world=None, radius: float = 0.0, max_iter: int = 3000,
+                           verbose: bool = False) -> TimeOptimalResult:
+    """Minimum-time flight through ``waypoints`` in order, rest to rest, within the rotor limits.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (M, 3)
+        Positions (m), ``M >= 2``; consecutive ones farther apart than ``2 * tolerance``.
+    params : QuadrotorParams
+        The vehicle.
+    tolerance : float, optional
+        How close each intermediate waypoint must be passed (m); the first and last are met exactly.
+    intervals : int, optional
+        Shooting intervals per segment.
+    thrust_fraction : float, optional
+        Fraction of ``rotor_thrust_max`` the plan may use, in ``(0, 1]``: 0.9 leaves the tracking
+        controller a tenth of the rotors (a plan at 1.0 cannot be tracked: any error saturates).
+    max_speed, max_body_rate : float, optional
+        Node constraints (m/s, rad/s); none by default.
+    max_tilt : float or None, optional
+        Tilt limit at the nodes (rad), 1.2 by default. Near 90 degrees of roll the heading of the
+        Z-X-Y flat outputs is singular, and the trajectory's derivatives grow without bound.
+    world : World, optional
+        Obstacles and bounds to keep ``radius`` away from (at the nodes; verified between them).
+    radius : float, optional
+        Vehicle radius (m) for the clearance.
+    max_iter : int, optional
+        IPOPT iteration limit.
+    verbose : bool, optional
+        Print IPOPT's log.
+
+    Returns
+    -------
+    TimeOptimalResult
+
+    Raises
+    ------
+    InvalidInput
+        Waypoints closer than twice the tolerance, limits that cannot hold hover, bad arguments.
+    InfeasibleProblem
+        When even the warm start cannot be scaled to the limits.
+    """
+    W = check_array("waypoints", waypoints, ndim=2)
+    if W.shape[0] < 2 or W.shape[1] != 3:
+        raise InvalidInput(f"waypoints: expected shape (M >= 2, 3), got {W.shape}")
+    tol = check_positive("tolerance", tolerance)
+    gaps = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    if np.any(gaps <= 2 * tol):
+        i = int(np.argmin(gaps))
+        raise InvalidInput(f"waypoints: {i} and {i + 1} are {gaps[i]:.4g} m apart, not more than twice "
+                           f"the tolerance ({tol:g} m)")
+    if not isinstance(params, QuadrotorParams):
+        raise InvalidInput(f"params: expected QuadrotorParams, got {type(params).__name__}")
+    fraction = check_positive("thrust_fraction", thrust_fraction)
+    if fraction > 1.0:
+        raise InvalidInput(f"thrust_fraction: must be at most 1, got {fraction!r}")
+    limited = params.replace(rotor_thrust_max=fraction * params.rotor_thrust_max)  # validates hover
+    n_int = int(intervals)
+    if n_int < 2:
+        raise InvalidInput(f"intervals: expected at least 2, got {intervals!r}")
+    radius = check_positive("radius", radius, allow_zero=True)
+
+    warm = _warm_start(W, limited, max_speed, max_tilt, max_body_rate)
+    ocp = MultipleShooting(quadrotor(limited), [n_int] * (W.shape[0] - 1))
+    _boundary_conditions(ocp, W, tol)
+    _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius)
+    ocp.minimize(ocp.total_duration())
+    states, inputs, durations = _warm_guess(warm, ocp, limited)
+    solution = ocp.solve(durations=durations, states=states, inputs=inputs, max_iter=max_iter, verbose=verbose)
+    if not solution:
+        status = (TimeOptimalStatus.INFEASIBLE if solution.message == "Infeasible_Problem_Detected"
+                  else TimeOptimalStatus.NOT_CONVERGED)
+        reason = f"IPOPT: {solution.message}; kept the minimum-snap trajectory scaled to the limits"
+        return TimeOptimalResult(status, reason, warm, solution, warm, limited)
+    trajectory = shooting_trajectory(solution.times, solution.states, solution.inputs, limited)
+    if world is not None:
+        gap = _dense_clearance(trajectory, world, radius)
+        if gap < -1e-6:
+            reason = (f"clearance {gap:.3g} m below the radius between nodes; kept the minimum-snap "
+                      "trajectory scaled to the limits (use more intervals)")
+            return TimeOptimalResult(TimeOptimalStatus.CLEARANCE_VIOLATED, reason, warm, solution, warm, limited)
+    return TimeOptimalResult(TimeOptimalStatus.SOLVED, f"IPOPT: {solution.message}", trajectory, solution,
+                             warm, limited)
+
+
+# ---- problem pieces -----------------------------------------------------------------------------
+def _warm_start(W, limited, max_speed, max_tilt, max_body_rate) -> Trajectory:
+    v0 = max_speed if max_speed is not None else 2.0
+    a0 = 0.5 * (4 * limited.rotor_thrust_max / limited.mass - limited.gravity)
+    base = min_snap_trajectory(W, trapezoidal_durations(W, v_max=v0, a_max=max(a0, 0.5)))
+    scaled, _ = scale_to_limits(base, limited, max_speed=max_speed, max_tilt=max_tilt, max_body_rate=max_body_rate)
+    return scaled
+
+
+def _boundary_conditions(ocp: MultipleShooting, W, tol) -> None:
+    ca = casadi_module()
+    X = ocp.X
+    for node, point in ((0, W[0]), (-1, W[-1])):
+        ocp.fix_state(node, np.concatenate([point, np.zeros(3)]), components=range(6))
+        ocp.fix_state(node, np.zeros(5), components=[6, 7, 10, 11, 12])  # level, not turning
+    ocp.fix_state(0, [0.0, 1.0], components=[8, 9])                       # heading 0 at the start
+    ocp.opti.subject_to(X[8, -1] == 0)                                    # and at the end
+    for p in range(1, W.shape[0] - 1):
+        d = X[0:3, int(ocp.phase_starts[p])] - ca.DM(W[p])
+        ocp.opti.subject_to(ca.dot(d, d) <= tol**2)
+
+
+def _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius) -> None:
+    ca = casadi_module()
+    X, opti = ocp.path_points, ocp.opti
+    if max_speed is not None:
+        vmax = check_positive("max_speed", max_speed)
+        opti.subject_to(ca.sum1(X[3:6, :] ** 2) <= vmax**2)
+    if max_tilt is not None:
+        tilt = check_positive("max_tilt", max_tilt)
+        q = X[6:10, :]
+        # R_22 = 1 - 2 (qx^2 + qy^2) / |q|^2 >= cos(tilt)
+        opti.subject_to(2 * (q[0, :] ** 2 + q[1, :] ** 2) <= (1 - np.cos(tilt)) * ca.sum1(q**2))
+    if max_body_rate is not None:
+        rate = check_positive("max_body_rate", max_body_rate)
+        opti.subject_to(opti.bounded(-rate, X[10:13, :], rate))
+    if world is not None:
+        _clearance_constraints(ocp, world, radius)
+
+
+def _clearance_constraints(ocp, world, radius) -> None:
+    ca = casadi_module()
+    X, opti = ocp.path_points, ocp.opti
+    lo, hi = np.asarray(world.bounds.lower, float), np.asarray(world.bounds.upper, float)
+    for i in range(3):
+        opti.subject_to(opti.bounded(lo[i] + radius, X[i, :], hi[i] - radius))
+    for poly in world.polytopes():
+        A = np.asarray(poly.A, float)
+        b = np.asarray(poly.b, float)
+        norms = np.linalg.norm(A, axis=1)
+        A, b = A / norms[:, None], b / norms
+        faces = ca.DM(A) @ X[0:3, :] - ca.repmat(ca.DM(b), 1, X.shape[1])
+        lse = ca.log(ca.sum1(ca.exp(_SHARPNESS * faces))) / _SHARPNESS
+        opti.subject_to(lse - np.log(A.shape[0]) / _SHARPNESS >= radius)
+
+
+def _warm_guess(warm: Trajectory, ocp: MultipleShooting, limited):
+    T = np.asarray(warm.durations, dtype=float)
+    times = [np.linspace(0.0, Ti, n, endpoint=False) + start
+             for Ti, n, start in zip(T, ocp.intervals, np.concatenate([[0.0], np.cumsum(T)[:-1]]))]
+    t = np.concatenate(times + [[T.sum()]])
+    fs = flat_state(warm.flat_outputs(t), limited)
+    states = fs.states()
+    inputs = np.clip(fs.rotor_thrusts[:-1], limited.rotor_thrust_min, limited.rotor_thrust_max)
+    return states, inputs, T
+
+
+def _dense_clearance(trajectory: Trajectory, world, radius, samples_per_second: float = 2000.0) -> float:
+    n = max(2, int(np.ceil(trajectory.duration * samples_per_second)) + 1)
+    p = trajectory.evaluate(np.linspace(0.0, trajectory.duration, n))
+    gap = np.min(world.bounds.margin(p)) - radius if hasattr(world.bounds, "margin") else np.inf
+    if world.obstacles:
+        gap = min(gap, float(np.min(world.distance(p))) - radius)
+    return float(gap)
