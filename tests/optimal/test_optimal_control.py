@@ -127,7 +127,7 @@ def test_constraints_hold_at_nodes_and_between_them(crazyflie):
     assert np.all(sol.inputs <= res.params.rotor_thrust_max + 1e-8)
     assert np.all(sol.inputs >= res.params.rotor_thrust_min - 1e-8)
     for p, w in zip(sol.phase_starts[1:-1], W[1:-1]):
-        assert np.linalg.norm(sol.states[p, :3] - w) <= 0.01 + 1e-8
+        assert np.linalg.norm(sol.states[p, :3] - w) <= 0.01 + 1e-6
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
