@@ -51,7 +51,7 @@ from flatpilot.trajectory.reference import Trajectory, min_snap_trajectory
 from flatpilot.trajectory.timing import scale_to_limits, trapezoidal_durations
 from flatpilot.vehicles.params import QuadrotorParams
 
-__all__ = ["TimeOptimalStatus", "TimeOptimalResult", "time_optimal_waypoints"]
+__all__ = ["TimeOptimalStatus", "TimeOptimalResult", "time_optimal_waypoints", "scaled_min_snap"]
 
 _SHARPNESS = 40.0  # 1/m, log-sum-exp sharpness of the clearance constraint
 
@@ -170,7 +170,7 @@ def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: flo
         raise InvalidInput(f"intervals: expected at least 2, got {intervals!r}")
     radius = check_positive("radius", radius, allow_zero=True)
 
-    warm = _warm_start(W, limited, max_speed, max_tilt, max_body_rate)
+    warm = scaled_min_snap(W, limited, max_speed=max_speed, max_tilt=max_tilt, max_body_rate=max_body_rate)
     ocp = MultipleShooting(quadrotor(limited), [n_int] * (W.shape[0] - 1))
     _boundary_conditions(ocp, W, tol)
     _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius)
@@ -193,14 +193,35 @@ def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: flo
                              warm, limited)
 
 
-# ---- problem pieces -----------------------------------------------------------------------------
-def _warm_start(W, limited, max_speed, max_tilt, max_body_rate) -> Trajectory:
+def scaled_min_snap(waypoints, params: QuadrotorParams, *, max_speed=None, max_tilt=None,
+                    max_body_rate=None) -> Trajectory:
+    """Minimum snap through ``waypoints``, rest to rest, scaled to the limits: the warm start.
+
+    Trapezoidal durations (at ``max_speed`` or 2 m/s, and half the spare acceleration of the
+    rotors), then :func:`flatpilot.trajectory.scale_to_limits`.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (M, 3)
+        Positions (m).
+    params : QuadrotorParams
+        The vehicle with the rotor limits to meet.
+    max_speed, max_tilt, max_body_rate : float, optional
+        Further limits (m/s, rad, rad/s).
+
+    Returns
+    -------
+    Trajectory
+    """
+    W = check_array("waypoints", waypoints, ndim=2)
     v0 = max_speed if max_speed is not None else 2.0
-    a0 = 0.5 * (4 * limited.rotor_thrust_max / limited.mass - limited.gravity)
+    a0 = 0.5 * (4 * params.rotor_thrust_max / params.mass - params.gravity)
     base = min_snap_trajectory(W, trapezoidal_durations(W, v_max=v0, a_max=max(a0, 0.5)))
-    scaled, _ = scale_to_limits(base, limited, max_speed=max_speed, max_tilt=max_tilt, max_body_rate=max_body_rate)
+    scaled, _ = scale_to_limits(base, params, max_speed=max_speed, max_tilt=max_tilt, max_body_rate=max_body_rate)
     return scaled
 
+
+# ---- problem pieces -----------------------------------------------------------------------------
 
 def _boundary_conditions(ocp: MultipleShooting, W, tol) -> None:
     ca = casadi_module()
