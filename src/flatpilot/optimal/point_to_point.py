@@ -29,7 +29,7 @@ from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.optimal.models import OCPModel, casadi_module
 from flatpilot.optimal.shooting import MultipleShooting, OCPSolution
 
-__all__ = ["optimal_move"]
+__all__ = ["optimal_move", "CarArcs"]
 
 
 def optimal_move(model: OCPModel, start, goal, *, objective: str = "time", duration: float | None = None,
@@ -92,3 +92,52 @@ def optimal_move(model: OCPModel, start, goal, *, objective: str = "time", durat
         upper = np.where(np.isfinite(model.input_upper), model.input_upper, 1.0)
         guess_inputs = np.tile(0.1 * upper, (ocp.node_count - 1, 1))
     return ocp.solve(durations=[T], states=states, inputs=guess_inputs, max_iter=max_iter)
+
+
+class CarArcs:
+    """A kinematic-car shooting solution as a timed reference of its flat outputs ``(x, y)``.
+
+    With speed ``v`` and steering ``phi`` held over an interval the car drives a circular arc of
+    curvature ``kappa = tan(phi) / L`` (a line when ``kappa = 0``), exactly:
+    ``theta(t) = theta_k + kappa v t``, ``p' = v [cos theta, sin theta]``,
+    ``p'' = kappa v^2 [-sin theta, cos theta]``; each interval starts from its node.
+
+    Parameters
+    ----------
+    solution : OCPSolution
+        Of :func:`optimal_move` on :func:`~flatpilot.optimal.models.kinematic_car`.
+    wheelbase : float
+        ``L`` (m), as in the model.
+    """
+
+    def __init__(self, solution: OCPSolution, wheelbase: float):
+        self.times = np.asarray(solution.times, dtype=float)
+        self.states = np.asarray(solution.states, dtype=float)
+        self.inputs = np.asarray(solution.inputs, dtype=float)
+        if self.states.shape[1] != 3 or self.inputs.shape[1] != 2:
+            raise InvalidInput("solution: expected a kinematic-car solution (3 states, 2 inputs)")
+        self.wheelbase = check_positive("wheelbase", wheelbase)
+
+    @property
+    def duration(self) -> float:
+        """Total time (s)."""
+        return float(self.times[-1])
+
+    def flat_outputs(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity, acceleration of ``(x, y)`` at times ``t`` (K,), each (K, 2); held outside."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.inputs.shape[0] - 1)
+        tau = t - self.times[k]
+        x0, y0, th0 = self.states[k].T
+        v, phi = self.inputs[k].T
+        kappa = np.tan(phi) / self.wheelbase
+        th = th0 + kappa * v * tau
+        turning = np.abs(kappa) > 1e-12
+        safe = np.where(turning, kappa, 1.0)
+        x = np.where(turning, x0 + (np.sin(th) - np.sin(th0)) / safe, x0 + v * tau * np.cos(th0))
+        y = np.where(turning, y0 - (np.cos(th) - np.cos(th0)) / safe, y0 + v * tau * np.sin(th0))
+        vel = v[:, None] * np.column_stack([np.cos(th), np.sin(th)])
+        acc = (kappa * v**2)[:, None] * np.column_stack([-np.sin(th), np.cos(th)])
+        end = t >= self.duration
+        vel[end], acc[end] = 0.0, 0.0
+        return np.column_stack([x, y]), vel, acc
