@@ -142,7 +142,7 @@ def build_vehicle(spec):
     if spec.overrides:
         try:
             params = params.replace(**{k: (np.array(v) if isinstance(v, list) else v) for k, v in spec.overrides.items()})
-        except TypeError as exc:
+        except (TypeError, ValueError) as exc:
             raise InvalidInput(f"vehicle.overrides: {exc}") from None
     radius = spec.radius if spec.radius is not None else 1.5 * params.arm_length
     return params, radius
@@ -152,12 +152,13 @@ def build_controller(spec, params):
     """The controller a :class:`ControllerSpec` names, for the vehicle ``params``.
 
     Gains come from ``gains_file`` (written by ``flatpilot tune``; its controller must be
-    ``spec.kind``), else from the inline ``gains`` table, else the controller's defaults.
+    ``spec.kind`` and its vehicle ``params``, unless ``spec.allow_vehicle_mismatch``), else from
+    the inline ``gains`` table, else the controller's defaults.
     """
     from flatpilot.tuning.gains import controller_class, controller_name, load_gains
 
     if spec.gains_file:
-        controller = load_gains(spec.gains_file, params)
+        controller = load_gains(spec.gains_file, params, allow_vehicle_mismatch=spec.allow_vehicle_mismatch)
         if controller_name(controller) != spec.kind:
             raise InvalidInput(f"controller.gains_file: {spec.gains_file} holds {controller_name(controller)} gains, "
                                f"but controller.kind is {spec.kind!r}")
@@ -167,7 +168,10 @@ def build_controller(spec, params):
     unknown = sorted(set(gains) - set(cls.gain_names))
     if unknown:
         raise InvalidInput(f"controller.gains: unknown gain {unknown[0]!r} for {spec.kind}; expected {list(cls.gain_names)}")
-    return cls(params, **gains)
+    try:
+        return cls(params, **gains)
+    except InvalidInput as exc:
+        raise InvalidInput(f"controller.gains: {exc}") from None
 
 
 def build_disturbances(spec, seed):
@@ -182,27 +186,24 @@ def build_disturbances(spec, seed):
 
 
 # ---------------------------------------------------------------------------------------------
-def _check_endpoints(world, mission, radius, planner):
-    """Raise :class:`InvalidInput` naming ``mission.start`` / ``goal`` / ``waypoints`` when unusable."""
-    start = np.array(mission.start)
-    goal = np.array(mission.goal)
-    points = [("mission.start", start)] + [(f"mission.waypoints[{i}]", np.array(p)) for i, p in enumerate(mission.waypoints)]
-    if mission.land:
-        approach = goal + [0.0, 0.0, planner.approach_height]
-        if not world.bounds.contains(goal)[0]:
-            raise InvalidInput(f"mission.goal: {goal.tolist()} is outside the world bounds")
-        if world.distance(goal[None])[0] <= 0:
-            raise InvalidInput(f"mission.goal: {goal.tolist()} is inside an obstacle")
-        points.append(("mission.goal (its approach point above)", approach))
-    else:
-        points.append(("mission.goal", goal))
-    for name, p in points:
-        if not world.bounds.contains(p)[0]:
-            raise InvalidInput(f"{name}: {p.tolist()} is outside the world bounds")
-        if world.distance(p[None])[0] <= 0:
-            raise InvalidInput(f"{name}: {p.tolist()} is inside an obstacle")
-        if not world.is_free(p[None], radius)[0]:
-            raise InvalidInput(f"{name}: {p.tolist()} is closer than the vehicle radius {radius:g} m to an obstacle or the bounds")
+def _validate(report):
+    """Read and check everything the scenario references, before any search (see :mod:`.checks`).
+
+    Returns the vehicle's ``(params, radius)``; sets ``report.world``, ``report.radius`` and
+    ``report.scenario`` (with a start or goal the world file gave).
+    """
+    from flatpilot.scenario import checks
+
+    s = report.scenario
+    report.world = build_world(s.world)
+    s = report.scenario = checks.mission_from_world(s, report.world)
+    params, radius = build_vehicle(s.vehicle)
+    report.radius = radius
+    build_controller(s.controller, params)
+    checks.check_mission(report.world, s.mission)
+    checks.check_endpoints(report.world, s.mission, radius, s.planner)
+    checks.check_memory_needs(report.world, s)
+    return params, radius
 
 
 def _search(world, report, mission, planner, radius, seed):
@@ -307,10 +308,8 @@ def plan(scenario, *, progress: bool = False) -> FlightReport:
 def _plan_into(report, stages):
     s = report.scenario
     with stages.stage("world"):
-        report.world = build_world(s.world)
-        params, radius = build_vehicle(s.vehicle)
-        report.radius = radius
-        _check_endpoints(report.world, s.mission, radius, s.planner)
+        params, radius = _validate(report)
+        s = report.scenario
         goal = np.array(s.mission.goal)
         report.target = goal + [0.0, 0.0, s.mission.landing_height] if s.mission.land else goal
     with stages.stage("search"):
@@ -347,8 +346,9 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
     Raises
     ------
     InvalidInput
-        When the scenario cannot be flown as written (start or goal in an obstacle or outside
-        the bounds, unknown names), before any search.
+        When the scenario cannot be flown as written (a missing or malformed world or gains
+        file, unknown names or overrides, start or goal where the search would refuse them, a
+        landing goal in mid-air, a memory estimate above the limit), before any search.
     """
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
@@ -368,6 +368,7 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
 
 
 def _fly_into(report, stages, params):
+    from flatpilot.scenario.checks import check_flight_memory
     from flatpilot.sim import simulate
     from flatpilot.vehicles import Quadrotor
 
@@ -377,6 +378,7 @@ def _fly_into(report, stages, params):
         vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
         controller = build_controller(s.controller, params)
         traj = report.trajectory
+        check_flight_memory(traj.duration + s.simulation.settle_time, s.simulation.dt)
         x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
         report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
                                  dt=s.simulation.dt, initial_state=x0,
