@@ -33,6 +33,8 @@ def _parser() -> argparse.ArgumentParser:
 
     fly = sub.add_parser("fly", parents=[common], help="plan and fly a scenario, write a report")
     fly.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
+    fly.add_argument("--replay", nargs=2, metavar=("REPORT_DIR", "RUN"),
+                     help="fly run RUN of the campaign whose report is REPORT_DIR (flatpilot sweep)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
     worlds = sub.add_parser("worlds", parents=[common], help="list the built-in worlds, or describe one")
@@ -47,11 +49,13 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", parents=[common], help="open a report's interactive viewer")
     view.add_argument("report_dir")
     view.add_argument("--no-browser", action="store_true", help="only print the viewer's path")
+    from flatpilot.cli.sweep import add_sweep_parser
     from flatpilot.cli.team import add_team_parser
     from flatpilot.cli.tune import add_tune_parser
 
     add_tune_parser(sub, parents=[common])
     add_team_parser(sub, parents=[common])
+    add_sweep_parser(sub, parents=[common])
     return parser
 
 
@@ -90,6 +94,13 @@ def _cmd_fly(args) -> int:
     from flatpilot.scenario.pipeline import fly
     from flatpilot.scenario.report import summary_of, write_report
 
+    if args.replay:
+        from flatpilot.cli.sweep import run_replay
+        from flatpilot.errors import InvalidInput
+
+        if args.scenario is not None:
+            raise InvalidInput("--replay takes the scenario from the campaign; drop SCENARIO")
+        return run_replay(args)
     scenario, text = _scenario(args)
     target = _out(args, scenario.name)
     _say(args, f"flying {scenario.name}: {scenario.description}")
