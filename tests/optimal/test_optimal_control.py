@@ -75,7 +75,7 @@ def crazyflie():
 @pytest.fixture(scope="module")
 def one_axis_move(crazyflie):
     W = np.array([[0.0, 0.0, 1.0], [1.5, 0.0, 1.0]])
-    return time_optimal_waypoints(W, crazyflie, intervals=30, thrust_fraction=1.0, max_tilt=None)
+    return time_optimal_waypoints(W, crazyflie, intervals=30, thrust_fraction=1.0, max_tilt=None, smoothing=0.0)
 
 
 def test_one_axis_rest_to_rest_switching_structure(one_axis_move, crazyflie):
@@ -177,10 +177,12 @@ def test_obstacles_are_avoided_continuously(crazyflie):
     world = World(Bounds([-1, -1, 0], [4, 2, 3]), [Box([1.2, -1.0, 0.0], [1.8, 0.4, 3.0])])
     W = np.array([[0.0, 0.0, 1.0], [1.5, 1.0, 1.0], [3.0, 0.0, 1.0]])
     res = time_optimal_waypoints(W, crazyflie, intervals=25, world=world, radius=0.1)
-    assert res.status in (TimeOptimalStatus.SOLVED, TimeOptimalStatus.CLEARANCE_VIOLATED)
-    if res:
-        p = res.trajectory.evaluate(np.linspace(0, res.lap_time, 20001))
-        assert world.distance(p).min() >= 0.1 - 1e-6
+    assert res.status is TimeOptimalStatus.SOLVED, res.reason
+    p = res.trajectory.evaluate(np.linspace(0, res.lap_time, 20001))
+    assert world.distance(p).min() >= 0.1 - 1e-6
+    assert world.bounds.margin(p).min() >= 0.1 - 1e-6
+    straight = np.linspace(W[0], W[-1], 50)
+    assert world.distance(straight).min() < 0.1         # the box is in the way: the constraint did work
 
 
 # ---- honest failures and bad input ------------------------------------------------------------------

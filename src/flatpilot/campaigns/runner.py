@@ -99,10 +99,8 @@ def prepare_campaign(spec: CampaignSpec) -> CampaignPlan:
     if report.trajectory is None:
         raise PlanningFailed(f"{spec.scenario}: planning failed ({report.status.name.lower()}): {report.message}")
     params, radius = build_vehicle(scenario.vehicle)
-    land = scenario.mission.land
-    descent = float(np.sum(report.trajectory.durations[:-1])) if land else np.inf
     return CampaignPlan(spec, scenario, report.trajectory, params, float(radius), np.asarray(report.target, float),
-                        descent, pack_world(report.world), pack_world(_landing_world(report.world, radius)), report)
+                        report.descent_start, pack_world(report.world), pack_world(_landing_world(report.world, radius)), report)
 
 
 class _RunDisturbances:

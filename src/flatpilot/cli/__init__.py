@@ -33,10 +33,15 @@ def _parser() -> argparse.ArgumentParser:
 
     fly = sub.add_parser("fly", parents=[common], help="plan and fly a scenario, write a report")
     fly.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
+    fly.add_argument("--trajectory", metavar="FILE",
+                     help="fly this trajectory JSON (written by flatpilot plan) in the scenario's world instead of planning")
     fly.add_argument("--replay", nargs=2, metavar=("REPORT_DIR", "RUN"),
                      help="fly run RUN of the campaign whose report is REPORT_DIR (flatpilot sweep)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
+    for p in (fly, plan):
+        p.add_argument("--optimal", choices=("time",), help="time: replace minimum snap by the time-optimal "
+                       "trajectory through the same waypoints and limits (direct optimal control)")
     worlds = sub.add_parser("worlds", parents=[common], help="list the built-in worlds, or describe one")
     worlds.add_argument("name", nargs="?")
     sub.add_parser("scenarios", parents=[common], help="list the built-in scenarios")
@@ -74,6 +79,10 @@ def _scenario(args):
     scenario = resolve_scenario(args.scenario)
     if args.seed is not None:
         scenario = scenario.replace(seed=args.seed)
+    if getattr(args, "optimal", None) == "time":
+        import dataclasses
+
+        scenario = scenario.replace(trajectory=dataclasses.replace(scenario.trajectory, method="time-optimal"))
     if args.scenario is None or not (os.path.exists(args.scenario) or str(args.scenario).endswith(".toml")):
         text = builtin_scenario_text(scenario.name)
     else:
@@ -103,8 +112,13 @@ def _cmd_fly(args) -> int:
         return run_replay(args)
     scenario, text = _scenario(args)
     target = _out(args, scenario.name)
+    given = None
+    if args.trajectory:
+        from flatpilot.trajectory import Trajectory
+
+        given = Trajectory.load(args.trajectory)
     _say(args, f"flying {scenario.name}: {scenario.description}")
-    report = fly(scenario, progress=not (args.quiet or args.json))
+    report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given)
     out = write_report(report, target, scenario_text=text)
     if args.json:
         print(json.dumps(summary_of(report)))
@@ -123,9 +137,10 @@ def _cmd_plan(args) -> int:
     scenario, _ = _scenario(args)
     target = _out(args, scenario.name + "-plan")
     report = plan(scenario, progress=not (args.quiet or args.json))
-    if report.trajectory is None:
+    if report.trajectory is None or not report.status:
         print(f"flatpilot: mission failed ({report.status.value}): {report.message}", file=sys.stderr)
-        return EXIT_MISSION_FAILED
+        if report.trajectory is None:
+            return EXIT_MISSION_FAILED
     out = claim_output_folder(target, "--out")
     record_outputs(out, ["trajectory.json", "trajectory.csv"])
     report.trajectory.save(out / "trajectory.json")
@@ -133,9 +148,13 @@ def _cmd_plan(args) -> int:
     if args.json:
         print(json.dumps({"scenario": scenario.name, "duration": report.trajectory.duration,
                           "segments": len(report.trajectory.durations), "out": str(out)}))
+    optimal = report.metrics.get("time_optimal")
+    if optimal and report.status:
+        _say(args, f"time-optimal: {optimal['lap_time']:.2f} s against {optimal['min_snap_time']:.2f} s for minimum "
+                   f"snap on the same limits (solved in {optimal['solve_time']:.1f} s)")
     _say(args, f"planned {scenario.name}: {len(report.trajectory.durations)} segments, "
                f"{report.trajectory.duration:.2f} s; wrote {out / 'trajectory.json'} and {out / 'trajectory.csv'}")
-    return EXIT_OK
+    return EXIT_OK if report.status else EXIT_MISSION_FAILED
 
 
 def _cmd_worlds(args) -> int:

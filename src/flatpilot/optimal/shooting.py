@@ -7,7 +7,7 @@ variables: the states at the ``K + 1`` nodes ``X (n, K+1)``, the inputs held ove
 h_k)`` with ``Phi`` classical RK4 in ``substeps`` steps. Input limits are box constraints at every
 interval. Path constraints go on :attr:`MultipleShooting.path_points`: the nodes and the inner RK4
 substep states (``(n, K + 1 + K (substeps - 1))``), so they also hold inside every interval at
-the substep spacing.
+the substep spacing; :attr:`MultipleShooting.path_phase` says which phase each column is in.
 
 Examples
 --------
@@ -136,6 +136,8 @@ class MultipleShooting:
         ends, inner = step.map(K)(self.X[:, :-1], self.U, h)
         opti.subject_to(self.X[:, 1:] == ends)
         self.path_points = ca.horzcat(self.X, ca.reshape(inner, n, -1)) if self.substeps > 1 else self.X
+        node_phase = np.append(self._phase_of, len(counts) - 1)
+        self.path_phase = np.concatenate([node_phase, np.repeat(self._phase_of, self.substeps - 1)])
         for i in range(m):
             lower, upper = model.input_lower[i], model.input_upper[i]
             if np.isfinite(lower):

@@ -10,11 +10,12 @@ of the interval follow from the node states and ``U_k`` in closed form (``F = su
   ``R' = R W``, ``R'' = R (W^2 + W')``, ``R''' = R (W^3 + 2 W W' + W' W + W'')`` (``W = hat(w)``),
   ``J w' = M - w x J w`` and ``J w'' = -w' x J w - w x J w'``.
 
-Each interval becomes a degree-9 Hermite polynomial that matches position, velocity,
-acceleration, jerk and snap at its two ends (yaw: degree 7, matching the angle and three
+Each interval becomes a degree-7 Hermite polynomial (the degree a Crazyflie takes) that matches
+position, velocity, acceleration and jerk at its two ends (yaw likewise: the angle and three
 derivatives). The acceleration jumps at the nodes where the held thrust jumps, as the physics
 says; within an interval the polynomial is the ODE solution up to the Hermite remainder
-``O(h^10)``. The result
+``O(h^8)``. Snap at the nodes (:func:`node_flat_outputs` gives it) is what the polynomial's
+fourth derivative approximates. The result
 is an ordinary trajectory: it saves, exports, is checked by :func:`~flatpilot.trajectory.feasibility`
 and is flown by any controller.
 """
@@ -131,6 +132,6 @@ def shooting_trajectory(times, states, inputs, params: QuadrotorParams) -> Traje
     yaw0 = np.unwrap(np.concatenate([left_y[:, 0], right_y[-1:, 0]]))
     left_y[:, 0] = yaw0[:-1]
     right_y[:, 0] = left_y[:, 0] + np.angle(np.exp(1j * (right_y[:, 0] - left_y[:, 0])))
-    position = PiecewisePolynomial(h, _hermite(h, left_p, right_p), t0=t[0])
+    position = PiecewisePolynomial(h, _hermite(h, left_p[:, :4], right_p[:, :4]), t0=t[0])
     yaw = PiecewisePolynomial(h, _hermite(h, left_y[:, :, None], right_y[:, :, None]), t0=t[0])
     return Trajectory(position, yaw, derivatives=4)

@@ -4,7 +4,7 @@ The problem (after Foehn, Romero & Scaramuzza, "Time-optimal planning for quadro
 flight", Science Robotics 2021, with the waypoint order and the node of each waypoint fixed in
 advance instead of their progress variables)::
 
-    min  sum_i T_i
+    min  sum_i T_i  (+ rho sum_k |f_{k+1} - f_k|^2 / f_max^2, a small smoothing, below)
     s.t. x' = f(x, f_rotor)                  the rigid body, rotor thrusts as inputs
          f_min <= f_rotor <= f_max           at every interval (the true limits, or a fraction)
          |p(t_i) - w_i| <= tolerance        at the last node of phase i (waypoint i + 1)
@@ -19,10 +19,13 @@ flatness map, its segment durations as ``T_i``. That scaled trajectory is also t
 when the solver does not converge: it is feasible by construction.
 
 Obstacle clearance at the nodes uses, for each convex obstacle ``{x : A x <= b}`` (unit normals),
-the face distance ``max_j (a_j . p - b_j)``, a lower bound of the Euclidean distance outside, in a
+boxes and polytopes alike, the face distance ``max_j (a_j . p - b_j)``, a lower bound of the Euclidean distance outside, in a
 smooth conservative form ``LSE_k(a . p - b) - log(m) / k >= r`` (``LSE_k`` the log-sum-exp at
 sharpness ``k``; since ``max >= LSE - log(m) / k``, the constraint implies ``max >= r``).
-Between nodes the clearance is verified afterwards at dense samples.
+The constraints hold at the nodes and RK4 substeps; the clearance is then verified at dense
+samples (2,000 per second against the exact distances), and where the body grazes an obstacle
+between substeps the problem is solved again from its last solution with the radius grown by
+1.5 times the shortfall, up to four rounds.
 
 Examples
 --------
@@ -54,6 +57,7 @@ from flatpilot.vehicles.params import QuadrotorParams
 __all__ = ["TimeOptimalStatus", "TimeOptimalResult", "time_optimal_waypoints", "scaled_min_snap"]
 
 _SHARPNESS = 40.0  # 1/m, log-sum-exp sharpness of the clearance constraint
+_CLEARANCE_ROUNDS = 4  # solves with a growing margin when the dense check finds the body grazing
 
 
 class TimeOptimalStatus(enum.Enum):
@@ -108,7 +112,8 @@ class TimeOptimalResult:
 
 def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: float = 0.01, intervals: int = 30,
                            thrust_fraction: float = 0.9, max_speed=None, max_tilt=1.2, max_body_rate=None,
-                           world=None, radius: float = 0.0, max_iter: int = 3000,
+                           world=None, radius: float = 0.0, final_world=None, smoothing: float = 1e-3,
+                           max_iter: int = 3000,
                            verbose: bool = False) -> TimeOptimalResult:
     """Minimum-time flight through ``waypoints`` in order, rest to rest, within the rotor limits.
 
@@ -134,6 +139,14 @@ def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: flo
         Obstacles and bounds to keep ``radius`` away from (at the nodes; verified between them).
     radius : float, optional
         Vehicle radius (m) for the clearance.
+    final_world : World, optional
+        The world the last segment is held to instead (a landing descent: the same obstacles,
+        the floor lowered, as :func:`flatpilot.scenario.pipeline.fly` judges landings).
+    smoothing : float, optional
+        Weight ``rho`` (s) of ``rho sum_k |U_{k+1} - U_k|^2 / f_max^2`` added to the total time:
+        where the optimum is singular (cruising at the speed limit) the rotor thrusts are not
+        unique and chatter from node to node; this picks the smooth one at a cost in time of the
+        order of ``rho`` per switch. 0 for the pure minimum-time problem.
     max_iter : int, optional
         IPOPT iteration limit.
     verbose : bool, optional
@@ -171,24 +184,32 @@ def time_optimal_waypoints(waypoints, params: QuadrotorParams, *, tolerance: flo
     radius = check_positive("radius", radius, allow_zero=True)
 
     warm = scaled_min_snap(W, limited, max_speed=max_speed, max_tilt=max_tilt, max_body_rate=max_body_rate)
-    ocp = MultipleShooting(quadrotor(limited), [n_int] * (W.shape[0] - 1))
-    _boundary_conditions(ocp, W, tol)
-    _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius)
-    ocp.minimize(ocp.total_duration())
-    states, inputs, durations = _warm_guess(warm, ocp, limited)
-    solution = ocp.solve(durations=durations, states=states, inputs=inputs, max_iter=max_iter, verbose=verbose)
-    if not solution:
-        status = (TimeOptimalStatus.INFEASIBLE if solution.message == "Infeasible_Problem_Detected"
-                  else TimeOptimalStatus.NOT_CONVERGED)
-        reason = f"IPOPT: {solution.message}; kept the minimum-snap trajectory scaled to the limits"
-        return TimeOptimalResult(status, reason, warm, solution, warm, limited)
-    trajectory = shooting_trajectory(solution.times, solution.states, solution.inputs, limited)
-    if world is not None:
-        gap = _dense_clearance(trajectory, world, radius)
-        if gap < -1e-6:
-            reason = (f"clearance {gap:.3g} m below the radius between nodes; kept the minimum-snap "
-                      "trajectory scaled to the limits (use more intervals)")
-            return TimeOptimalResult(TimeOptimalStatus.CLEARANCE_VIOLATED, reason, warm, solution, warm, limited)
+    guess = _warm_guess(warm, [n_int] * (W.shape[0] - 1), limited)
+    margin = 0.0
+    for _ in range(_CLEARANCE_ROUNDS):
+        ocp = MultipleShooting(quadrotor(limited), [n_int] * (W.shape[0] - 1))
+        _boundary_conditions(ocp, W, tol)
+        _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius + margin, final_world)
+        ocp.minimize(ocp.total_duration() + _smoothing_term(ocp, smoothing, limited.rotor_thrust_max))
+        solution = ocp.solve(durations=guess[2], states=guess[0], inputs=guess[1], max_iter=max_iter, verbose=verbose)
+        if not solution:
+            status = (TimeOptimalStatus.INFEASIBLE if solution.message == "Infeasible_Problem_Detected"
+                      else TimeOptimalStatus.NOT_CONVERGED)
+            reason = f"IPOPT: {solution.message}; kept the minimum-snap trajectory scaled to the limits"
+            return TimeOptimalResult(status, reason, warm, solution, warm, limited)
+        trajectory = shooting_trajectory(solution.times, solution.states, solution.inputs, limited)
+        if world is None:
+            break
+        final_start = float(solution.times[solution.phase_starts[-2]])
+        gap = _dense_clearance(trajectory, world, radius, final_world or world, final_start)
+        if gap >= 0.0:
+            break
+        margin += 1.5 * (-gap) + 1e-3          # grazed between the substeps: keep farther away, solve again
+        guess = (solution.states, solution.inputs, solution.durations)
+    else:
+        reason = (f"clearance {gap:.3g} m below the radius between nodes after {_CLEARANCE_ROUNDS} rounds; kept "
+                  "the minimum-snap trajectory scaled to the limits (use more intervals)")
+        return TimeOptimalResult(TimeOptimalStatus.CLEARANCE_VIOLATED, reason, warm, solution, warm, limited)
     return TimeOptimalResult(TimeOptimalStatus.SOLVED, f"IPOPT: {solution.message}", trajectory, solution,
                              warm, limited)
 
@@ -223,6 +244,15 @@ def scaled_min_snap(waypoints, params: QuadrotorParams, *, max_speed=None, max_t
 
 # ---- problem pieces -----------------------------------------------------------------------------
 
+def _smoothing_term(ocp: MultipleShooting, weight: float, fmax: float):
+    weight = check_positive("smoothing", weight, allow_zero=True)
+    if weight == 0 or ocp.U.shape[1] < 2:
+        return 0
+    ca = casadi_module()
+    dU = (ocp.U[:, 1:] - ocp.U[:, :-1]) / fmax
+    return weight * ca.sum2(ca.sum1(dU**2))
+
+
 def _boundary_conditions(ocp: MultipleShooting, W, tol) -> None:
     ca = casadi_module()
     X = ocp.X
@@ -236,7 +266,7 @@ def _boundary_conditions(ocp: MultipleShooting, W, tol) -> None:
         ocp.opti.subject_to(ca.dot(d, d) <= tol**2)
 
 
-def _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius) -> None:
+def _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius, final_world=None) -> None:
     ca = casadi_module()
     X, opti = ocp.path_points, ocp.opti
     if max_speed is not None:
@@ -251,16 +281,19 @@ def _path_constraints(ocp, max_speed, max_tilt, max_body_rate, world, radius) ->
         rate = check_positive("max_body_rate", max_body_rate)
         opti.subject_to(opti.bounded(-rate, X[10:13, :], rate))
     if world is not None:
-        _clearance_constraints(ocp, world, radius)
+        _clearance_constraints(ocp, world, radius, final_world or world)
 
 
-def _clearance_constraints(ocp, world, radius) -> None:
+def _clearance_constraints(ocp, world, radius, final_world) -> None:
     ca = casadi_module()
     X, opti = ocp.path_points, ocp.opti
-    lo, hi = np.asarray(world.bounds.lower, float), np.asarray(world.bounds.upper, float)
+    last = ocp.path_phase == ocp.path_phase.max()
     for i in range(3):
-        opti.subject_to(opti.bounded(lo[i] + radius, X[i, :], hi[i] - radius))
-    for poly in world.polytopes():
+        lo = np.where(last, final_world.bounds.lower[i], world.bounds.lower[i]) + radius
+        hi = np.where(last, final_world.bounds.upper[i], world.bounds.upper[i]) - radius
+        opti.subject_to(X[i, :] >= ca.DM(lo).T)
+        opti.subject_to(X[i, :] <= ca.DM(hi).T)
+    for poly in [box.to_polytope() for box in world.boxes()] + world.polytopes():
         A = np.asarray(poly.A, float)
         b = np.asarray(poly.b, float)
         norms = np.linalg.norm(A, axis=1)
@@ -270,10 +303,11 @@ def _clearance_constraints(ocp, world, radius) -> None:
         opti.subject_to(lse - np.log(A.shape[0]) / _SHARPNESS >= radius)
 
 
-def _warm_guess(warm: Trajectory, ocp: MultipleShooting, limited):
+def _warm_guess(warm: Trajectory, intervals, limited):
+    """Node states, inputs and phase durations of the warm start sampled at the shooting nodes."""
     T = np.asarray(warm.durations, dtype=float)
     times = [np.linspace(0.0, Ti, n, endpoint=False) + start
-             for Ti, n, start in zip(T, ocp.intervals, np.concatenate([[0.0], np.cumsum(T)[:-1]]))]
+             for Ti, n, start in zip(T, intervals, np.concatenate([[0.0], np.cumsum(T)[:-1]]))]
     t = np.concatenate(times + [[T.sum()]])
     fs = flat_state(warm.flat_outputs(t), limited)
     states = fs.states()
@@ -281,10 +315,17 @@ def _warm_guess(warm: Trajectory, ocp: MultipleShooting, limited):
     return states, inputs, T
 
 
-def _dense_clearance(trajectory: Trajectory, world, radius, samples_per_second: float = 2000.0) -> float:
+def _dense_clearance(trajectory: Trajectory, world, radius, final_world, final_start: float,
+                     samples_per_second: float = 2000.0) -> float:
+    """Smallest clearance minus ``radius`` at dense samples (from ``final_start`` on, against ``final_world``)."""
     n = max(2, int(np.ceil(trajectory.duration * samples_per_second)) + 1)
-    p = trajectory.evaluate(np.linspace(0.0, trajectory.duration, n))
-    gap = np.min(world.bounds.margin(p)) - radius if hasattr(world.bounds, "margin") else np.inf
-    if world.obstacles:
-        gap = min(gap, float(np.min(world.distance(p))) - radius)
-    return float(gap)
+    t = np.linspace(0.0, trajectory.duration, n)
+    p = trajectory.evaluate(t)
+    final = t >= final_start
+    gap = np.inf
+    for w, mask in ((world, ~final), (final_world, final)):
+        if mask.any():
+            gap = min(gap, float(np.min(w.bounds.margin(p[mask]))))
+            if w.obstacles:
+                gap = min(gap, float(np.min(w.distance(p[mask]))))
+    return gap - radius

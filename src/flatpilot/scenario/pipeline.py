@@ -43,6 +43,7 @@ class MissionStatus(enum.Enum):
     COLLIDED = "collided"
     DIVERGED = "diverged"
     MISSED_GOAL = "missed the goal"
+    NOT_OPTIMAL = "time-optimal planning failed"
 
     def __bool__(self):
         return self is MissionStatus.SUCCESS
@@ -72,6 +73,12 @@ class FlightReport:
         Seconds per stage.
     report_dir : Path or None
         Set by :func:`flatpilot.scenario.report.write_report`.
+    comparison : Trajectory or None
+        With ``[trajectory] method = "time-optimal"``: the minimum-snap trajectory it replaced
+        (the report draws both against the limits).
+    descent_start : float
+        When the landing descent begins (s; inf without landing): after it the flight is judged
+        against the floor lowered below the pad.
     """
 
     scenario: object
@@ -87,6 +94,8 @@ class FlightReport:
     target: np.ndarray | None = None
     radius: float = 0.0
     report_dir: object = None
+    comparison: object = None
+    descent_start: float = np.inf
 
 
 class _Stages:
@@ -292,6 +301,42 @@ def _feasible(report, traj, params, spec):
     return traj
 
 
+def _time_optimal(report, params):
+    """Replace the minimum-snap plan by the time-optimal one through the same waypoints and limits.
+
+    Intermediate waypoints are passed within the vehicle radius (at least 0.1 m); waypoints closer
+    than twice that to the previous one are dropped. On failure the minimum-snap trajectory (checked
+    and collision free) is kept and the status says why.
+    """
+    from flatpilot.optimal import time_optimal_waypoints
+
+    s = report.scenario
+    spec = s.trajectory
+    tol = max(report.radius, 0.1)
+    keep = [report.waypoints[0]]
+    for w in report.waypoints[1:-1]:
+        if np.linalg.norm(w - keep[-1]) > 2 * tol + 1e-9:
+            keep.append(w)
+    if len(keep) > 1 and np.linalg.norm(report.waypoints[-1] - keep[-1]) <= 2 * tol + 1e-9:
+        keep.pop()
+    W = np.vstack(keep + [report.waypoints[-1]])
+    final = _landing_world(report.world, report.radius) if s.mission.land else None
+    res = time_optimal_waypoints(W, params, tolerance=tol, world=report.world, radius=report.radius,
+                                 final_world=final, max_speed=spec.v_max, max_tilt=spec.max_tilt,
+                                 max_body_rate=spec.max_body_rate)
+    report.metrics["time_optimal"] = {"status": res.status.value, "solver": res.solution.message,
+                                      "lap_time": res.lap_time if res else None,
+                                      "min_snap_time": float(report.trajectory.duration),
+                                      "solve_time": res.solution.solve_time, "iterations": res.solution.iterations}
+    if not res:
+        report.status, report.message = MissionStatus.NOT_OPTIMAL, res.reason.replace(
+            "the minimum-snap trajectory scaled to the limits", "the minimum-snap plan")
+        return
+    report.comparison, report.trajectory = report.trajectory, res.trajectory
+    if s.mission.land:
+        report.descent_start = float(res.solution.times[res.solution.phase_starts[-2]])
+
+
 def plan(scenario, *, progress: bool = False) -> FlightReport:
     """Every stage of :func:`fly` up to the trajectory, without flying (quadrotor scenarios)."""
     if scenario.robot != "quadrotor":
@@ -325,10 +370,15 @@ def _plan_into(report, stages):
         return params
     with stages.stage("feasibility"):
         report.trajectory = _feasible(report, traj, params, s.trajectory)
+    if s.mission.land and report.trajectory is not None:
+        report.descent_start = float(np.sum(report.trajectory.durations[:-1]))
+    if s.trajectory.method == "time-optimal" and report.trajectory is not None:
+        with stages.stage("time-optimal"):
+            _time_optimal(report, params)
     return params
 
 
-def fly(scenario, *, progress: bool = False) -> FlightReport:
+def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
     """Plan and fly ``scenario``; see the module docstring for the stages.
 
     Parameters
@@ -336,6 +386,10 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
     scenario : Scenario
     progress : bool
         Show a progress bar over the stages (only on a terminal).
+    trajectory : Trajectory, optional
+        Fly this trajectory (say, one ``flatpilot plan`` wrote) in the scenario's world instead of
+        planning; it must start at the mission's start (within 1 cm). Its last segment is taken
+        as the landing descent when the mission lands.
 
     Returns
     -------
@@ -359,12 +413,30 @@ def fly(scenario, *, progress: bool = False) -> FlightReport:
             with stages.stage("ground mission"):
                 fly_ground(report)
             return report
-        params = _plan_into(report, stages)
+        params = _plan_into(report, stages) if trajectory is None else _given_trajectory(report, stages, trajectory)
         if report.trajectory is not None:
             _fly_into(report, stages, params)
     finally:
         stages.close()
     return report
+
+
+def _given_trajectory(report, stages, trajectory):
+    """The world and vehicle of the scenario, checked, with ``trajectory`` as the plan."""
+    s = report.scenario
+    with stages.stage("world"):
+        params, _ = _validate(report)
+        s = report.scenario
+        goal = np.array(s.mission.goal)
+        report.target = goal + [0.0, 0.0, s.mission.landing_height] if s.mission.land else goal
+        start = trajectory.evaluate(np.zeros(1))[0]
+        if np.linalg.norm(start - np.array(s.mission.start)) > 0.01:
+            raise InvalidInput(f"trajectory: starts at {np.round(start, 3).tolist()}, not at the mission's start "
+                               f"{list(s.mission.start)}")
+    report.trajectory = trajectory
+    if s.mission.land:
+        report.descent_start = float(np.sum(trajectory.durations[:-1]))
+    return params
 
 
 def _fly_into(report, stages, params):
@@ -394,8 +466,7 @@ def _judge(report):
     pos = res.positions
     flown = res.time <= res.end_time[0] + 1e-12
     radius = report.radius
-    descent = float(np.sum(report.trajectory.durations[:-1])) if s.mission.land else np.inf
-    before = flown & (res.time < descent)
+    before = flown & (res.time < report.descent_start)
     after = flown & ~before
     hits = np.zeros(len(pos), bool)
     hits[before] = ~report.world.is_free(pos[before], radius)
@@ -418,9 +489,10 @@ def _judge(report):
         report.message = f"ended {report.metrics['goal_error']:.3f} m from the goal (tolerance {s.mission.landing_tolerance} m)"
     else:
         what = "landed" if s.mission.land else "reached the goal"
-        report.message = (f"{what} {_length(report.metrics['goal_error'])} from the target after "
-                          f"{res.time[-1]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, "
-                          f"no collision")
+        flown = (f"{what} {_length(report.metrics['goal_error'])} from the target after "
+                 f"{res.time[-1]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, no collision")
+        # a failed time-optimal solve keeps its status: the flight was of the minimum-snap plan
+        report.message = f"{report.message}; flown instead: {flown}" if not report.status else flown
 
 
 def _length(metres: float) -> str:

@@ -5,7 +5,9 @@ Contents: ``summary.json`` (status, message, metrics, stage timings, seed, versi
 Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png`` (3-D world,
 path, planned and flown trajectories), ``views.png`` (top and side views), ``tracking.png``
 (position against the reference, error, ``Psi``, rotor thrusts), ``flight.gif`` (and
-``flight.mp4`` when ffmpeg is on the PATH), and ``index.html``, the interactive viewer,
+``flight.mp4`` when ffmpeg is on the PATH), ``limits.png`` (with ``[trajectory] method =
+"time-optimal"``: speed and rotor thrusts of minimum snap and time-optimal against the limits),
+and ``index.html``, the interactive viewer,
 self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
 
 A failed mission still gets its report, with whatever stages produced.
@@ -180,6 +182,13 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
 
         report.trajectory.save(folder / "trajectory.json")
         to_crazyflie_csv(report.trajectory, folder / "trajectory.csv")
+    if report.comparison is not None:
+        from flatpilot.scenario.pipeline import build_vehicle
+        from flatpilot.viz.limits import plot_against_limits
+
+        params, _ = build_vehicle(report.scenario.vehicle)
+        plot_against_limits({"minimum snap": report.comparison, "time-optimal": report.trajectory}, params,
+                            folder / "limits.png", max_speed=report.scenario.trajectory.v_max)
     scene = scene_of(report)
     plot_scene(scene, folder / "world.png")
     plot_tracking(scene, folder / "views.png")

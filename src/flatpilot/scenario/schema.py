@@ -40,6 +40,7 @@ __all__ = [
 
 PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
 TIME_ALLOCATIONS = ("trapezoidal", "optimize")
+TRAJECTORY_METHODS = ("min-snap", "time-optimal")
 YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
 ROBOTS = ("quadrotor", "unicycle")
@@ -106,6 +107,7 @@ class TrajectorySpec:
     max_repair_rounds: int = 12
     max_tilt: float = 0.6                # rad, time-scale the trajectory to stay below
     max_body_rate: float = 6.0           # rad/s
+    method: str = "min-snap"             # or "time-optimal": direct optimal control from the min-snap plan
 
 
 @dataclass(frozen=True)
@@ -350,6 +352,7 @@ _NON_NEGATIVE = {
 _INTEGERS = {"planner": ("max_iterations",), "trajectory": ("order", "max_repair_rounds")}
 _CHOICES = {
     ("planner", "algorithm"): PLANNERS, ("trajectory", "time_allocation"): TIME_ALLOCATIONS,
+    ("trajectory", "method"): TRAJECTORY_METHODS,
     ("trajectory", "yaw"): YAW_MODES, ("controller", "kind"): CONTROLLERS,
 }
 
