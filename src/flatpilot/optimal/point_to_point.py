@@ -75,7 +75,8 @@ def optimal_move(model: OCPModel, start, goal, *, objective: str = "time", durat
         if duration is None:
             raise InvalidInput("duration: needed for objective='energy'")
         T = check_positive("duration", duration)
-        ocp = MultipleShooting(model, [intervals], duration_bounds=(T, T * (1 + 1e-12)))
+        ocp = MultipleShooting(model, [intervals])
+        ocp.opti.subject_to(ocp.T[0] == T)
         ca = casadi_module()
         ocp.minimize(ca.sum2(ca.sum1(ocp.U**2) * ocp.interval_lengths()))
     else:
