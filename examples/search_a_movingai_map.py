@@ -16,10 +16,11 @@ queries = read_scen(data / "arena.map.scen")
 print(f"arena: {grid.shape[0]} x {grid.shape[1]} cells, {len(queries)} benchmark queries")
 
 worst = 0.0
-for start, goal, optimal in zip(queries.start[-20:], queries.goal[-20:], queries.optimal[-20:]):
-    path = astar(grid, start, goal, connectivity=8)
-    jumped = jps(grid, start, goal)
-    worst = max(worst, abs(path.cost - optimal), abs(jumped.cost - optimal))
-print(f"A* and JPS on the 20 longest queries: largest difference from the published optimum {worst:.2g} cells")
-assert worst < 1e-6 * max(queries.optimal)
+for i in range(len(queries) - 20, len(queries)):
+    path = astar(grid, queries.start[i], queries.goal[i], connectivity=8)
+    jumped = jps(grid, queries.start[i], queries.goal[i])
+    for found in (path, jumped):
+        assert abs(found.cost - queries.optimal[i]) <= queries.tolerance[i]   # the file prints rounded lengths
+        worst = max(worst, abs(found.cost - queries.optimal[i]))
+print(f"A* and JPS on the 20 longest queries: optimal, within the printed digits (largest gap {worst:.2g} cells)")
 print("last path:", len(path.cells), "cells,", path.expansions, "A* expansions,", jumped.expansions, "JPS jump points")
