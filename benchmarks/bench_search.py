@@ -12,7 +12,10 @@ reported with whether its path is legal under MovingAI's rules (no corner cuttin
 under MovingAI costs. Each query's time is the best of 3 runs (python-motion-planning: 1 run);
 tables show the median over the queries, after one warm-up query (numba compilation is cached
 and excluded). Building a graph (move masks, dead ends; for "A*+L" also 8 landmarks, 8 Dijkstras
-over the map) happens once per map and is reported apart.
+over the map) happens once per map and is reported apart, and as "b+10q": the build plus the ten
+A* queries, what a user answering those ten queries waits. Every answer is checked: flatpilot's
+searches and csgraph against the published optimum, pyastar2d's path for legality and length,
+python-motion-planning's for reaching the query's end.
 
 Run: ``/work/venv/bin/python benchmarks/bench_search.py [--pmp-queries N]``.
 """
@@ -104,7 +107,7 @@ def bench_2d(pmp_queries: int) -> None:
         PmpAStar = None
     GridGraph(np.zeros((4, 4), bool), landmarks=1)  # loads the compiled kernels before timing builds
     print("\n## 2-D MovingAI 512 x 512, 10 longest scenarios per map (median ms per query; build, +L: ms per map)")
-    print(f"{'map':16s} {'build':>6s} {'+L':>5s} {'A*':>7s} {'A*+L':>6s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s}"
+    print(f"{'map':16s} {'build':>6s} {'+L':>5s} {'b+10q':>6s} {'A*':>7s} {'A*+L':>6s} {'JPS':>7s} {'Dijk':>7s} {'csgraph':>8s}"
           f" {'pyastar2d':>9s} {'pmp A*':>9s}  {'A*/pya':>6s} {'A*+L/pya':>8s} {'A*/JPS':>6s} {'pmp/A*':>7s}"
           f" {'pmp/JPS':>7s} {'pya legal':>9s} {'pya len/opt':>11s}")
     totals = {"astar": [], "landmarks": [], "jps": [], "pya": [], "pmp_ratio": [], "pmp_jps": []}
@@ -134,6 +137,7 @@ def bench_2d(pmp_queries: int) -> None:
             assert abs(res.cost - opt) <= scen.tolerance[i]
             t_j.append(dt)
             dt, res = timed(dijkstra, graph, s, g, repeat=REPEAT)
+            assert abs(res.cost - opt) <= scen.tolerance[i]
             t_d.append(dt)
             dt, dist = timed(csgraph_dijkstra, sparse, indices=int(s[0] * 512 + s[1]), min_only=True, repeat=REPEAT)
             assert abs(dist[g[0] * 512 + g[1]] - opt) <= scen.tolerance[i]
@@ -148,14 +152,17 @@ def bench_2d(pmp_queries: int) -> None:
             type_map = np.where(grid.occupied, TYPES.OBSTACLE, TYPES.FREE).astype(np.int8)
             pmp_grid = Grid(bounds=[[0, 512], [0, 512]], resolution=1.0, type_map=type_map)
             for i in longest[::-1][:pmp_queries]:
-                dt, _ = timed(PmpAStar(map_=pmp_grid, start=tuple(map(int, scen.start[i])), goal=tuple(map(int, scen.goal[i]))).plan)
+                dt, answer = timed(PmpAStar(map_=pmp_grid, start=tuple(map(int, scen.start[i])), goal=tuple(map(int, scen.goal[i]))).plan)
+                found = answer[0] if isinstance(answer, tuple) else answer
+                assert len(found) >= 2 and tuple(map(int, found[-1])) in (tuple(map(int, scen.goal[i])), tuple(map(int, scen.start[i]))), \
+                    "python-motion-planning did not answer the same query"
                 t_pmp.append(dt)
         med = {k: float(np.median(v)) * 1e3 for k, v in (("a", t_a), ("l", t_l), ("j", t_j), ("d", t_d), ("c", t_c), ("p", t_p))}
         pmp_ms = float(np.median(t_pmp)) * 1e3 if t_pmp else float("nan")
         # pmp ran on the longest queries only: compare with our A* on the same ones.
         ours_same = float(np.median(np.array(t_a)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
         jps_same = float(np.median(np.array(t_j)[::-1][: len(t_pmp)])) * 1e3 if t_pmp else float("nan")
-        print(f"{path.stem:16s} {build * 1e3:6.0f} {build_landmarks * 1e3:5.0f} {med['a']:7.2f} {med['l']:6.2f}"
+        print(f"{path.stem:16s} {build * 1e3:6.0f} {build_landmarks * 1e3:5.0f} {(build + sum(t_a)) * 1e3:6.0f} {med['a']:7.2f} {med['l']:6.2f}"
               f" {med['j']:7.3f} {med['d']:7.2f} {med['c']:8.2f} {med['p']:9.2f} {pmp_ms:9.0f}"
               f"  {med['a'] / med['p']:6.2f} {med['l'] / med['p']:8.2f} {med['a'] / med['j']:6.1f} {pmp_ms / ours_same:7.0f}"
               f" {pmp_ms / jps_same:7.0f} {sum(legal):4d}/{len(legal):<4d} {np.mean(ratio):11.4f}")
