@@ -1,5 +1,11 @@
 """The default O(N) minimum-derivative solver: a banded Cholesky solve of the optimality system.
 
+Its answer is accepted only when it meets the natural conditions of the optimum (an estimate
+of its cost excess below :data:`flatpilot.trajectory.certificate.OPTIMALITY_TOLERANCE`); otherwise, or when the Hessian is
+numerically not positive definite, :func:`flatpilot.trajectory.stiff.solve_stiff` solves the
+optimality conditions in coefficient space instead (strongly mixed durations, where the normal
+equations below lose the optimum to rounding).
+
 Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's cost is a quadratic
 form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
 (``H_ab = K0_ab T^(1 - 2n + j_a + j_b)``, :func:`flatpilot.trajectory.basis.hermite_cost`), so
@@ -30,11 +36,13 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from flatpilot.errors import SolverError
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
+from flatpilot.trajectory.certificate import certified
 from flatpilot.trajectory.problem import WaypointProblem
+from flatpilot.trajectory.stiff import solve_stiff
 
 __all__ = ["Solution", "solve_banded"]
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +88,7 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
     Raises
     ------
     SolverError
-        If the Hessian is numerically not positive definite (a degenerate problem).
+        If even the coefficient-space system is exactly singular (a degenerate problem).
     """
     n = problem.order
     N, dim = problem.n_segments, problem.dim
@@ -93,9 +101,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
                     hermite_inverse(n), gradient, coeffs, knots, costs, grad,
                     _scratch("band", 2 * n * unknowns, np.float64), _scratch("rhs", unknowns * dim, np.float64),
                     _scratch("index", unknowns, np.int64))
-    if status != 0:
-        raise SolverError(f"minimum-derivative Hessian not positive definite at unknown {status - 1} "
-                          "(degenerate durations?)")
+    if status != 0 or not certified(problem, coeffs, knots, costs.sum()):
+        return solve_stiff(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
 
