@@ -127,3 +127,16 @@ def test_ground_robot_points_along_its_heading():
     assert len(segments) == 0
     np.testing.assert_allclose(chassis.mean(axis=0), [1.0, 2.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(arrow[0], [1 + 0.81 * np.cos(yaw), 2 + 0.81 * np.sin(yaw), 0.0])
+
+
+@pytest.mark.parametrize("t", [0.0, 1.3, 1e9])
+def test_blitted_frame_equals_a_full_redraw(scene, t):
+    """A frame drawn over the saved background equals the whole figure drawn again, pixel for pixel."""
+    fast = world_plot._AnimationFrames(world_plot.validate_scene(scene), dpi=60, blit=True)
+    full = world_plot._AnimationFrames(world_plot.validate_scene(scene), dpi=60, blit=False)
+    fast.render(0.7)  # an earlier frame must leave nothing behind
+    a, b = fast.render(t), full.render(t)
+    assert a.shape == b.shape
+    assert np.count_nonzero(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 2) < 1e-3 * a[..., 0].size
+    moved = np.count_nonzero(np.abs(a.astype(int) - fast.render(0.0).astype(int)).max(axis=-1) > 2)
+    assert moved == 0 if t == 0.0 else moved > 50  # and the frames do differ as the vehicle moves

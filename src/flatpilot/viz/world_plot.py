@@ -112,9 +112,9 @@ def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
 def animate_scene(scene, path, *, fps=15, max_frames=60, dpi=80):
     """An animation of the flight over the 3-D world: GIF (Pillow) or MP4 (ffmpeg).
 
-    The world is rendered once; each frame draws the flown trail and the vehicle (arms and
-    rotors oriented by the flown attitude, enlarged like the viewer's) over it, so a frame costs
-    little. The frames span the whole flight evenly in time; a GIF uses one palette for all
+    The world is rendered once; each frame restores that picture and draws only the flown
+    trail, the vehicle (arms and rotors oriented by the flown attitude, enlarged like the
+    viewer's) and the clock over it (blitting), so a frame costs little. The frames span the whole flight evenly in time; a GIF uses one palette for all
     frames (no flicker, small file).
 
     Parameters
@@ -153,7 +153,7 @@ def animate_scene(scene, path, *, fps=15, max_frames=60, dpi=80):
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise MissingDependency("an MP4 animation needs ffmpeg on PATH (e.g. apt-get install ffmpeg); write a .gif instead")
     times = np.linspace(*scene_time_range(scene), int(max_frames))
-    frames = _AnimationFrames(scene, dpi)
+    frames = _AnimationFrames(scene, dpi, blit=suffix == ".gif")
     if suffix == ".gif":
         _write_gif([frames.render(t) for t in times], path, fps)
     else:
@@ -182,9 +182,14 @@ def _write_mp4(frames, times, path, fps, dpi):
 
 
 class _AnimationFrames:
-    """The world drawn once as a background image, with the moving parts as 2-D artists over it."""
+    """The world drawn once as a background image, with the moving parts as 2-D artists over it.
 
-    def __init__(self, scene, dpi):
+    With ``blit``, the background (world and static labels) is rasterized once and each
+    :meth:`render` restores it and draws only the moving artists; without, the whole figure is
+    drawn by whoever saves it (a movie writer).
+    """
+
+    def __init__(self, scene, dpi, blit=False):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
@@ -210,6 +215,14 @@ class _AnimationFrames:
         if self.scale > 1:
             overlay.text(0.02, 0.03, f"vehicle drawn \u00d7{self.scale:g}", transform=overlay.transAxes,
                          fontsize=8, color="#6c757d")
+        self.overlay = overlay
+        self.moving = [self.clock] + [parts[k] for parts in self.robots for k in ("trail", "lines", "shapes")]
+        self.clean = None
+        if blit:
+            for artist in self.moving:
+                artist.set_animated(True)
+            self.fig.canvas.draw()
+            self.clean = self.fig.canvas.copy_from_bbox(self.fig.bbox)
 
     def _artists(self, ax, robot, index):
         from matplotlib.collections import LineCollection, PolyCollection
@@ -241,7 +254,13 @@ class _AnimationFrames:
     def render(self, t):
         """The frame at time ``t`` (s) as an RGB array ``(H, W, 3)``."""
         self.update(t)
-        self.fig.canvas.draw()
+        canvas = self.fig.canvas
+        if self.clean is None:
+            canvas.draw()
+        else:
+            canvas.restore_region(self.clean)
+            for artist in self.moving:
+                self.overlay.draw_artist(artist)
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
 
