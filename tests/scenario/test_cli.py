@@ -29,10 +29,21 @@ def test_fly_writes_a_complete_report(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "SUCCESS" and summary["metrics"]["goal_error"] < 0.1
     assert set(summary["timings"]) >= {"search", "trajectory", "simulate"}
-    for name in ("trajectory.json", "trajectory.csv", "flight.npz", "flight.csv", "world.png", "tracking.png",
-                 "flight.gif", "index.html", "scenario.toml"):
+    for name in ("summary.json", "trajectory.json", "trajectory.csv", "flight.npz", "flight.csv", "world.png",
+                 "views.png", "tracking.png", "flight.gif", "index.html", "scenario.toml"):
         assert (out / name).stat().st_size > 0, name
     assert not list(tmp_path.glob(".report.*")), "temporary folders left behind"
+
+
+def test_no_animation_writes_every_file_but_the_animation(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["fly", "window", "--no-animation", "--quiet", "--out", str(out)]) == 0
+    for name in ("summary.json", "trajectory.json", "trajectory.csv", "flight.npz", "flight.csv", "world.png",
+                 "views.png", "tracking.png", "index.html", "scenario.toml"):
+        assert (out / name).stat().st_size > 0, name
+    assert not list(out.glob("flight.gif")) and not list(out.glob("flight.mp4"))
+    assert json.loads((out / "summary.json").read_text())["status"] == "SUCCESS"
+    assert capsys.readouterr().out == ""
 
 
 def test_json_summary_on_stdout(tmp_path):

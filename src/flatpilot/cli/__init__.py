@@ -33,6 +33,8 @@ def _parser() -> argparse.ArgumentParser:
 
     fly = sub.add_parser("fly", parents=[common], help="plan and fly a scenario, write a report")
     fly.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
+    fly.add_argument("--no-animation", dest="animation", action="store_false",
+                     help="write the report without flight.gif / flight.mp4 (faster)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
     worlds = sub.add_parser("worlds", parents=[common], help="list the built-in worlds, or describe one")
@@ -94,7 +96,7 @@ def _cmd_fly(args) -> int:
     target = _out(args, scenario.name)
     _say(args, f"flying {scenario.name}: {scenario.description}")
     report = fly(scenario, progress=not (args.quiet or args.json))
-    out = write_report(report, target, scenario_text=text)
+    out = write_report(report, target, scenario_text=text, animation=args.animation)
     if args.json:
         print(json.dumps(summary_of(report)))
     verdict = "success" if report.status else f"mission failed ({report.status.value})"

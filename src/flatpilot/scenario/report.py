@@ -5,7 +5,7 @@ Contents: ``summary.json`` (status, message, metrics, stage timings, seed, versi
 Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png`` (3-D world,
 path, planned and flown trajectories), ``views.png`` (top and side views), ``tracking.png``
 (position against the reference, error, ``Psi``, rotor thrusts), ``flight.gif`` (and
-``flight.mp4`` when ffmpeg is on the PATH), and ``index.html``, the interactive viewer,
+``flight.mp4`` when ffmpeg is on the PATH; neither without ``animation``), and ``index.html``, the interactive viewer,
 self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
 
 A failed mission still gets its report, with whatever stages produced.
@@ -169,7 +169,7 @@ def _ground_csv(result, path):
     np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
 
 
-def _write_contents(report, folder: Path, scenario_text: str | None):
+def _write_contents(report, folder: Path, scenario_text: str | None, animation: bool):
     from flatpilot.viz.viewer import write_viewer
     from flatpilot.viz.world_plot import animate_scene, plot_scene, plot_tracking
 
@@ -190,13 +190,15 @@ def _write_contents(report, folder: Path, scenario_text: str | None):
             report.result.save(folder / "flight.npz")
             _flight_csv(report.result, folder / "flight.csv")
         report.result.plot(folder / "tracking.png")
-        animate_scene(scene, folder / "flight.gif")
-        if shutil.which("ffmpeg"):
-            animate_scene(scene, folder / "flight.mp4")
+        if animation:
+            animate_scene(scene, folder / "flight.gif")
+            if shutil.which("ffmpeg"):
+                animate_scene(scene, folder / "flight.mp4")
     write_viewer(scene, folder / "index.html")
 
 
-def write_report(report, out_dir, scenario_text: str | None = None, option: str = "--out") -> Path:
+def write_report(report, out_dir, scenario_text: str | None = None, option: str = "--out",
+                 animation: bool = True) -> Path:
     """Write the report folder ``out_dir`` (replacing an earlier flatpilot report there) and return it.
 
     The folder is written beside its target and renamed into place, so a failure leaves the old
@@ -211,6 +213,8 @@ def write_report(report, out_dir, scenario_text: str | None = None, option: str 
         Written as ``scenario.toml``.
     option : str
         The option or key that named ``out_dir``, for error messages.
+    animation : bool
+        Write ``flight.gif`` (and ``flight.mp4``); the slowest part of the report.
 
     Raises
     ------
@@ -230,7 +234,7 @@ def write_report(report, out_dir, scenario_text: str | None = None, option: str 
     try:
         report.report_dir = out
         t0 = time.perf_counter()
-        _write_contents(report, tmp, scenario_text)
+        _write_contents(report, tmp, scenario_text, animation)
         report.timings["report"] = round(time.perf_counter() - t0, 4)
         (tmp / "summary.json").write_text(json.dumps(summary_of(report), indent=2) + "\n")
         write_marker(tmp, os.listdir(tmp))
