@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from flatpilot.errors import FileFormatError, InvalidInput
 from flatpilot.world import (Bounds, Box, Polytope, Union, World, read_3dmap, read_3dscen, read_map, read_scen,
@@ -134,3 +136,18 @@ def test_toml_world_and_its_errors(tmp_path):
     (tmp_path / "bad.toml").write_text('format = "flatpilot-world"\nversion = 1\nbounds = [0, 10\n')
     with pytest.raises(FileFormatError, match="TOML"):
         read_world(tmp_path / "bad.toml")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([2, 3]), st.integers(5, 40))
+def test_hull_vertices_match_the_vertex_enumeration_of_its_halfspaces(seed, dim, n):
+    """``from_points`` keeps the hull's corners; enumerating the corners of its A x <= b finds the same."""
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(n, dim)) * rng.uniform(0.1, 10.0, size=dim) + rng.uniform(-10.0, 10.0, size=dim)
+    hull = Polytope.from_points(pts)
+    again = Polytope(hull.A, hull.b)
+    assert hull.vertices.shape == again.vertices.shape
+    scale = np.abs(pts).max()
+    assert np.allclose(hull.vertices, again.vertices, rtol=0, atol=1e-9 * scale)
+    assert np.all(hull.face_distance(pts) <= 1e-9 * scale)
+    assert np.allclose(np.linalg.norm(hull.A, axis=1), 1.0)

@@ -234,7 +234,13 @@ def _segment_box_sqdist(a, b, lo, hi):
                 if 0.0 < t < 1.0:
                     cuts[n] = t
                     n += 1
-    _insertion_sort(cuts, n)
+    for k in range(1, n):  # insertion sort of the few cuts (np.sort costs a second more to compile)
+        v = cuts[k]
+        j = k - 1
+        while j >= 0 and cuts[j] > v:
+            cuts[j + 1] = cuts[j]
+            j -= 1
+        cuts[j + 1] = v
     best = np.inf
     for k in range(n - 1):
         t0, t1 = cuts[k], cuts[k + 1]
@@ -259,19 +265,6 @@ def _segment_box_sqdist(a, b, lo, hi):
             value += gap * gap
         best = min(best, value)
     return best
-
-
-@njit(cache=True)
-def _insertion_sort(values, n):
-    """Sort ``values[:n]`` in place; for the few cut parameters of one segment (numba's np.sort
-    would add more than a second of compilation)."""
-    for k in range(1, n):
-        v = values[k]
-        j = k - 1
-        while j >= 0 and values[j] > v:
-            values[j + 1] = values[j]
-            j -= 1
-        values[j + 1] = v
 
 
 @njit(cache=True)

@@ -159,13 +159,20 @@ class Polytope:
 
     @classmethod
     def from_points(cls, points, color=None) -> "Polytope":
-        """Convex hull of points (N, d) as half-spaces (scipy.spatial.ConvexHull)."""
+        """Convex hull of points (N, d) as half-spaces (scipy.spatial.ConvexHull).
+
+        The hull's own vertices are kept, so no vertex enumeration (linear programs) is needed.
+        """
         from scipy.spatial import ConvexHull
 
         pts = check_array("points", points, ndim=2)
         _check_dim(pts.shape[1])
         hull = ConvexHull(pts)
-        return cls(hull.equations[:, :-1], -hull.equations[:, -1], color)
+        poly = object.__new__(cls)  # a hull is solid and bounded (Qhull refuses flat sets); normals are unit
+        for name, value in (("A", hull.equations[:, :-1]), ("b", -hull.equations[:, -1]), ("color", color),
+                            ("_vertices", np.unique(pts[hull.vertices], axis=0))):
+            object.__setattr__(poly, name, value)
+        return poly
 
     @property
     def dim(self) -> int:
