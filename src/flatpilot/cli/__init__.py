@@ -37,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="fly this trajectory JSON (written by flatpilot plan) in the scenario's world instead of planning")
     fly.add_argument("--replay", nargs=2, metavar=("REPORT_DIR", "RUN"),
                      help="fly run RUN of the campaign whose report is REPORT_DIR (flatpilot sweep)")
+    fly.add_argument("--no-animation", dest="animation", action="store_false",
+                     help="write the report without flight.gif / flight.mp4 (faster)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
     for p in (fly, plan):
@@ -119,7 +121,7 @@ def _cmd_fly(args) -> int:
         given = Trajectory.load(args.trajectory)
     _say(args, f"flying {scenario.name}: {scenario.description}")
     report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given)
-    out = write_report(report, target, scenario_text=text)
+    out = write_report(report, target, scenario_text=text, animation=args.animation)
     if args.json:
         print(json.dumps(summary_of(report)))
     verdict = "success" if report.status else f"mission failed ({report.status.value})"
