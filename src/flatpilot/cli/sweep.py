@@ -213,7 +213,7 @@ def run_replay(args) -> int:
     report.result = replay_run(plan, run)
     with _timed(report, "simulate"):
         _judge(report)
-    out = write_report(report, target)
+    out = write_report(report, target, animation=getattr(args, "animation", True))
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     if not quiet:
         verdict = "success" if report.status else f"mission failed ({report.status.value})"

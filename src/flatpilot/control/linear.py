@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput, check_array
 from flatpilot.vehicles.linear import LinearSystem
@@ -102,6 +101,8 @@ def place(A, B, poles, *, convention: str = "notes") -> np.ndarray:
     if np.all(poles.imag == 0.0):
         poles = poles.real
     try:
+        import scipy.signal  # here: importing scipy.signal costs about a second at every start
+
         placed = scipy.signal.place_poles(system.A, system.B, poles)
     except ValueError as exc:
         raise InvalidInput(f"poles: {exc}") from None

@@ -37,7 +37,6 @@ Examples
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 __all__ = ["flight_metrics"]
 
@@ -63,7 +62,7 @@ def flight_metrics(result) -> dict:
     last = np.maximum(count - 1, 0)
     psi = result.control_batch[..., 4]
     angle = np.arccos(np.clip(1.0 - psi, -1.0, 1.0))
-    integral = lambda y: trapezoid(y * flown, t, axis=0) if t.size > 1 else np.zeros(err.shape[1])  # noqa: E731
+    integral = lambda y: np.trapezoid(y * flown, t, axis=0) if t.size > 1 else np.zeros(err.shape[1])  # noqa: E731
     duration = t[-1] - t[0] if t.size > 1 else 0.0
     out = {
         "position_rmse": np.sqrt((err**2 * flown).sum(axis=0) / count),
