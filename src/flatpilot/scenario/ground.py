@@ -1,6 +1,7 @@
 """The main job for a ground robot: a 2-D map, A* in C-space, a flat trajectory, tracking, parking.
 
-A scenario with ``robot = "unicycle"`` reads its mission as poses ``[x, y, theta]`` (m, m, rad)
+A scenario with ``robot = "unicycle"`` (or ``"car"``, a kinematic car: ``[vehicle] wheelbase`` and
+``max_steer``, flown by :func:`flatpilot.sim.car.fly_car_mission`) reads its mission as poses ``[x, y, theta]`` (m, m, rad)
 and its world as a 2-D occupancy map: the built-in ``warehouse`` or a MovingAI ``.map`` file.
 The chain itself is :func:`flatpilot.sim.ground.fly_ground_mission`.
 
@@ -102,9 +103,17 @@ def fly_ground(report):
     report.target = np.array(s.mission.goal)
     estimator, tolerances = _estimator(s)
     try:
-        result = fly_ground_mission(grid, s.mission.start, s.mission.goal, footprint_radius=radius,
-                                    v_max=s.trajectory.v_max, a_max=s.trajectory.a_max, dt=0.01,
-                                    estimator=estimator, **tolerances)
+        if s.robot == "car":
+            from flatpilot.sim.car import fly_car_mission
+
+            result = fly_car_mission(grid, s.mission.start, s.mission.goal, footprint_radius=radius,
+                                     wheelbase=s.vehicle.wheelbase, max_steer=s.vehicle.max_steer,
+                                     v_max=s.trajectory.v_max, a_max=s.trajectory.a_max, dt=0.01,
+                                     position_tol=0.5 * s.mission.landing_tolerance)
+        else:
+            result = fly_ground_mission(grid, s.mission.start, s.mission.goal, footprint_radius=radius,
+                                        v_max=s.trajectory.v_max, a_max=s.trajectory.a_max, dt=0.01,
+                                        estimator=estimator, **tolerances)
     except InfeasibleProblem as exc:
         report.status, report.message = MissionStatus.NO_PATH, str(exc)
         return report
@@ -126,6 +135,7 @@ def fly_ground(report):
         report.status = MissionStatus.MISSED_GOAL
         report.message = f"parked {result.position_error:.3f} m / {result.heading_error:.3f} rad from the goal pose"
     else:
-        report.message = (f"parked {100 * result.position_error:.2f} cm and {np.degrees(result.heading_error):.2f} deg "
+        verb = "arrived" if s.robot == "car" else "parked"
+        report.message = (f"{verb} {100 * result.position_error:.2f} cm and {np.degrees(result.heading_error):.2f} deg "
                           f"from the goal pose after {result.time[-1]:.1f} s, no collision")
     return report

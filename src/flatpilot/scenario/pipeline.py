@@ -413,7 +413,7 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
-        if scenario.robot == "unicycle":
+        if scenario.robot in ("unicycle", "car"):
             from flatpilot.scenario.ground import fly_ground
 
             with stages.stage("ground mission"):

@@ -68,7 +68,7 @@ def summary_of(report) -> dict:
 
 def scene_of(report, max_samples: int = 4000) -> dict:
     """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report."""
-    if report.scenario.robot == "unicycle":
+    if report.scenario.robot in ("unicycle", "car"):
         return _jsonable(_ground_scene(report, max_samples))
     world = report.world
     b = world.bounds
@@ -193,7 +193,7 @@ def _write_contents(report, folder: Path, scenario_text: str | None, animation: 
     plot_scene(scene, folder / "world.png")
     plot_tracking(scene, folder / "views.png")
     if report.result is not None:
-        if report.scenario.robot == "unicycle":
+        if report.scenario.robot in ("unicycle", "car"):
             _ground_csv(report.result, folder / "flight.csv")
         else:
             report.result.save(folder / "flight.npz")

@@ -43,8 +43,8 @@ TIME_ALLOCATIONS = ("trapezoidal", "optimize")
 TRAJECTORY_METHODS = ("min-snap", "time-optimal")
 YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
-ROBOTS = ("quadrotor", "unicycle")
-FILTERS = {"quadrotor": ("none", "ekf", "complementary"), "unicycle": ("none", "ekf", "ukf")}
+ROBOTS = ("quadrotor", "unicycle", "car")
+FILTERS = {"quadrotor": ("none", "ekf", "complementary"), "unicycle": ("none", "ekf", "ukf"), "car": ("none",)}
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,8 @@ class VehicleSpec:
     overrides: dict = field(default_factory=dict)
     radius: float | None = None          # m; default: arm length + a propeller (1.5 x arm)
     motor_dynamics: bool = False
+    wheelbase: float = 0.5               # m, robot = "car"
+    max_steer: float = 0.6               # rad, robot = "car", below pi/2
 
 
 @dataclass(frozen=True)
@@ -177,7 +179,7 @@ class Scenario:
     name: str = "scenario"              # names the report folder: one plain folder name
     description: str = ""
     seed: int = 0
-    robot: str = "quadrotor"             # quadrotor | unicycle
+    robot: str = "quadrotor"             # quadrotor | unicycle | car
     world: WorldSpec = field(default_factory=WorldSpec)
     vehicle: VehicleSpec = field(default_factory=VehicleSpec)
     mission: MissionSpec = field(default_factory=MissionSpec)
@@ -344,6 +346,12 @@ def _vehicle(w, d):
             out[key] = float(_number(w, key, value, positive=True))
         elif key == "motor_dynamics":
             out[key] = _bool(w, key, value)
+        elif key == "wheelbase":
+            out[key] = float(_number(w, key, value, positive=True))
+        elif key == "max_steer":
+            out[key] = float(_number(w, key, value, positive=True))
+            if out[key] >= np.pi / 2:
+                w.fail(key, f"must be below pi/2 rad (tan(phi) is unbounded there), got {value!r}")
     return out
 
 

@@ -71,7 +71,8 @@ class GroundMissionResult:
     states : numpy.ndarray, shape (K, 3)
         Executed poses ``[x, y, theta]``.
     inputs : numpy.ndarray, shape (K, 2)
-        Applied ``[v, w]`` (m/s, rad/s) over each step; the last row repeats.
+        Applied ``[v, w]`` (m/s, rad/s) over each step, ``[v, phi]`` (m/s, rad) for the car
+        (:func:`flatpilot.sim.car.fly_car_mission`); the last row repeats.
     parking : numpy.ndarray of bool, shape (K,)
         True from the moment the Lyapunov law takes over.
     reference : numpy.ndarray, shape (K, 2)
@@ -344,11 +345,7 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
             f"goal: {goal.tolist()} lies on top of the start {start.tolist()} (closer than one cell): there is no "
             "path to plan; for a small move with a different heading use park_at_pose (which cannot turn in "
             "place: it needs the positions to differ)")
-    cspace = inflate(grid, radius + grid.resolution * math.sqrt(0.5))
-    cell_path = _search(cspace, start[:2], goal[:2])
-    clear = _clearance_test(grid, radius)
-    waypoints = shortcut(cell_path, lambda a, b: _segments_clear(a, b, clear, grid.resolution / 4))
-    path, waypoints = _fit_path(waypoints, cell_path, start[2], goal[2], clear, grid.resolution / 4)
+    cspace, cell_path, waypoints, path = plan_ground_path(grid, start, goal, radius)
     duration = minimum_duration(path, v_max=v_max, a_max=a_max, w_max=w_max, profile="quintic")
     timed = TimedPath(path, TimeScaling(path.duration, duration, "quintic"))
     track = track_flat_reference(timed, start, tracker=FlatPDTracker(kp=kp, kd=kd), dt=dt, estimator=estimator)
@@ -356,6 +353,31 @@ def fly_ground_mission(grid: OccupancyGrid, start, goal, *, footprint_radius: fl
                         max_time=park_time, position_tol=position_tol, heading_tol=heading_tol, estimator=estimator)
     return _result(grid, cspace, cell_path, waypoints, path, duration, goal, radius, track, park,
                    position_tol, heading_tol)
+
+
+def plan_ground_path(grid: OccupancyGrid, start, goal, radius: float):
+    """A* in C-space, pruning and a collision-free spline from pose ``start`` to pose ``goal``.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        2-D map; the outside counts as a wall.
+    start, goal : numpy.ndarray, shape (3,)
+        Poses (m, m, rad); the spline leaves and arrives along their headings.
+    radius : float
+        Footprint radius (m).
+
+    Returns
+    -------
+    (OccupancyGrid, numpy.ndarray, numpy.ndarray, SplinePath)
+        The inflated map, A*'s cell path (M, 2), the pruned waypoints (W, 2) and the path.
+    """
+    cspace = inflate(grid, radius + grid.resolution * math.sqrt(0.5))
+    cell_path = _search(cspace, start[:2], goal[:2])
+    clear = _clearance_test(grid, radius)
+    waypoints = shortcut(cell_path, lambda a, b: _segments_clear(a, b, clear, grid.resolution / 4))
+    path, waypoints = _fit_path(waypoints, cell_path, start[2], goal[2], clear, grid.resolution / 4)
+    return cspace, cell_path, waypoints, path
 
 
 def _search(cspace: OccupancyGrid, start, goal) -> np.ndarray:
