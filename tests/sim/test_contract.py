@@ -32,13 +32,14 @@ def test_develop_example_adds_a_controller():
 
     With no moments at a level attitude the vehicle stays level, and the held thrust
     ``m (g + a_z)`` makes ``z`` follow the sampled PD recursion exactly (RK4 is exact for a
-    constant acceleration over the step).
+    constant acceleration over the step). The rigid body: the preset's rotor drag would add a
+    velocity-dependent force the recursion does not have.
     """
     namespace = {}
     exec(compile(_develop_example(), str(DEVELOP), "exec"), namespace)
     LevelPD = namespace["LevelPD"]
     assert registered_controllers()["level_pd"].cls is LevelPD
-    p = preset("hummingbird")
+    p = preset("hummingbird").without_aerodynamics()
     quad = Quadrotor(p)
     dt, steps = 0.002, 1500
     res = simulate(quad, LevelPD(p), Hover([0.0, 0.0, 1.5]), duration=steps * dt, dt=dt,
