@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
-from flatpilot.trajectory.ground import (
-    BasisTrajectory, BezierBasis, BSplineBasis, Condition, PolynomialBasis, SplinePath, TimedPath, TimeScaling,
-    fit_basis_trajectory, minimum_duration, solve_conditions,
+from flatpilot.trajectory.planar_basis import (
+    BasisTrajectory, BezierBasis, BSplineBasis, Condition, PolynomialBasis, fit_basis_trajectory, solve_conditions,
 )
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling, minimum_duration
 
 BASES = [PolynomialBasis(5), BezierBasis(5, 2.0), BSplineBasis(size=7, duration=2.0, degree=4)]
 
@@ -93,7 +93,7 @@ def straight_line(length):
 def test_notes_example_100_at_v_max_5_needs_20():
     assert minimum_duration(straight_line(100.0), v_max=5.0, profile="linear") == pytest.approx(20.0, rel=1e-12)
     timing = TimeScaling(1.0, 20.0, "linear")
-    speed = np.linalg.norm(TimedPath(straight_line(100.0), timing).flat_outputs(np.linspace(0, 20, 11))[1], axis=1)
+    speed = np.linalg.norm(TimedPath(straight_line(100.0), timing).planar_outputs(np.linspace(0, 20, 11))[1], axis=1)
     np.testing.assert_allclose(speed, 5.0)
 
 
@@ -122,7 +122,7 @@ def test_minimum_duration_is_tight(curvy, limit):
 
 
 def _peak(timed, t, limit):
-    _, vel, acc = timed.flat_outputs(t)
+    _, vel, acc = timed.planar_outputs(t)
     if limit == "v_max":
         return np.linalg.norm(vel, axis=1).max()
     if limit == "a_max":

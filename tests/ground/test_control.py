@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from flatpilot.control.ground import AicardiPoseController, FlatPDTracker, SiegwartPoseController, wrap_angle
 from flatpilot.errors import InvalidInput
 from flatpilot.sim.integrate import rk4_step
-from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
 from flatpilot.vehicles.ground import ExtendedUnicycle, Unicycle
 
 GOAL = np.array([1.0, -2.0, 0.7])
@@ -153,12 +153,12 @@ def tracking_run(tracker, x0, duration, dt, noise=0.0, seed=0):
         measured_noise = noise * rng.standard_normal(4)
 
         def closed_loop(state, _):
-            ref = timed.flat_outputs(state[-1:])
+            ref = timed.planar_outputs(state[-1:])
             u = tracker.command((state[:4] + measured_noise)[None], *ref)
             return np.append(model.derivative(state[:4], u[0]), 1.0)
 
         x = rk4_step(closed_loop, x, None, dt)
-        errors.append(np.linalg.norm(x[:2] - timed.flat_outputs(x[-1:])[0][0]))
+        errors.append(np.linalg.norm(x[:2] - timed.planar_outputs(x[-1:])[0][0]))
     return np.array(errors)
 
 

@@ -10,7 +10,7 @@ from flatpilot.errors import InfeasibleProblem, InvalidInput
 from flatpilot.sim.ground import fly_ground_mission, inflate, obstacle_distance, park_at_pose, track_flat_reference
 from flatpilot.sim.integrate import rk4_step
 from flatpilot.sim.result import ExitStatus
-from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
 from flatpilot.vehicles.ground import Unicycle
 from flatpilot.world.grid import OccupancyGrid
 
@@ -48,7 +48,7 @@ def test_mission_plan_is_pruned_and_respects_the_limits(mission):
     assert 2 <= len(mission.waypoints) < len(mission.cell_path)
     timed = TimedPath(mission.path, TimeScaling(mission.path.duration, mission.duration, "quintic"))
     t = np.linspace(0.0, mission.duration, 3001)
-    _, velocity, acceleration = timed.flat_outputs(t)
+    _, velocity, acceleration = timed.planar_outputs(t)
     _, inputs = timed.unicycle(t)
     assert np.linalg.norm(velocity, axis=1).max() <= 0.5 * (1 + 1e-3)
     assert np.linalg.norm(acceleration, axis=1).max() <= 0.5 * (1 + 1e-3)

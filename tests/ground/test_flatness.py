@@ -7,10 +7,9 @@ from hypothesis import strategies as st
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 from flatpilot.sim.integrate import integrate
-from flatpilot.trajectory.ground import (
-    BezierBasis, BSplineBasis, SplinePath, TimedPath, TimeScaling, car_from_flat, chained_boundary_trajectory, chained_from_flat,
-    pose_boundary_trajectory, unicycle_from_flat,
-)
+from flatpilot.trajectory.planar_basis import BezierBasis, BSplineBasis, chained_boundary_trajectory, pose_boundary_trajectory
+from flatpilot.trajectory.planar_flatness import car_from_flat, chained_from_flat, unicycle_from_flat
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
 from flatpilot.vehicles.ground import ChainedSystem, KinematicCar, Unicycle
 
 DT = 5e-3
@@ -75,18 +74,18 @@ def test_rest_to_rest_timed_path_round_trip(simulate_time_varying, profile):
     assert inputs[0, 0] == 0.0 and abs(inputs[-1, 0]) < 1e-12
     np.testing.assert_allclose(states[[0, -1], 2], [0.0, 1.0], atol=1e-12)
     simulated = simulate_time_varying(car.derivative, states[0], lambda tt: timed.car(tt, car.wheelbase)[1], 6.0, DT)
-    np.testing.assert_allclose(simulated[:, :2], timed.flat_outputs(t)[0], atol=1e-6)
+    np.testing.assert_allclose(simulated[:, :2], timed.planar_outputs(t)[0], atol=1e-6)
     np.testing.assert_allclose(simulated[:, 2], states[:, 2], atol=1e-6)
 
 
-def test_timed_path_flat_outputs_are_consistent_derivatives():
+def test_timed_path_planar_outputs_are_consistent_derivatives():
     path = SplinePath.through([[0.0, 0.0], [1.0, 1.0], [3.0, 1.0]])
     timed = TimedPath(path, TimeScaling(path.duration, 5.0, "quintic"))
     t = np.linspace(0.5, 4.5, 9)
     h = 1e-5
-    p, v, a = timed.flat_outputs(t)
-    np.testing.assert_allclose(v, (timed.flat_outputs(t + h)[0] - timed.flat_outputs(t - h)[0]) / (2 * h), atol=1e-8)
-    np.testing.assert_allclose(a, (timed.flat_outputs(t + h)[1] - timed.flat_outputs(t - h)[1]) / (2 * h), atol=1e-6)
+    p, v, a = timed.planar_outputs(t)
+    np.testing.assert_allclose(v, (timed.planar_outputs(t + h)[0] - timed.planar_outputs(t - h)[0]) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(a, (timed.planar_outputs(t + h)[1] - timed.planar_outputs(t - h)[1]) / (2 * h), atol=1e-6)
 
 
 def test_chained_example_meets_all_eight_boundary_conditions(simulate_time_varying):

@@ -11,7 +11,9 @@ MODULES = [
     "flatpilot.vehicles.linear",
     "flatpilot.control.linear",
     "flatpilot.control.ground",
-    "flatpilot.trajectory.ground",
+    "flatpilot.trajectory.planar_flatness",
+    "flatpilot.trajectory.planar_basis",
+    "flatpilot.trajectory.timed_path",
     "flatpilot.sim.ground",
     "flatpilot.viz.ground",
 ]

@@ -12,7 +12,7 @@ on a 2-D occupancy grid:
 4. fit a cubic spline through the waypoints, tangent to the start and goal headings, and insert
    mid-way points where it comes too close to an obstacle;
 5. time it with a quintic rest-to-rest profile at the shortest duration that respects the speed,
-   acceleration and yaw-rate limits (:func:`flatpilot.trajectory.ground.minimum_duration`);
+   acceleration and yaw-rate limits (:func:`flatpilot.trajectory.timed_path.minimum_duration`);
 6. track it with the flat-output PD law on the dynamically extended unicycle, RK4
    (:func:`track_flat_reference`);
 7. park at the goal pose with the Aicardi Lyapunov law, RK4, backing in when the goal is behind
@@ -47,7 +47,7 @@ from flatpilot.planning.astar import astar
 from flatpilot.planning.prune import shortcut
 from flatpilot.sim.integrate import rk4_step
 from flatpilot.sim.result import ExitStatus
-from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling, minimum_duration
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling, minimum_duration
 from flatpilot.vehicles.ground import ExtendedUnicycle, Unicycle
 from flatpilot.world.grid import OccupancyGrid
 
@@ -427,7 +427,7 @@ def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | No
 
     Examples
     --------
-    >>> from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+    >>> from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
     >>> line = SplinePath.through([[0.0, 0.0], [4.0, 0.0]])
     >>> run = track_flat_reference(TimedPath(line, TimeScaling(4.0, 8.0)), [0.0, 0.3, 0.0])
     >>> bool(run.errors()[0] > 0.29 and run.errors()[-1] < 1e-2)        # 0.3 m offset removed
@@ -441,7 +441,7 @@ def track_flat_reference(timed: TimedPath, start, *, tracker: FlatPDTracker | No
     model = ExtendedUnicycle()
     steps = int(math.ceil(timed.duration / dt))
     half = 0.5 * dt
-    references = timed.flat_outputs(half * np.arange(2 * steps + 1))
+    references = timed.planar_outputs(half * np.arange(2 * steps + 1))
 
     def command(state):
         k = int(round(state[-1] / half))

@@ -33,25 +33,20 @@ from flatpilot.trajectory.timing import (
     trapezoidal_durations,
 )
 from flatpilot.trajectory.yaw import facing_yaw, yaw_through
-from flatpilot.trajectory.ground import (
+from flatpilot.trajectory.planar_basis import (
     BSplineBasis,
     BasisTrajectory,
     BezierBasis,
     Condition,
     LinearSolution,
     PolynomialBasis,
-    SplinePath,
-    TimeScaling,
-    TimedPath,
-    car_from_flat,
     chained_boundary_trajectory,
-    chained_from_flat,
     fit_basis_trajectory,
-    minimum_duration,
     pose_boundary_trajectory,
     solve_conditions,
-    unicycle_from_flat,
 )
+from flatpilot.trajectory.planar_flatness import car_from_flat, chained_from_flat, unicycle_from_flat
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling, minimum_duration
 
 __all__ = [
     # ground robots (flat outputs x, y)

@@ -176,7 +176,7 @@ class KinematicCar:
 class ChainedSystem:
     """The chained (nonholonomic integrator) system of seed 002: ``x1' = u1, x2' = u2, x3' = x2 u1``.
 
-    Its flat output is ``(x1, x3)`` (:func:`flatpilot.trajectory.ground.chained_from_flat`).
+    Its flat output is ``(x1, x3)`` (:func:`flatpilot.trajectory.planar_flatness.chained_from_flat`).
 
     Examples
     --------
