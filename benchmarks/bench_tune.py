@@ -56,7 +56,7 @@ def peer_rate(settings: dict) -> float | None:
     except ImportError as exc:
         print(f"  pyswarms + RotorPy: skipped ({exc})")
         return None
-    from flatpilot.tuning.references import tracking_set
+    from flatpilot.tuning.flights import tracking_set
 
     steps = int(round(settings["flight_time"] / DT))
     flights = tracking_set(settings["scenario_count"], settings["seed"], settings["flight_time"])

@@ -6,7 +6,7 @@ import pytest
 from flatpilot.control import HoverPD
 from flatpilot.sim import Hover, simulate
 from flatpilot.tuning.costs import CostModel, attitude_rmse, flight_costs, tracking_rmse
-from flatpilot.tuning.references import Scenario, attitude_step, tracking_set
+from flatpilot.tuning.flights import TuningFlight, attitude_step, tracking_set
 from flatpilot.vehicles import Quadrotor, preset
 
 P = preset("crazyflie")
@@ -57,7 +57,7 @@ def test_crash_costs_are_finite_above_every_finished_flight_and_worse_when_earli
 
 
 def test_saturation_is_penalized_and_the_cost_capped():
-    flight = [Scenario("hover", Hover([0.0, 0.0, 1.0]), 1.0)]
+    flight = [TuningFlight("hover", Hover([0.0, 0.0, 1.0]), 1.0)]
     res = simulate(Quadrotor(P), HoverPD(P), Hover([0.0, 0.0, 1.0]), duration=1.0, dt=0.01)
     res.saturated_fraction[:] = 0.5
     assert flight_costs(res, flight, CostModel(saturation_weight=0.2))[0, 0] == pytest.approx(0.1, abs=1e-9)

@@ -6,7 +6,7 @@ import flatpilot.tuning.evaluate as evaluate_module
 from flatpilot.control import SE3Controller
 from flatpilot.sim import simulate
 from flatpilot.tuning.evaluate import SwarmEvaluator
-from flatpilot.tuning.references import scenario_set
+from flatpilot.tuning.flights import scenario_set
 from flatpilot.vehicles import preset
 
 P = preset("crazyflie")

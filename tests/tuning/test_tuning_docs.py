@@ -6,7 +6,7 @@ import inspect
 
 import pytest
 
-MODULES = ["flatpilot.tuning.pso", "flatpilot.tuning.references", "flatpilot.tuning.costs", "flatpilot.tuning.space",
+MODULES = ["flatpilot.tuning.pso", "flatpilot.tuning.flights", "flatpilot.tuning.costs", "flatpilot.tuning.space",
            "flatpilot.tuning.evaluate", "flatpilot.tuning.executors", "flatpilot.tuning.gains",
            "flatpilot.tuning.tune", "flatpilot.viz.tuning", "flatpilot.cli.tune"]
 

@@ -1,7 +1,7 @@
 """Gain tuning by particle swarm optimization over batched simulations (seed 001).
 
 - :mod:`~flatpilot.tuning.pso`: ask/tell global-best particle swarm with serializable state;
-- :mod:`~flatpilot.tuning.references`: tuning scenarios (random flights, attitude steps, held-out sets);
+- :mod:`~flatpilot.tuning.flights`: tuning flights (random flights, attitude steps, held-out sets);
 - :mod:`~flatpilot.tuning.costs`: finite costs (position RMSE, attitude step, saturation, crashes);
 - :mod:`~flatpilot.tuning.space`: the log-gain search space and its bounds;
 - :mod:`~flatpilot.tuning.evaluate`: the swarm times the scenarios as one batched simulation;
@@ -18,7 +18,7 @@ from flatpilot.tuning.evaluate import SwarmEvaluator
 from flatpilot.tuning.executors import InProcessExecutor, open_executor
 from flatpilot.tuning.gains import CONTROLLERS, load_gains, save_gains
 from flatpilot.tuning.pso import ParticleSwarm
-from flatpilot.tuning.references import Scenario, attitude_step, held_out_set, scenario_set, tracking_set
+from flatpilot.tuning.flights import TuningFlight, attitude_step, held_out_set, scenario_set, tracking_set
 from flatpilot.tuning.space import GainSpace
 from flatpilot.tuning.tune import TuningProblem, TuningResult, ValidationReport, load_checkpoint, resume, tune
 
@@ -28,7 +28,7 @@ __all__ = [
     "GainSpace",
     "InProcessExecutor",
     "ParticleSwarm",
-    "Scenario",
+    "TuningFlight",
     "SwarmEvaluator",
     "TuningProblem",
     "TuningResult",

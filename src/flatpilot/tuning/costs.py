@@ -104,7 +104,7 @@ def flight_costs(result, scenarios, model: CostModel) -> np.ndarray:
     ----------
     result : SimulationResult
         ``N = P S`` vehicles.
-    scenarios : sequence of Scenario
+    scenarios : sequence of TuningFlight
         The ``S`` scenarios, in the order each particle flew them.
     model : CostModel
 

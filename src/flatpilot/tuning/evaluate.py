@@ -16,7 +16,7 @@ Examples
 >>> from flatpilot.control import HoverPD
 >>> from flatpilot.vehicles import preset
 >>> from flatpilot.tuning.evaluate import SwarmEvaluator
->>> from flatpilot.tuning.references import tracking_set
+>>> from flatpilot.tuning.flights import tracking_set
 >>> ctrl = HoverPD(preset("crazyflie"))
 >>> evaluator = SwarmEvaluator(ctrl, tracking_set(2, seed=0, flight_time=1.0), dt=0.01)
 >>> costs = evaluator(np.stack([ctrl.gains_vector(), 2.0 * ctrl.gains_vector()]))
@@ -35,7 +35,7 @@ from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim import simulate
 from flatpilot.tuning.costs import CostModel, flight_costs, particle_costs
 from flatpilot.trajectory.flatness import flat_state
-from flatpilot.tuning.references import Scenario
+from flatpilot.tuning.flights import TuningFlight
 from flatpilot.vehicles.quadrotor import Quadrotor
 
 __all__ = ["SwarmEvaluator", "SampledReference"]
@@ -98,7 +98,7 @@ class SwarmEvaluator:
     ----------
     template : QuadController
         Controller class and model; each particle replaces its gains.
-    scenarios : sequence of Scenario
+    scenarios : sequence of TuningFlight
     vehicle : Quadrotor, optional
         The simulated plant (default: a ``Quadrotor`` of ``template.model``).
     dt : float
@@ -119,8 +119,8 @@ class SwarmEvaluator:
         if not isinstance(self.template, QuadController):
             raise InvalidInput(f"controller: expected a QuadController, got {type(self.template).__name__}")
         scenarios = tuple(self.scenarios)
-        if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
-            raise InvalidInput("scenarios: expected a non-empty sequence of Scenario")
+        if not scenarios or not all(isinstance(s, TuningFlight) for s in scenarios):
+            raise InvalidInput("scenarios: expected a non-empty sequence of TuningFlight")
         for s in scenarios:
             if hasattr(self.template, "check_reference"):
                 self.template.check_reference(s.reference)

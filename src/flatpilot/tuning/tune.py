@@ -9,7 +9,7 @@ evaluates the whole swarm times the scenario set (:mod:`flatpilot.tuning.evaluat
 checkpoint (when asked): the problem, the swarm with its random generator, and the convergence
 data, as JSON. :func:`resume` continues from a checkpoint and ends with exactly the result of an
 uninterrupted run. The tuned and default gains are finally flown on held-out flights
-(:func:`flatpilot.tuning.references.held_out_set`) and compared by position RMSE.
+(:func:`flatpilot.tuning.flights.held_out_set`) and compared by position RMSE.
 
 Examples
 --------
@@ -38,7 +38,7 @@ from flatpilot.tuning.evaluate import SwarmEvaluator
 from flatpilot.tuning.executors import check_executor_spec, map_chunks, open_executor
 from flatpilot.tuning.gains import controller_class, save_gains
 from flatpilot.tuning.pso import ParticleSwarm
-from flatpilot.tuning.references import held_out_set, scenario_set
+from flatpilot.tuning.flights import held_out_set, scenario_set
 from flatpilot.tuning.space import GainSpace
 from flatpilot.vehicles.params import load_params, preset, preset_names
 from flatpilot.vehicles.quadrotor import Quadrotor
@@ -63,7 +63,7 @@ class TuningProblem:
         A preset name (:func:`flatpilot.vehicles.preset_names`) or a parameter TOML file; plant and
         controller model alike.
     scenario : str
-        A set of :func:`flatpilot.tuning.references.scenario_set` or a trajectory JSON file.
+        A set of :func:`flatpilot.tuning.flights.scenario_set` or a trajectory JSON file.
     scenario_count : int
         Random flights in the set.
     flight_time : float

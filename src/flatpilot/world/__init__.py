@@ -29,7 +29,7 @@ from flatpilot.world.collision import (
 )
 from flatpilot.world.files import read_world, world_from_dict, write_rotorpy_world, write_world
 from flatpilot.world.grid import OccupancyGrid
-from flatpilot.world.movingai import Scenarios, read_3dmap, read_3dscen, read_map, read_scen
+from flatpilot.world.movingai import BenchmarkQueries, read_3dmap, read_3dscen, read_map, read_scen
 from flatpilot.world.rasterize import rasterize
 from flatpilot.world.shapes import Bounds, Box, Polytope, Union
 from flatpilot.world.world import World
@@ -39,6 +39,6 @@ __all__ = [
     "points_collide", "segments_collide", "segment_box_distance", "first_segment_hit",
     "check_trajectory", "TrajectoryCollision",
     "read_world", "world_from_dict", "write_world", "write_rotorpy_world",
-    "read_map", "read_scen", "read_3dmap", "read_3dscen", "Scenarios",
+    "read_map", "read_scen", "read_3dmap", "read_3dscen", "BenchmarkQueries",
     "builtin_world", "builtin_world_names",
 ]

@@ -34,7 +34,7 @@ import numpy as np
 from flatpilot.errors import FileFormatError
 from flatpilot.world.grid import OccupancyGrid
 
-__all__ = ["Scenarios", "read_map", "read_scen", "read_3dmap", "read_3dscen"]
+__all__ = ["BenchmarkQueries", "read_map", "read_scen", "read_3dmap", "read_3dscen"]
 
 _PASSABLE = frozenset(".GS")
 _BLOCKED = frozenset("@OTW")
@@ -42,7 +42,7 @@ _PASSABLE_CODES = np.frombuffer(b".GS", np.uint8)
 
 
 @dataclass(frozen=True, eq=False)
-class Scenarios:
+class BenchmarkQueries:
     """Benchmark queries of one scenario file.
 
     Attributes
@@ -129,7 +129,7 @@ def read_map(path) -> OccupancyGrid:
     return OccupancyGrid(occupied)
 
 
-def read_scen(path) -> Scenarios:
+def read_scen(path) -> BenchmarkQueries:
     """Read a MovingAI 2-D ``.scen`` file (``version 1`` or ``version 1.0``).
 
     Parameters
@@ -138,7 +138,7 @@ def read_scen(path) -> Scenarios:
 
     Returns
     -------
-    Scenarios
+    BenchmarkQueries
         ``start``/``goal`` (N, 2) as ``(x, y)``; ``optimal`` (N,) lengths.
     """
     lines = _lines(path)
@@ -159,7 +159,7 @@ def read_scen(path) -> Scenarios:
         map_name = words[1]
         rows.append((*ints, length, _half_last_digit(words[8])))
     data = np.array(rows, dtype=float).reshape(-1, 9)
-    return Scenarios(
+    return BenchmarkQueries(
         start=data[:, 3:5].astype(np.int64), goal=data[:, 5:7].astype(np.int64),
         optimal=data[:, 7], tolerance=data[:, 8] + 1e-9 * data[:, 7], bucket=data[:, 0].astype(np.int64), map_name=map_name,
     )
@@ -197,7 +197,7 @@ def read_3dmap(path) -> OccupancyGrid:
     return OccupancyGrid(occupied)
 
 
-def read_3dscen(path) -> Scenarios:
+def read_3dscen(path) -> BenchmarkQueries:
     """Read a MovingAI ``.3dscen`` file.
 
     Parameters
@@ -206,7 +206,7 @@ def read_3dscen(path) -> Scenarios:
 
     Returns
     -------
-    Scenarios
+    BenchmarkQueries
         ``start``/``goal`` (N, 3) as ``(x, y, z)``; ``optimal`` (N,) costs; ``bucket`` the row.
     """
     lines = _lines(path)
@@ -226,7 +226,7 @@ def read_3dscen(path) -> Scenarios:
         except ValueError:
             raise FileFormatError(path, "expected six integers then the cost", number) from None
     data = np.array(rows, dtype=float).reshape(-1, 8)
-    return Scenarios(
+    return BenchmarkQueries(
         start=data[:, 0:3].astype(np.int64), goal=data[:, 3:6].astype(np.int64), optimal=data[:, 6],
         tolerance=data[:, 7] + 1e-9 * data[:, 6], bucket=np.arange(len(data)), map_name=lines[1].strip(),
     )

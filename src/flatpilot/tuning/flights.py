@@ -1,6 +1,6 @@
-"""Scenarios for gain tuning: reference flights drawn from a seed, and attitude steps.
+"""Tuning flights: reference flights drawn from a seed, and attitude steps.
 
-A :class:`Scenario` is one flight of a tuning set: a reference (the protocol of
+A :class:`TuningFlight` is one flight of a tuning set: a reference (the protocol of
 :mod:`flatpilot.sim.reference`), an optional initial state, what it measures (``"tracking"``:
 position RMSE in m, seed 001's validation cost; ``"attitude"``: RMS attitude error in rad after a
 step) and over how long (s).
@@ -18,7 +18,7 @@ same seed, so it never repeats a tuning flight.
 
 Examples
 --------
->>> from flatpilot.tuning.references import scenario_set
+>>> from flatpilot.tuning.flights import scenario_set
 >>> [s.name for s in scenario_set("mixed", count=4, seed=0, flight_time=3.0)]
 ['circle-0', 'figure8-1', 'step-2', 'helix-3', 'attitude-step']
 """
@@ -33,7 +33,7 @@ import numpy as np
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.trajectory import Circle, Helix, Hover, Lemniscate, Line, Trajectory
 
-__all__ = ["Scenario", "SCENARIO_SETS", "SCENARIO_KINDS", "scenario_set", "tracking_set", "held_out_set",
+__all__ = ["TuningFlight", "SCENARIO_SETS", "SCENARIO_KINDS", "scenario_set", "tracking_set", "held_out_set",
            "attitude_step"]
 
 #: What a scenario measures.
@@ -47,7 +47,7 @@ _SHAPES = ("circle", "figure8", "step", "helix")
 
 
 @dataclass(frozen=True, eq=False)
-class Scenario:
+class TuningFlight:
     """One flight of a tuning set.
 
     Parameters
@@ -91,7 +91,7 @@ class Scenario:
                 object.__setattr__(self, name, check_array(name, getattr(self, name), shape=(13,)))
 
 
-def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.5) -> list[Scenario]:
+def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.5) -> list[TuningFlight]:
     """``count`` random tracking flights of ``flight_time`` seconds (shapes cycle, see module).
 
     Parameters
@@ -108,7 +108,7 @@ def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.
 
     Returns
     -------
-    list of Scenario
+    list of TuningFlight
         Named ``"<shape>-<i>"``.
 
     Examples
@@ -121,7 +121,7 @@ def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.
     return _random_flights(count, rng, flight_time, hardness)
 
 
-def held_out_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
+def held_out_set(count: int, seed: int, flight_time: float) -> list[TuningFlight]:
     """Like :func:`tracking_set` over the whole ranges, from an independent random stream: flights never used in tuning.
 
     Examples
@@ -133,7 +133,7 @@ def held_out_set(count: int, seed: int, flight_time: float) -> list[Scenario]:
     return _random_flights(count, np.random.default_rng([_check_count(seed, "seed", 0), 1]), flight_time, 0.0)
 
 
-def attitude_step(angle: float = 0.5, axis=(1.0, 1.0, 0.0), duration: float = 2.0) -> Scenario:
+def attitude_step(angle: float = 0.5, axis=(1.0, 1.0, 0.0), duration: float = 2.0) -> TuningFlight:
     """Recover level hover at 1 m from a tilt of ``angle`` (rad) about the body ``axis``.
 
     Parameters
@@ -147,7 +147,7 @@ def attitude_step(angle: float = 0.5, axis=(1.0, 1.0, 0.0), duration: float = 2.
 
     Returns
     -------
-    Scenario
+    TuningFlight
         Of kind ``"attitude"``.
 
     Examples
@@ -164,10 +164,10 @@ def attitude_step(angle: float = 0.5, axis=(1.0, 1.0, 0.0), duration: float = 2.
     x0 = np.zeros(13)
     x0[0:3] = _START
     x0[6:10] = np.append(np.sin(half) * u / norm, np.cos(half))     # scalar-last, from heading 0
-    return Scenario("attitude-step", Hover(_START), duration, kind="attitude", initial_state=x0)
+    return TuningFlight("attitude-step", Hover(_START), duration, kind="attitude", initial_state=x0)
 
 
-def scenario_set(name: str, count: int, seed: int, flight_time: float) -> list[Scenario]:
+def scenario_set(name: str, count: int, seed: int, flight_time: float) -> list[TuningFlight]:
     """A tuning set by name, or the flights of a trajectory JSON file.
 
     Parameters
@@ -198,12 +198,12 @@ def scenario_set(name: str, count: int, seed: int, flight_time: float) -> list[S
     path = Path(name)
     if path.suffix == ".json" and path.is_file():
         trajectory = Trajectory.load(path)
-        return [Scenario(path.stem, trajectory, trajectory.duration), attitude_step(duration=step_time)]
+        return [TuningFlight(path.stem, trajectory, trajectory.duration), attitude_step(duration=step_time)]
     raise InvalidInput(f"scenario: expected one of {', '.join(SCENARIO_SETS)} or a trajectory .json file, got {name!r}")
 
 
 def _renamed(scenario, name):
-    return Scenario(name, scenario.reference, scenario.duration, scenario.kind, scenario.initial_state,
+    return TuningFlight(name, scenario.reference, scenario.duration, scenario.kind, scenario.initial_state,
                     scenario.weight, scenario.start_offset)
 
 
@@ -220,7 +220,7 @@ def _random_flights(count, rng, flight_time, hardness):
     for i in range(count):
         shape = _SHAPES[i % len(_SHAPES)]
         reference = _draw(shape, rng, draw, flight_time)
-        flights.append(Scenario(f"{shape}-{i}", reference, flight_time, start_offset=_start_offset(rng)))
+        flights.append(TuningFlight(f"{shape}-{i}", reference, flight_time, start_offset=_start_offset(rng)))
     return flights
 
 

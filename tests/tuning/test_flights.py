@@ -5,7 +5,7 @@ import pytest
 
 from flatpilot.errors import InvalidInput
 from flatpilot.trajectory import min_snap_trajectory, trapezoidal_durations
-from flatpilot.tuning.references import attitude_step, held_out_set, scenario_set, tracking_set
+from flatpilot.tuning.flights import attitude_step, held_out_set, scenario_set, tracking_set
 
 
 def _parameters(flights):
