@@ -12,13 +12,13 @@ from flatpilot.cli import main
 from flatpilot.errors import InvalidInput
 from flatpilot.scenario import builtin_scenario, parse_scenario
 from flatpilot.scenario.pipeline import fly
-from flatpilot.scenario.report import _rectangles
+from flatpilot.viz.scene import occupancy_rectangles
 
 
 @given(arrays(bool, st.tuples(st.integers(1, 12), st.integers(1, 12))))
 def test_rectangles_cover_exactly_the_occupied_cells_once(occupied):
     count = np.zeros(occupied.shape, int)
-    for i0, i1, j0, j1 in _rectangles(occupied):
+    for i0, i1, j0, j1 in occupancy_rectangles(occupied):
         count[i0:i1, j0:j1] += 1
     assert np.array_equal(count, occupied.astype(int))
 

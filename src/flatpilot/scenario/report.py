@@ -66,93 +66,49 @@ def summary_of(report) -> dict:
 
 def scene_of(report, max_samples: int = 4000) -> dict:
     """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report."""
-    if report.scenario.robot == "unicycle":
-        return _jsonable(_ground_scene(report, max_samples))
-    world = report.world
-    b = world.bounds
-    scene = {
-        "title": f"flatpilot - {report.scenario.name}",
-        "bounds": [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]],
-        "boxes": [[x.lower[0], x.upper[0], x.lower[1], x.upper[1], x.lower[2], x.upper[2]] for x in world.boxes()],
-        "polytopes": [_polytope_mesh(p) for p in world.polytopes()],
-        "markers": [{"name": "start", "position": list(report.scenario.mission.start), "radius": 0.3}],
-        "status": report.message,
-    }
-    if report.target is not None:
-        name = "pad" if report.scenario.mission.land else "goal"
-        scene["markers"].append({"name": name, "position": report.target, "radius": 0.5 if report.scenario.mission.land else 0.3})
+    from flatpilot.viz import scene as build
+
+    s = report.scenario
+    res = report.result
+    keep = None if res is None else np.unique(np.linspace(0, len(res.time) - 1, min(max_samples, len(res.time))).astype(int))
+    if s.robot == "unicycle":
+        grid = report.world
+        lo, hi = grid.origin, grid.origin + np.array(grid.shape) * grid.resolution
+        lift = lambda xy: np.column_stack([xy, np.full(len(xy), 0.1)])  # noqa: E731
+        planned = flown = None
+        if res is not None:
+            theta = res.states[keep, 2]
+            quat = np.column_stack([np.zeros((len(keep), 2)), np.sin(theta / 2), np.cos(theta / 2)])
+            planned = (res.time[keep], lift(res.reference[keep]))
+            flown = (res.time[keep], lift(res.states[keep, :2]), quat)
+        robot = build.robot(s.robot, report.radius, "ground", planned=planned, flown=flown,
+                            path=None if report.waypoints is None else lift(report.waypoints))
+        return build.build_scene(
+            f"flatpilot - {s.name}", [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0],
+            boxes=build.occupancy_boxes(grid.occupied, lo, grid.resolution, _GROUND_HEIGHT),
+            markers=[build.marker("start", [*s.mission.start[:2], 0.0], 0.3),
+                     build.marker("goal", [*s.mission.goal[:2], 0.0], 0.3)],
+            robots=[robot], status=report.message)
     from flatpilot.vehicles import preset
 
-    params = preset(report.scenario.vehicle.preset)
-    robot = {"name": report.scenario.vehicle.preset, "arm_length": params.arm_length, "frame": params.frame}
-    if report.waypoints is not None:
-        robot["path"] = report.waypoints
+    world, b = report.world, report.world.bounds
+    markers = [build.marker("start", s.mission.start, 0.3)]
+    if report.target is not None:
+        markers.append(build.marker("pad" if s.mission.land else "goal", report.target, 0.5 if s.mission.land else 0.3))
+    planned = None
     if report.trajectory is not None:
         t = np.linspace(0.0, report.trajectory.duration, min(max_samples, 600))
-        robot["planned"] = {"t": t, "p": report.trajectory.flat_outputs(t)[:, 0:3]}
-    if report.result is not None:
-        res = report.result
-        keep = np.unique(np.linspace(0, len(res.time) - 1, min(max_samples, len(res.time))).astype(int))
-        robot["flown"] = {"t": res.time[keep], "p": res.positions[keep], "q": res.states[keep, 6:10]}
-    scene["robots"] = [robot]
-    return _jsonable(scene)
+        planned = (t, report.trajectory.flat_outputs(t)[:, 0:3])
+    params = preset(s.vehicle.preset)
+    robot = build.robot(s.vehicle.preset, params.arm_length, params.frame, path=report.waypoints, planned=planned,
+                        flown=None if res is None else (res.time[keep], res.positions[keep], res.states[keep, 6:10]))
+    return build.build_scene(
+        f"flatpilot - {s.name}", [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]],
+        boxes=build.box_extents(world.boxes()), polytopes=[build.polytope_mesh(p.vertices) for p in world.polytopes()],
+        markers=markers, robots=[robot], status=report.message)
 
 
 _GROUND_HEIGHT = 0.4  # m, how tall the viewer draws a 2-D map's obstacles
-
-
-def _rectangles(occupied):
-    """Cover the True cells of a 2-D array with rectangles ``(i0, i1, j0, j1)`` (half-open).
-
-    Runs along the second axis are merged with identical runs of the following rows, so walls
-    and shelves come out as one rectangle each.
-    """
-    done, open_ = [], {}
-    for i, row in enumerate(np.vstack([occupied, np.zeros((1, occupied.shape[1]), bool)])):
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])))
-        runs = set(zip(edges[::2].tolist(), edges[1::2].tolist()))
-        for run in list(open_):
-            if run not in runs:
-                done.append((open_.pop(run), i, *run))
-        for run in runs - set(open_):
-            open_[run] = i
-    return done
-
-
-def _ground_scene(report, max_samples):
-    grid, s = report.world, report.scenario
-    res = grid.resolution
-    lo = grid.origin
-    hi = lo + np.array(grid.shape) * res
-    boxes = [[lo[0] + i0 * res, lo[0] + i1 * res, lo[1] + j0 * res, lo[1] + j1 * res, 0.0, _GROUND_HEIGHT]
-             for i0, i1, j0, j1 in _rectangles(grid.occupied)]
-    lift = lambda xy: np.column_stack([xy, np.full(len(xy), 0.1)])  # noqa: E731
-    scene = {
-        "title": f"flatpilot - {s.name}", "bounds": [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0], "boxes": boxes,
-        "markers": [{"name": "start", "position": [*s.mission.start[:2], 0.0], "radius": 0.3},
-                    {"name": "goal", "position": [*s.mission.goal[:2], 0.0], "radius": 0.3}],
-        "status": report.message,
-    }
-    robot = {"name": s.robot, "arm_length": report.radius, "frame": "ground"}
-    if report.waypoints is not None:
-        robot["path"] = lift(report.waypoints)
-    if report.result is not None:
-        r = report.result
-        keep = np.unique(np.linspace(0, len(r.time) - 1, min(max_samples, len(r.time))).astype(int))
-        theta = r.states[keep, 2]
-        quat = np.column_stack([np.zeros((len(keep), 2)), np.sin(theta / 2), np.cos(theta / 2)])
-        robot["planned"] = {"t": r.time[keep], "p": lift(r.reference[keep])}
-        robot["flown"] = {"t": r.time[keep], "p": lift(r.states[keep, :2]), "q": quat}
-    scene["robots"] = [robot]
-    return scene
-
-
-def _polytope_mesh(poly) -> dict:
-    from scipy.spatial import ConvexHull
-
-    v = np.asarray(poly.vertices)
-    hull = ConvexHull(v)
-    return {"vertices": v, "faces": hull.simplices}
 
 
 def _flight_csv(result, path):

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flatpilot.viz import scene as build
+
 __all__ = ["team_scene", "swarm_scene"]
 
 #: Planned positions drawn per time step.
@@ -41,17 +43,14 @@ def team_scene(problem_or_plan, flight=None, title: str | None = None) -> dict:
     plan = problem_or_plan if hasattr(problem_or_plan, "trajectories") else None
     problem = plan.problem if plan is not None else problem_or_plan
     obstacles = problem.obstacles
-    return {
-        "title": title or f"team of {problem.n_robots}",
-        "bounds": problem.bounds.extents.tolist(),
-        "boxes": [np.stack([o.lower, o.upper], axis=1).ravel().tolist() for o in obstacles if o.is_box],
-        "polytopes": [{"vertices": o.vertices.tolist(), "faces": [list(f) for f in o.faces]}
-                      for o in obstacles if not o.is_box],
-        "markers": [{"name": f"{r.name} goal", "position": r.goal.tolist(), "radius": float(r.half_size.min()),
-                     "robot": i} for i, r in enumerate(problem.robots)],
-        "robots": [_robot(problem, plan, flight, i) for i in range(problem.n_robots)],
-        "status": _status(plan, flight),
-    }
+    return build.build_scene(
+        title or f"team of {problem.n_robots}", problem.bounds.extents,
+        boxes=build.box_extents(o for o in obstacles if o.is_box),
+        polytopes=[build.polytope_mesh(o.vertices, o.faces) for o in obstacles if not o.is_box],
+        markers=[build.marker(f"{r.name} goal", r.goal, float(r.half_size.min()), robot=i)
+                 for i, r in enumerate(problem.robots)],
+        robots=[_robot(problem, plan, flight, i) for i in range(problem.n_robots)],
+        status=_status(plan, flight))
 
 
 def _robot(problem, plan, flight, i) -> dict:
@@ -59,15 +58,14 @@ def _robot(problem, plan, flight, i) -> dict:
 
     robot = problem.robots[i]
     params = preset(robot.vehicle)
-    out = {"name": robot.name, "arm_length": float(params.arm_length), "frame": params.frame}
+    path = planned = flown = None
     if plan is not None and plan.trajectories is not None:
         t = np.linspace(0.0, problem.horizon, SAMPLES_PER_STEP * problem.n_steps + 1)
-        out["path"] = plan.states[i, :, :3].tolist()
-        out["planned"] = {"t": t.tolist(), "p": plan.trajectories[i].evaluate(t).tolist()}
+        path, planned = plan.states[i, :, :3], (t, plan.trajectories[i].evaluate(t))
     if flight is not None:
         states = flight.result.states[:, i]
-        out["flown"] = {"t": flight.result.time.tolist(), "p": states[:, 0:3].tolist(), "q": states[:, 6:10].tolist()}
-    return out
+        flown = (flight.result.time, states[:, 0:3], states[:, 6:10])
+    return build.robot(robot.name, params.arm_length, params.frame, path=path, planned=planned, flown=flown)
 
 
 def _status(plan, flight) -> str:
@@ -103,27 +101,22 @@ def swarm_scene(plan, flight=None, title: str | None = None) -> dict:
     params = preset(problem.vehicle)
     robots = []
     for i, name in enumerate(problem.names):
-        robot = {"name": name, "arm_length": float(params.arm_length), "frame": params.frame}
+        path = planned = flown = None
         if plan.trajectories is not None:
             t = np.linspace(0.0, plan.makespan, 4 * plan.trajectories[i].position.n_segments + 1)
-            robot["path"] = problem.grid.cell_to_world(plan.paths[i]).tolist()
-            robot["planned"] = {"t": t.tolist(), "p": plan.trajectories[i].position.evaluate(t).tolist()}
+            path = problem.grid.cell_to_world(plan.paths[i])
+            planned = (t, plan.trajectories[i].position.evaluate(t))
         if flight is not None:
             states = flight.result.states[:, i]
-            robot["flown"] = {"t": flight.result.time.tolist(), "p": states[:, 0:3].tolist(),
-                              "q": states[:, 6:10].tolist()}
-        robots.append(robot)
+            flown = (flight.result.time, states[:, 0:3], states[:, 6:10])
+        robots.append(build.robot(name, params.arm_length, params.frame, path=path, planned=planned, flown=flown))
     status = f"plan {plan.status.value}"
     if flight is not None:
         status += ", flight " + ("clear" if flight else "failed")
-    return {
-        "title": title or f"swarm of {problem.n_robots}",
-        "bounds": world.bounds.extents.tolist(),
-        "boxes": [np.stack([b.lower, b.upper], axis=1).ravel().tolist() for b in world.boxes()],
-        "polytopes": [{"vertices": o.vertices.tolist(), "faces": [list(f) for f in o.faces]}
-                      for o in (ConvexPolyhedron.from_obstacle(p) for p in world.polytopes())],
-        "markers": [{"name": f"{name} goal", "position": goal.tolist(), "radius": float(problem.radius), "robot": i}
-                    for i, (name, goal) in enumerate(zip(problem.names, problem.goals))],
-        "robots": robots,
-        "status": status,
-    }
+    polytopes = (ConvexPolyhedron.from_obstacle(p) for p in world.polytopes())
+    return build.build_scene(
+        title or f"swarm of {problem.n_robots}", world.bounds.extents,
+        boxes=build.box_extents(world.boxes()), polytopes=[build.polytope_mesh(o.vertices, o.faces) for o in polytopes],
+        markers=[build.marker(f"{name} goal", goal, float(problem.radius), robot=i)
+                 for i, (name, goal) in enumerate(zip(problem.names, problem.goals))],
+        robots=robots, status=status)

@@ -36,9 +36,20 @@ Polytopes are convex; their faces list vertex indices around the face (at least 
 coplanar faces (a triangulated hull's) are merged into one polygon. Time stamps must not
 decrease. Arrays may be given as numpy arrays or nested lists. Unknown keys are rejected.
 
+Building a scene
+----------------
+Every producer of scenes (the scenario report, team and swarm plans) builds them with the same
+functions: :func:`box_extents` (axis-aligned boxes), :func:`polytope_mesh` (convex polytopes),
+:func:`occupancy_boxes` (a 2-D occupancy map as boxes of a given height), :func:`marker`,
+:func:`robot`, and :func:`build_scene` to assemble them into a JSON-friendly dict (plain lists,
+floats, non-finite numbers as ``None``). This module reads only numbers, so any layer may use it.
+
 Examples
 --------
->>> from flatpilot.viz.scene import validate_scene
+>>> from flatpilot.viz.scene import build_scene, marker, validate_scene
+>>> built = build_scene("demo", [0, 1, 0, 1, 0, 1], markers=[marker("goal", [0.5, 0.5, 0.5])])
+>>> built["markers"]
+[{'name': 'goal', 'position': [0.5, 0.5, 0.5], 'radius': 0.1}]
 >>> scene = validate_scene({"bounds": [0, 10, 0, 5, 0, 3], "boxes": [[4, 5, 1, 2, 0, 3]]})
 >>> scene["title"], len(scene["boxes"]), scene["robots"]
 ('flatpilot', 1, [])
@@ -57,7 +68,8 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
 
-__all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_time_range"]
+__all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_time_range",
+           "build_scene", "box_extents", "polytope_mesh", "occupancy_boxes", "occupancy_rectangles", "marker", "robot"]
 
 _SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
 _ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
@@ -355,3 +367,196 @@ def _check_series(name, value, columns):
             raise InvalidInput(f'{name}["q"]: quaternion {int(np.argmin(norms))} has zero norm')
         out["q"] = out["q"] / norms[:, None]
     return out
+
+
+# ----------------------------------------------------------------------------- builders
+
+
+def build_scene(title: str, bounds, *, boxes=(), polytopes=(), markers=(), robots=(), status: str = "") -> dict:
+    """Assemble a scene in this module's format, converted to plain JSON-friendly values.
+
+    Parameters
+    ----------
+    title : str
+        Shown above the plots.
+    bounds : array_like, shape (6,)
+        ``[xmin, xmax, ymin, ymax, zmin, zmax]`` (m).
+    boxes : sequence of array_like, shape (6,), optional
+        Box extents, as :func:`box_extents` or :func:`occupancy_boxes` give them.
+    polytopes : sequence of dict, optional
+        Meshes from :func:`polytope_mesh`.
+    markers : sequence of dict, optional
+        From :func:`marker`.
+    robots : sequence of dict, optional
+        From :func:`robot`.
+    status : str, optional
+        One line on what happened.
+
+    Returns
+    -------
+    dict
+        Keys ``title, bounds, boxes, polytopes, markers, robots, status``; numpy arrays become
+        lists, numpy scalars Python numbers, non-finite floats ``None``.
+    """
+    return _jsonable({"title": title, "bounds": bounds, "boxes": list(boxes), "polytopes": list(polytopes),
+                      "markers": list(markers), "robots": list(robots), "status": status})
+
+
+def box_extents(boxes) -> list:
+    """Extents ``[xmin, xmax, ymin, ymax, zmin, zmax]`` of boxes.
+
+    Parameters
+    ----------
+    boxes : iterable of objects with ``lower`` and ``upper`` (3,)
+        Axis-aligned boxes (m), e.g. ``World.boxes()``.
+
+    Returns
+    -------
+    list of ndarray, each shape (6,)
+    """
+    return [np.stack([np.asarray(b.lower, float), np.asarray(b.upper, float)], axis=1).ravel() for b in boxes]
+
+
+def polytope_mesh(vertices, faces=None) -> dict:
+    """A convex polytope as vertices and faces.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertices (m).
+    faces : sequence of sequence of int, optional
+        Vertex indices around each face; when absent, the triangles of the convex hull.
+
+    Returns
+    -------
+    dict
+        ``{"vertices": (V, 3), "faces": [[i, j, k, ...], ...]}``.
+    """
+    v = check_array("vertices", vertices, shape=(None, 3))
+    if faces is None:
+        from scipy.spatial import ConvexHull
+
+        faces = ConvexHull(v).simplices
+    return {"vertices": v, "faces": [list(map(int, f)) for f in faces]}
+
+
+def occupancy_rectangles(occupied) -> list[tuple[int, int, int, int]]:
+    """Cover the True cells of a 2-D array with rectangles ``(i0, i1, j0, j1)`` (half-open).
+
+    Runs along the second axis are merged with identical runs of the following rows, so walls
+    and shelves come out as one rectangle each.
+
+    Parameters
+    ----------
+    occupied : array_like of bool, shape (nx, ny)
+
+    Returns
+    -------
+    list of (int, int, int, int)
+        Disjoint rectangles whose union is exactly the True cells.
+    """
+    occupied = np.asarray(occupied, dtype=bool)
+    done, open_ = [], {}
+    for i, row in enumerate(np.vstack([occupied, np.zeros((1, occupied.shape[1]), bool)])):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])))
+        runs = set(zip(edges[::2].tolist(), edges[1::2].tolist()))
+        for run in list(open_):
+            if run not in runs:
+                done.append((open_.pop(run), i, *run))
+        for run in runs - set(open_):
+            open_[run] = i
+    return done
+
+
+def occupancy_boxes(occupied, origin, resolution: float, height: float) -> list:
+    """The occupied cells of a 2-D map as box extents from the floor to ``height``.
+
+    Parameters
+    ----------
+    occupied : array_like of bool, shape (nx, ny)
+        Cell ``(i, j)`` covers ``origin + [i, j] * resolution`` to one cell further.
+    origin : array_like, shape (2,)
+        World position (m) of the map's lower corner.
+    resolution : float
+        Cell side (m).
+    height : float
+        Drawn height of the obstacles (m).
+
+    Returns
+    -------
+    list of list, each ``[xmin, xmax, ymin, ymax, 0, height]``
+        One box per rectangle of :func:`occupancy_rectangles`.
+    """
+    x0, y0 = (float(c) for c in np.asarray(origin, float)[:2])
+    return [[x0 + i0 * resolution, x0 + i1 * resolution, y0 + j0 * resolution, y0 + j1 * resolution, 0.0, height]
+            for i0, i1, j0, j1 in occupancy_rectangles(occupied)]
+
+
+def marker(name: str, position, radius: float = 0.1, robot: int | None = None) -> dict:
+    """A marker of the scene (a start, goal or pad).
+
+    Parameters
+    ----------
+    name : str
+        Its label.
+    position : array_like, shape (3,)
+        World position (m).
+    radius : float, optional
+        Drawn radius (m).
+    robot : int, optional
+        Index of the robot whose colour it takes.
+
+    Returns
+    -------
+    dict
+    """
+    out = {"name": name, "position": np.asarray(position, float), "radius": float(radius)}
+    if robot is not None:
+        out["robot"] = int(robot)
+    return out
+
+
+def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, flown=None) -> dict:
+    """A robot of the scene with its optional path, planned and flown series.
+
+    Parameters
+    ----------
+    name : str
+        Its label.
+    arm_length : float
+        Arm length (m) of a quadrotor, half-length of a ground robot's chassis.
+    frame : {"+", "x", "ground"}
+        How it is drawn.
+    path : array_like, shape (P, 3), optional
+        Knot or waypoint path (m).
+    planned : (t (K,), p (K, 3)), optional
+        Planned positions (m) at times (s).
+    flown : (t (K,), p (K, 3), q (K, 4)), optional
+        Flown positions (m) and quaternions ``[x, y, z, w]`` at times (s).
+
+    Returns
+    -------
+    dict
+    """
+    out = {"name": name, "arm_length": float(arm_length), "frame": frame}
+    if path is not None:
+        out["path"] = path
+    if planned is not None:
+        out["planned"] = dict(zip(("t", "p"), planned))
+    if flown is not None:
+        out["flown"] = dict(zip(("t", "p", "q"), flown))
+    return out
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
