@@ -1,6 +1,8 @@
-"""Documentation that runs: every module's doctests, the README's Python example, docstrings present."""
+"""Documentation that runs: every module's doctests, the README's Python example, docstrings present
+and naming every parameter."""
 
 import doctest
+import enum
 import importlib
 import inspect
 import pkgutil
@@ -30,6 +32,143 @@ def test_public_names_have_docstrings(name):
         obj = getattr(module, attr)
         if inspect.isfunction(obj) or inspect.isclass(obj):
             assert inspect.getdoc(obj), f"{name}.{attr} has no docstring"
+
+
+# Packages whose parameter documentation is not checked yet (being rewritten); shrink to empty.
+PARAMETER_CHECK_EXCLUDED_PACKAGES = ("flatpilot.sim.", "flatpilot.control.", "flatpilot.vehicles.", "flatpilot.estimation.")
+
+# Public callables still missing parameters in their docstrings; shrink to empty (a name that is
+# fixed must leave this list: the test below fails on stale entries).
+PARAMETERS_NOT_YET_DOCUMENTED = {
+    "flatpilot.cli.common.non_negative_int",
+    "flatpilot.cli.common.positive_int",
+    "flatpilot.cli.common.positive_float",
+    "flatpilot.cli.common.non_negative_float",
+    "flatpilot.errors.check_positive",
+    "flatpilot.geometry.rotations.quat_to_rotmat",
+    "flatpilot.geometry.rotations.rotmat_to_quat",
+    "flatpilot.geometry.rotations.euler_zxy_to_rotmat",
+    "flatpilot.geometry.rotations.rotmat_to_euler_zxy",
+    "flatpilot.geometry.rotations.body_rates_to_euler_rates",
+    "flatpilot.geometry.rotations.attitude_error",
+    "flatpilot.geometry.rotations.attitude_error_function",
+    "flatpilot.scenario.builtin.builtin_scenario",
+    "flatpilot.scenario.builtin.builtin_scenario_text",
+    "flatpilot.scenario.builtin.resolve_scenario",
+    "flatpilot.scenario.ground.warehouse_map",
+    "flatpilot.scenario.ground.build_map",
+    "flatpilot.scenario.ground.fly_ground",
+    "flatpilot.scenario.pipeline.FlightReport",
+    "flatpilot.scenario.pipeline.plan",
+    "flatpilot.scenario.report.scene_of",
+    "flatpilot.scenario.report.summary_of",
+    "flatpilot.scenario.schema.Scenario",
+    "flatpilot.scenario.schema.WorldSpec",
+    "flatpilot.scenario.schema.VehicleSpec",
+    "flatpilot.scenario.schema.MissionSpec",
+    "flatpilot.scenario.schema.PlannerSpec",
+    "flatpilot.scenario.schema.TrajectorySpec",
+    "flatpilot.scenario.schema.ControllerSpec",
+    "flatpilot.scenario.schema.DisturbanceSpec",
+    "flatpilot.scenario.schema.SimulationSpec",
+    "flatpilot.scenario.schema.parse_scenario",
+    "flatpilot.scenario.schema.load_scenario",
+    "flatpilot.teams.checking.speed_bounds",
+    "flatpilot.teams.corridors.waypoints_of",
+    "flatpilot.teams.corridors.safe_corridors",
+    "flatpilot.teams.corridors.smooth_team",
+    "flatpilot.teams.formulation.default_samples",
+    "flatpilot.teams.formulation.layout",
+    "flatpilot.teams.formulation.split_solution",
+    "flatpilot.teams.polyhedra.as_polyhedra",
+    "flatpilot.teams.separation.segment_distances",
+    "flatpilot.teams.swarm.swarm_problem",
+    "flatpilot.teams.swarm_report.swarm_summary",
+    "flatpilot.trajectory.basis.falling",
+    "flatpilot.trajectory.basis.cost_factor",
+    "flatpilot.trajectory.basis.hermite_matrix",
+    "flatpilot.trajectory.constrained.constrained_min_derivative",
+    "flatpilot.trajectory.extrema.polynomial_roots",
+    "flatpilot.trajectory.feasibility.sample_times",
+    "flatpilot.trajectory.feasibility.vehicle_limits",
+    "flatpilot.trajectory.feasibility.limit_excess",
+    "flatpilot.trajectory.feasibility.is_certifiable",
+    "flatpilot.trajectory.flatness.unit_derivatives",
+    "flatpilot.trajectory.kkt.solve_kkt",
+    "flatpilot.trajectory.kkt.knots_from_coefficients",
+    "flatpilot.trajectory.problem.durations_from",
+    "flatpilot.trajectory.reference.min_snap_trajectory",
+    "flatpilot.trajectory.spline.solve",
+    "flatpilot.trajectory.timing.optimize_durations",
+    "flatpilot.trajectory.timing.redistribute_durations",
+    "flatpilot.trajectory.unconstrained.solve_unconstrained",
+    "flatpilot.trajectory.unconstrained.reduced_hessian",
+    "flatpilot.trajectory.yaw.yaw_through",
+    "flatpilot.trajectory.yaw.unwrap",
+    "flatpilot.tuning.costs.particle_costs",
+    "flatpilot.tuning.costs.attitude_rmse",
+    "flatpilot.tuning.costs.crash_cost",
+    "flatpilot.tuning.executors.check_executor_spec",
+    "flatpilot.tuning.executors.executor_workers",
+    "flatpilot.tuning.gains.controller_class",
+    "flatpilot.tuning.gains.controller_name",
+    "flatpilot.tuning.tune.tune",
+    "flatpilot.tuning.tune.resume",
+    "flatpilot.tuning.tune.load_checkpoint",
+    "flatpilot.world.shapes.Bounds",
+    "flatpilot.world.shapes.Union",
+}
+
+_ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)\s*:(?:\s|$)", re.M)
+
+
+def _documented_names(doc) -> set:
+    """Names a numpy-style docstring describes (``name : type`` or ``a, b : type`` lines)."""
+    return {n.strip().lstrip("*") for m in _ENTRY.finditer(doc or "") for n in m.group(1).split(",")}
+
+
+def _undocumented_parameters(obj) -> list:
+    try:
+        names = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")]
+    except (TypeError, ValueError):
+        return []
+    documented = _documented_names(inspect.getdoc(obj))
+    return [p for p in names if p not in documented]
+
+
+def _public_callables(module):
+    for attr in getattr(module, "__all__", []):
+        obj = getattr(module, attr)
+        if getattr(obj, "__module__", None) != module.__name__:
+            continue
+        if inspect.isfunction(obj) or (inspect.isclass(obj) and not issubclass(obj, (enum.Enum, BaseException))):
+            yield f"{module.__name__}.{attr}", obj
+
+
+PARAMETER_MODULES = [m for m in MODULES if not m.startswith(PARAMETER_CHECK_EXCLUDED_PACKAGES)]
+
+
+@pytest.mark.parametrize("name", PARAMETER_MODULES)
+def test_docstrings_name_every_parameter(name):
+    module = importlib.import_module(name)
+    for qualname, obj in _public_callables(module):
+        missing = _undocumented_parameters(obj)
+        if qualname in PARAMETERS_NOT_YET_DOCUMENTED:
+            assert missing, f"{qualname} now documents every parameter: remove it from PARAMETERS_NOT_YET_DOCUMENTED"
+        else:
+            assert not missing, f"{qualname}: docstring does not name parameter(s) {missing}"
+
+
+def test_the_parameter_check_reads_numpy_entries():
+    def f(a, b, *, c=1, **extra):
+        """Do.
+
+        Parameters
+        ----------
+        a, b : float
+        c : int, optional
+        """
+    assert _undocumented_parameters(f) == ["extra"]
 
 
 def test_readme_python_example_runs():

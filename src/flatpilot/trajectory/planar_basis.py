@@ -174,6 +174,17 @@ class BSplineBasis:
 class Condition:
     """One boundary condition ``d^order z_output / dt^order (time) = value``.
 
+    Parameters
+    ----------
+    output : int
+        Index of the flat output ``z_output``.
+    order : int
+        Derivative order (0 the value itself).
+    time : float
+        When it holds (s), within the trajectory's duration.
+    value : float
+        The required value (units of the output per s^order).
+
     Examples
     --------
     >>> Condition(output=0, order=1, time=0.0, value=1.0)   # z1'(0) = 1

@@ -124,6 +124,15 @@ def tracking_set(count: int, seed: int, flight_time: float, hardness: float = 0.
 def held_out_set(count: int, seed: int, flight_time: float) -> list[TuningFlight]:
     """Like :func:`tracking_set` over the whole ranges, from an independent random stream: flights never used in tuning.
 
+    Parameters
+    ----------
+    count : int
+        Number of flights (at least 1).
+    seed : int
+        Seed of the parameter draws (the stream differs from :func:`tracking_set`'s for the same seed).
+    flight_time : float
+        Duration of every flight (s).
+
     Examples
     --------
     >>> a, b = tracking_set(1, 0, 4.0)[0], held_out_set(1, 0, 4.0)[0]
@@ -177,7 +186,11 @@ def scenario_set(name: str, count: int, seed: int, flight_time: float) -> list[T
         only), ``"attitude"`` (steps about four axes), or the path of a trajectory JSON file
         (:meth:`flatpilot.trajectory.Trajectory.load`; flown over its own duration, plus an attitude
         step).
-    count, seed, flight_time
+    count : int
+        As :func:`tracking_set`.
+    seed : int
+        As :func:`tracking_set`.
+    flight_time : float
         As :func:`tracking_set`.
 
     Raises
