@@ -44,14 +44,6 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.cli.common.positive_int",
     "flatpilot.cli.common.positive_float",
     "flatpilot.cli.common.non_negative_float",
-    "flatpilot.errors.check_positive",
-    "flatpilot.geometry.rotations.quat_to_rotmat",
-    "flatpilot.geometry.rotations.rotmat_to_quat",
-    "flatpilot.geometry.rotations.euler_zxy_to_rotmat",
-    "flatpilot.geometry.rotations.rotmat_to_euler_zxy",
-    "flatpilot.geometry.rotations.body_rates_to_euler_rates",
-    "flatpilot.geometry.rotations.attitude_error",
-    "flatpilot.geometry.rotations.attitude_error_function",
     "flatpilot.scenario.builtin.builtin_scenario",
     "flatpilot.scenario.builtin.builtin_scenario_text",
     "flatpilot.scenario.builtin.resolve_scenario",
@@ -82,12 +74,10 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.teams.formulation.split_solution",
     "flatpilot.teams.polyhedra.as_polyhedra",
     "flatpilot.teams.separation.segment_distances",
-    "flatpilot.teams.swarm.swarm_problem",
     "flatpilot.teams.swarm_report.swarm_summary",
     "flatpilot.trajectory.basis.falling",
     "flatpilot.trajectory.basis.cost_factor",
     "flatpilot.trajectory.basis.hermite_matrix",
-    "flatpilot.trajectory.constrained.constrained_min_derivative",
     "flatpilot.trajectory.extrema.polynomial_roots",
     "flatpilot.trajectory.feasibility.sample_times",
     "flatpilot.trajectory.feasibility.vehicle_limits",
@@ -99,8 +89,6 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.trajectory.problem.durations_from",
     "flatpilot.trajectory.reference.min_snap_trajectory",
     "flatpilot.trajectory.spline.solve",
-    "flatpilot.trajectory.timing.optimize_durations",
-    "flatpilot.trajectory.timing.redistribute_durations",
     "flatpilot.trajectory.unconstrained.solve_unconstrained",
     "flatpilot.trajectory.unconstrained.reduced_hessian",
     "flatpilot.trajectory.yaw.yaw_through",
@@ -115,16 +103,20 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.tuning.tune.tune",
     "flatpilot.tuning.tune.resume",
     "flatpilot.tuning.tune.load_checkpoint",
-    "flatpilot.world.shapes.Bounds",
-    "flatpilot.world.shapes.Union",
 }
 
-_ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_]\w*(?:\s*,\s*\*{0,2}[A-Za-z_]\w*)*)\s*:(?:\s|$)", re.M)
+_SECTION = re.compile(r"^(Parameters|Other Parameters|Attributes)\n-{3,}\n(.*?)(?=^\S[^\n]*\n-{3,}\n|\Z)", re.M | re.S)
 
 
 def _documented_names(doc) -> set:
-    """Names a numpy-style docstring describes (``name : type`` or ``a, b : type`` lines)."""
-    return {n.strip().lstrip("*") for m in _ENTRY.finditer(doc or "") for n in m.group(1).split(",")}
+    """Names a numpy-style docstring describes: the unindented entry lines (``name : type``,
+    ``a, b : type`` or a bare ``name``) of its Parameters, Other Parameters and Attributes sections."""
+    names = set()
+    for section in _SECTION.finditer(doc or ""):
+        for line in section.group(2).splitlines():
+            if line and not line[0].isspace():
+                names |= {n.strip().lstrip("*") for n in line.split(" :")[0].split(",")}
+    return names
 
 
 def _undocumented_parameters(obj) -> list:
@@ -166,9 +158,15 @@ def test_the_parameter_check_reads_numpy_entries():
         Parameters
         ----------
         a, b : float
-        c : int, optional
+        c
+            An integer, mentions d : int only in its description.
+
+        Returns
+        -------
+        d : int
         """
     assert _undocumented_parameters(f) == ["extra"]
+    assert _documented_names("Returns\n-------\nx : int\n") == set()
 
 
 def test_readme_python_example_runs():

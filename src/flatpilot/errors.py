@@ -125,6 +125,15 @@ def check_array(
 def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
     """Validate a finite positive scalar (or non-negative with ``allow_zero``) and return it as float.
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : object
+        The value to check.
+    allow_zero : bool, optional
+        Accept 0 as well.
+
     Raises
     ------
     InvalidInput

@@ -71,7 +71,13 @@ def vee(S) -> np.ndarray:
 
 
 def quat_to_rotmat(q) -> np.ndarray:
-    """Rotation matrix (body to world) from scalar-last quaternions ``(..., 4)``; normalizes ``q``."""
+    """Rotation matrix (body to world) from scalar-last quaternions ``(..., 4)``; normalizes ``q``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Quaternions ``[x, y, z, w]``, not necessarily unit.
+    """
     q = check_array("q", q)
     if q.shape[-1:] != (4,):
         raise InvalidInput(f"q: expected shape (..., 4), got {q.shape}")
@@ -82,7 +88,13 @@ def quat_to_rotmat(q) -> np.ndarray:
 
 
 def rotmat_to_quat(R) -> np.ndarray:
-    """Scalar-last quaternion ``(..., 4)`` with ``w >= 0`` from rotation matrices ``(..., 3, 3)``."""
+    """Scalar-last quaternion ``(..., 4)`` with ``w >= 0`` from rotation matrices ``(..., 3, 3)``.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices.
+    """
     R = check_array("R", R)
     if R.shape[-2:] != (3, 3):
         raise InvalidInput(f"R: expected shape (..., 3, 3), got {R.shape}")
@@ -93,6 +105,15 @@ def rotmat_to_quat(R) -> np.ndarray:
 
 def euler_zxy_to_rotmat(phi, theta, psi) -> np.ndarray:
     """``R = Rz(psi) Rx(phi) Ry(theta)`` (seed 001 eq. 1); angles in rad, broadcastable.
+
+    Parameters
+    ----------
+    phi : array_like
+        Roll about x (rad).
+    theta : array_like
+        Pitch about y (rad).
+    psi : array_like
+        Yaw about z (rad).
 
     Returns
     -------
@@ -119,6 +140,11 @@ def rotmat_to_euler_zxy(R):
     At gimbal lock (``|phi| = pi/2``, ``R[2, 1] = +-1``) only ``psi +- theta`` is defined;
     ``theta`` is set to 0 and the whole rotation about the vertical goes into ``psi``, so
     :func:`euler_zxy_to_rotmat` of the result still reproduces ``R``.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices.
 
     Returns
     -------
@@ -168,6 +194,15 @@ def euler_rates_to_body_rates(phi, theta, euler_rates) -> np.ndarray:
 def body_rates_to_euler_rates(phi, theta, body_rates) -> np.ndarray:
     """Inverse of :func:`euler_rates_to_body_rates`; singular where ``cos(phi) = 0``.
 
+    Parameters
+    ----------
+    phi : array_like
+        Roll (rad).
+    theta : array_like
+        Pitch (rad).
+    body_rates : array_like, shape (..., 3)
+        Body angular velocity ``[p, q, r]`` (rad/s).
+
     Raises
     ------
     InvalidInput
@@ -180,13 +215,29 @@ def body_rates_to_euler_rates(phi, theta, body_rates) -> np.ndarray:
 
 
 def attitude_error_function(R, R_d) -> np.ndarray:
-    """``Psi(R, R_d) = 1/2 tr(I - R_d^T R)`` in [0, 2]: 0 at ``R = R_d``, 2 at 180 degrees."""
+    """``Psi(R, R_d) = 1/2 tr(I - R_d^T R)`` in [0, 2]: 0 at ``R = R_d``, 2 at 180 degrees.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Attitude.
+    R_d : array_like, shape (..., 3, 3)
+        Desired attitude.
+    """
     R, R_d = np.asarray(R, dtype=float), np.asarray(R_d, dtype=float)
     return 0.5 * (3.0 - np.einsum("...ji,...ji->...", R_d, R))
 
 
 def attitude_error(R, R_d) -> np.ndarray:
-    """``e_R = 1/2 vee(R_d^T R - R^T R_d)``, the SO(3) error of Lee et al. (2010), shape (..., 3)."""
+    """``e_R = 1/2 vee(R_d^T R - R^T R_d)``, the SO(3) error of Lee et al. (2010), shape (..., 3).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Attitude.
+    R_d : array_like, shape (..., 3, 3)
+        Desired attitude.
+    """
     R, R_d = np.asarray(R, dtype=float), np.asarray(R_d, dtype=float)
     E = np.swapaxes(R_d, -1, -2) @ R
     return 0.5 * vee(E - np.swapaxes(E, -1, -2))

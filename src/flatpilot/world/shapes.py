@@ -212,7 +212,13 @@ class Polytope:
 
 @dataclass(frozen=True, eq=False)
 class Union:
-    """A non-convex obstacle: the union of boxes and polytopes."""
+    """A non-convex obstacle: the union of boxes and polytopes.
+
+    Parameters
+    ----------
+    parts : tuple of Box or Polytope
+        The pieces, at least one.
+    """
 
     parts: tuple
 
@@ -257,7 +263,15 @@ Obstacle = Box | Polytope | Union
 
 @dataclass(frozen=True, eq=False)
 class Bounds:
-    """The rectangular region a robot may occupy, ``lower <= x <= upper`` (m)."""
+    """The rectangular region a robot may occupy, ``lower <= x <= upper`` (m).
+
+    Parameters
+    ----------
+    lower : array_like, shape (3,)
+        Lower corner (m).
+    upper : array_like, shape (3,)
+        Upper corner (m).
+    """
 
     lower: np.ndarray
     upper: np.ndarray
