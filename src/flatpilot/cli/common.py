@@ -111,7 +111,8 @@ def _number_type(kind, test, wanted):
         return value
 
     parse.__name__ = wanted
-    parse.__doc__ = f"Parse an option value as {wanted} (argparse ``type=``); ArgumentTypeError otherwise."
+    parse.__doc__ = (f"Parse an option value as {wanted} (argparse ``type=``); ArgumentTypeError otherwise.\n\n"
+                     "Parameters\n----------\ntext : str\n    The option's value as typed.\n")
     return parse
 
 

@@ -36,7 +36,13 @@ def builtin_scenario_names() -> dict[str, str]:
 
 
 def builtin_scenario_text(name: str) -> str:
-    """The TOML text of a built-in scenario."""
+    """The TOML text of a built-in scenario.
+
+    Parameters
+    ----------
+    name : str
+        A built-in scenario name.
+    """
     item = _folder().joinpath(f"{name}.toml")
     if not item.is_file():
         raise InvalidInput(f"scenario: unknown built-in {name!r}; expected a file or one of {sorted(builtin_scenario_names())}")
@@ -44,12 +50,24 @@ def builtin_scenario_text(name: str) -> str:
 
 
 def builtin_scenario(name: str) -> Scenario:
-    """A built-in scenario by name (see :func:`builtin_scenario_names`)."""
+    """A built-in scenario by name (see :func:`builtin_scenario_names`).
+
+    Parameters
+    ----------
+    name : str
+        A built-in scenario name.
+    """
     return parse_scenario(builtin_scenario_text(name), source=f"{name} (built-in)")
 
 
 def resolve_scenario(name_or_path) -> Scenario:
-    """A scenario from a file path, else a built-in name; ``None`` means the default (``rubble``)."""
+    """A scenario from a file path, else a built-in name; ``None`` means the default (``rubble``).
+
+    Parameters
+    ----------
+    name_or_path : str, Path or None
+        A scenario TOML file, a built-in name, or ``None``.
+    """
     if name_or_path is None:
         return builtin_scenario(DEFAULT_SCENARIO)
     path = Path(name_or_path)

@@ -65,7 +65,15 @@ def summary_of(report) -> dict:
 
 
 def scene_of(report, max_samples: int = 4000) -> dict:
-    """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report."""
+    """The viewer's scene dictionary (see :mod:`flatpilot.viz.scene`) for a report.
+
+    Parameters
+    ----------
+    report : FlightReport
+        The flight (quadrotor or ground robot).
+    max_samples : int, optional
+        Most flown samples kept (planned: at most 600).
+    """
     from flatpilot.viz import scene as build
 
     s = report.scenario

@@ -93,6 +93,15 @@ def speed_bounds(problem, states, crackles) -> np.ndarray:
 
     ``states`` (R, K + 1, 15) are the knot states ``[p, v, a, j, s]``, ``crackles`` (R, K, 3)
     the step crackles (m/s^5).
+
+    Parameters
+    ----------
+    problem : TeamProblem
+        The team problem (its step duration).
+    states : ndarray, shape (R, K + 1, 15)
+        Knot states ``[p, v, a, j, s]``.
+    crackles : ndarray, shape (R, K, 3)
+        Step crackles (m/s^5).
     """
     h = problem.time_step
     x = np.abs(states[:, :-1])

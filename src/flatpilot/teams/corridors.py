@@ -61,14 +61,30 @@ CONTINUITY = 4
 
 
 def waypoints_of(problem, paths) -> np.ndarray:
-    """Waypoints (R, T + 1, 3) (m): cell centres of the grid paths, the exact starts and goals at the ends."""
+    """Waypoints (R, T + 1, 3) (m): cell centres of the grid paths, the exact starts and goals at the ends.
+
+    Parameters
+    ----------
+    problem : SwarmProblem
+        Its grid, starts and goals.
+    paths : list of ndarray (T + 1, 3) of int
+        Each robot's grid path (cells).
+    """
     W = problem.grid.cell_to_world(paths.reshape(-1, 3)).reshape(paths.shape)
     W[:, 0], W[:, -1] = problem.starts, problem.goals
     return W
 
 
 def safe_corridors(problem, paths) -> np.ndarray:
-    """Corridor boxes (R, T, 2, 3) (m): per step, the box of the two cells it joins (lower, upper)."""
+    """Corridor boxes (R, T, 2, 3) (m): per step, the box of the two cells it joins (lower, upper).
+
+    Parameters
+    ----------
+    problem : SwarmProblem
+        Its grid.
+    paths : list of ndarray (T + 1, 3) of int
+        Each robot's grid path (cells).
+    """
     grid = problem.grid
     low = grid.origin + paths * grid.resolution
     lower = np.minimum(low[:, :-1], low[:, 1:])
@@ -179,7 +195,19 @@ def smooth_robot(waypoints, corridors, planes, step_duration: float):
 
 
 def smooth_team(problem, waypoints, corridors, planes) -> list:
-    """:func:`smooth_robot` for every robot of ``problem``: a list of PiecewisePolynomial."""
+    """:func:`smooth_robot` for every robot of ``problem``: a list of PiecewisePolynomial.
+
+    Parameters
+    ----------
+    problem : SwarmProblem
+        Its step duration.
+    waypoints : ndarray, shape (R, T + 1, 3)
+        From :func:`waypoints_of`.
+    corridors : ndarray, shape (R, T, 2, 3)
+        From :func:`safe_corridors`.
+    planes : list
+        Per robot, per step the half-spaces, as :func:`smooth_robot` takes them.
+    """
     return [smooth_robot(waypoints[r], corridors[r], planes[r], problem.step_duration) for r in range(len(waypoints))]
 
 

@@ -159,7 +159,15 @@ class MixedIntegerProgram:
 
 def default_samples(problem, chords: bool = True) -> Samples:
     """Every grid set to the knots: ``t_0 .. t_K`` with chords (each step's chord kept clear),
-    the interior knots ``t_1 .. t_{K-1}`` without (start and goal are checked clear already)."""
+    the interior knots ``t_1 .. t_{K-1}`` without (start and goal are checked clear already).
+
+    Parameters
+    ----------
+    problem : TeamProblem
+        The team problem.
+    chords : bool, optional
+        Keep each step's chord clear as well.
+    """
     times = [float(t) for t in (problem.knot_times if chords else problem.knot_times[1:-1])]
     R, O = problem.n_robots, len(problem.obstacles)
     return Samples({(r, o): list(times) for r in range(R) for o in range(O)},
@@ -198,13 +206,27 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
 
 
 def layout(problem) -> tuple[int, int]:
-    """``(per_robot, first_input)``: variables per robot and the offset of its crackles in that block."""
+    """``(per_robot, first_input)``: variables per robot and the offset of its crackles in that block.
+
+    Parameters
+    ----------
+    problem : TeamProblem
+        The team problem.
+    """
     K = problem.n_steps
     return (K + 1) * STATE_SIZE + 3 * K, (K + 1) * STATE_SIZE
 
 
 def split_solution(problem, x) -> tuple[np.ndarray, np.ndarray]:
-    """Knot states ``(R, K + 1, 15)`` and step crackles ``(R, K, 3)`` from a solution vector."""
+    """Knot states ``(R, K + 1, 15)`` and step crackles ``(R, K, 3)`` from a solution vector.
+
+    Parameters
+    ----------
+    problem : TeamProblem
+        The team problem.
+    x : ndarray
+        The solution vector, laid out as :func:`layout` says.
+    """
     per_robot, first_input = layout(problem)
     K = problem.n_steps
     blocks = np.asarray(x[:per_robot * problem.n_robots]).reshape(problem.n_robots, per_robot)

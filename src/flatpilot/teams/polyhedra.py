@@ -170,6 +170,11 @@ def as_polyhedra(obstacles) -> tuple[ConvexPolyhedron, ...]:
     """Convex polyhedra from a World, or from Boxes, Polytopes, Unions and ConvexPolyhedra.
 
     A :class:`flatpilot.world.Union` contributes each of its convex parts.
+
+    Parameters
+    ----------
+    obstacles : World or iterable of Box, Polytope, Union, ConvexPolyhedron
+        The obstacles.
     """
     from flatpilot.world import Union, World
 

@@ -92,7 +92,19 @@ def segment_closest_points(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray]:
 
 
 def segment_distances(p0, p1, q0, q1) -> np.ndarray:
-    """Distances between segments ``[p0, p1]`` and ``[q0, q1]`` (N, d) each -> (N,)."""
+    """Distances between segments ``[p0, p1]`` and ``[q0, q1]`` (N, d) each -> (N,).
+
+    Parameters
+    ----------
+    p0 : ndarray, shape (N, d)
+        First segments' starts.
+    p1 : ndarray, shape (N, d)
+        First segments' ends.
+    q0 : ndarray, shape (N, d)
+        Second segments' starts.
+    q1 : ndarray, shape (N, d)
+        Second segments' ends.
+    """
     p, q = segment_closest_points(p0, p1, q0, q1)
     return np.linalg.norm(p - q, axis=1)
 

@@ -106,7 +106,15 @@ def read_team_file(path) -> dict:
 
 
 def swarm_summary(plan, flight) -> dict:
-    """``summary.json``: the plan's and the flight's closest approaches, makespan and per-robot RMSE."""
+    """``summary.json``: the plan's and the flight's closest approaches, makespan and per-robot RMSE.
+
+    Parameters
+    ----------
+    plan : SwarmPlan
+        The plan.
+    flight : SwarmFlight or None
+        Its flight, when flown.
+    """
     out = {"status": plan.status.value, "robots": plan.problem.n_robots, "makespan": plan.makespan,
            "min_pair_distance": plan.min_pair_distance, "min_pair_scaled": plan.min_pair_scaled,
            "min_clearance": plan.min_clearance, "planning_seconds": plan.seconds, "message": plan.message}

@@ -45,6 +45,13 @@ def falling(k: int, j: int) -> int:
 
     >>> falling(7, 3)
     210
+
+    Parameters
+    ----------
+    k : int
+        Power of ``s``.
+    j : int
+        Derivative order.
     """
     return factorial(k) // factorial(k - j) if j <= k else 0
 
@@ -92,6 +99,13 @@ def cost_factor(n: int, degree: int) -> np.ndarray:
 
     Row ``i`` maps coefficients to the coefficient of the orthonormal shifted Legendre polynomial
     ``sqrt(2i + 1) P_i(2s - 1)`` in ``d^n p / ds^n``.
+
+    Parameters
+    ----------
+    n : int
+        Minimized derivative order.
+    degree : int
+        Polynomial degree, at least ``n``.
     """
     E = np.array(_legendre_exact(n, degree), dtype=float)
     return np.sqrt(2.0 * np.arange(E.shape[0]) + 1.0)[:, None] * E
@@ -140,6 +154,11 @@ def _hermite_inverse_exact(n: int) -> tuple:
 
 def hermite_matrix(n: int) -> np.ndarray:
     """``A0`` mapping coefficients ``c`` (2n) to ``[p^(j)(0), p^(j)(1)]`` for ``j < n`` (s-derivatives).
+
+    Parameters
+    ----------
+    n : int
+        Minimum-derivative order; the degree is ``2n - 1``.
 
     Returns
     -------

@@ -73,6 +73,11 @@ def polynomial_roots(coefficients: np.ndarray) -> np.ndarray:
     Returns ``(N, n - 1)`` normalized times, NaN where a root is complex or outside [0, 1]. A
     negligible leading coefficient (below 1e-13 of the largest) is raised to that level, which
     only adds roots far outside [0, 1]; a zero row has no roots.
+
+    Parameters
+    ----------
+    coefficients : ndarray, shape (N, n)
+        Polynomials in normalized time, ascending powers.
     """
     c = np.array(coefficients, dtype=float)
     N, n = c.shape

@@ -100,7 +100,15 @@ class FeasibilityReport:
 
 
 def sample_times(reference, dt: float) -> np.ndarray:
-    """Times ``(K,)`` (s) covering ``[t0, t0 + duration]`` at spacing at most ``dt``, ends included."""
+    """Times ``(K,)`` (s) covering ``[t0, t0 + duration]`` at spacing at most ``dt``, ends included.
+
+    Parameters
+    ----------
+    reference : object with ``duration``
+        The sampled reference.
+    dt : float
+        Largest spacing (s), positive.
+    """
     dt = check_positive("dt", dt)
     dur = float(reference.duration)
     if not np.isfinite(dur):
@@ -127,6 +135,19 @@ def vehicle_limits(params: QuadrotorParams, max_body_rate=None, max_tilt=None, m
     """``{quantity: (lower, upper)}``: the rotor thrust range of ``params`` (N) and the optional limits.
 
     Units: body rate rad/s, tilt rad, speed m/s, acceleration m/s^2 (see :func:`feasibility`).
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle; its rotor thrust range is always a limit.
+    max_body_rate : float, optional
+        rad/s.
+    max_tilt : float, optional
+        rad.
+    max_speed : float, optional
+        m/s.
+    max_accel : float, optional
+        m/s^2.
     """
     lim = {"rotor_thrust": (params.rotor_thrust_min, params.rotor_thrust_max)}
     for k, v in (("body_rate", max_body_rate), ("tilt", max_tilt), ("speed", max_speed), ("acceleration", max_accel)):
@@ -136,7 +157,15 @@ def vehicle_limits(params: QuadrotorParams, max_body_rate=None, max_tilt=None, m
 
 
 def limit_excess(fs: FlatState, limits: dict) -> float:
-    """Largest relative excess over all limits at the samples (``<= 0`` when every one is within)."""
+    """Largest relative excess over all limits at the samples (``<= 0`` when every one is within).
+
+    Parameters
+    ----------
+    fs : FlatState
+        The flat state at the samples.
+    limits : dict
+        ``{quantity: (lower, upper)}`` as :func:`vehicle_limits` gives it.
+    """
     q = _quantities(fs)
     worst = -np.inf
     for k, (lo, hi) in limits.items():
@@ -147,7 +176,13 @@ def limit_excess(fs: FlatState, limits: dict) -> float:
 
 
 def is_certifiable(reference) -> bool:
-    """Whether ``reference`` is a polynomial trajectory (position spline and yaw) that can be certified."""
+    """Whether ``reference`` is a polynomial trajectory (position spline and yaw) that can be certified.
+
+    Parameters
+    ----------
+    reference : object
+        Any reference.
+    """
     return isinstance(getattr(reference, "position", None), PiecewisePolynomial) and hasattr(reference, "yaw")
 
 

@@ -87,6 +87,15 @@ def unit_derivatives(q, q1, q2):
 
     ``u' = q'/|q| - q (q.q')/|q|^3``,
     ``u'' = q''/|q| - 2 q' (q.q')/|q|^3 - q (q'.q' + q.q'')/|q|^3 + 3 q (q.q')^2/|q|^5``.
+
+    Parameters
+    ----------
+    q : ndarray, shape (K, 3)
+        The vector, nonzero.
+    q1 : ndarray, shape (K, 3)
+        Its first time derivative.
+    q2 : ndarray, shape (K, 3)
+        Its second time derivative.
     """
     nq = np.linalg.norm(q, axis=-1, keepdims=True)
     a = np.sum(q * q1, axis=-1, keepdims=True)

@@ -72,6 +72,11 @@ def constraint_rows(problem: WaypointProblem, degree: int | None = None, continu
 def solve_kkt(problem: WaypointProblem) -> Solution:
     """Solve ``problem`` through its dense KKT system; see the module docstring.
 
+    Parameters
+    ----------
+    problem : WaypointProblem
+        A validated problem.
+
     Returns
     -------
     Solution
@@ -94,6 +99,15 @@ def knots_from_coefficients(coeffs: np.ndarray, T: np.ndarray, n: int) -> np.nda
     """Knot derivatives ``0 .. n-1`` ``(N + 1, n, dim)`` from normalized coefficients ``(N, m, dim)``.
 
     Interior knots take the right segment's start values; the last knot the last segment's end.
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (N, m, dim)
+        Coefficients in normalized time, ascending powers.
+    T : ndarray, shape (N,)
+        Segment durations (s).
+    n : int
+        Number of knot derivatives read back (orders 0 .. n-1).
     """
     N, m, dim = coeffs.shape
     out = np.empty((N + 1, n, dim))

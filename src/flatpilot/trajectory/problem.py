@@ -65,6 +65,15 @@ class WaypointProblem:
 def durations_from(durations=None, times=None, n_waypoints: int | None = None) -> tuple[np.ndarray, float]:
     """Segment durations ``(N,)`` and start time from exactly one of ``durations`` or ``times``.
 
+    Parameters
+    ----------
+    durations : array_like, shape (N,), optional
+        Segment durations (s).
+    times : array_like, shape (N + 1,), optional
+        Knot times (s).
+    n_waypoints : int, optional
+        Expected number of knots ``N + 1``, checked when given.
+
     Raises
     ------
     InvalidInput

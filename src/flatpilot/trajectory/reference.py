@@ -202,6 +202,8 @@ def min_snap_trajectory(waypoints, durations=None, *, times=None, yaw=0.0, order
         as ``yaw`` would.
     durations : array_like, shape (M - 1,), optional
         Segment durations (s); or give ``times`` (M,).
+    times : array_like, shape (M,), optional
+        Knot times (s), instead of ``durations``.
     yaw : float, "facing" or array_like of shape (M,), optional
         Constant heading (rad, default 0), face the direction of travel, or headings at the
         waypoints (unwrapped and fitted).

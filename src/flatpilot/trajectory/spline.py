@@ -45,6 +45,13 @@ SOLVERS = ("banded", "kkt", "unconstrained")
 def solve(problem: WaypointProblem, solver: str = "banded") -> Solution:
     """Solve a validated :class:`~flatpilot.trajectory.problem.WaypointProblem` with ``solver``.
 
+    Parameters
+    ----------
+    problem : WaypointProblem
+        A validated problem.
+    solver : str, optional
+        A name in :data:`SOLVERS` (default ``"banded"``).
+
     Raises
     ------
     InvalidInput

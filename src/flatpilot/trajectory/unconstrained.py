@@ -31,7 +31,13 @@ __all__ = ["solve_unconstrained", "reduced_hessian"]
 
 
 def reduced_hessian(problem: WaypointProblem) -> np.ndarray:
-    """``A^-T Q A^-1`` over all knot derivatives, knot-major: shape ((N + 1) n, (N + 1) n)."""
+    """``A^-T Q A^-1`` over all knot derivatives, knot-major: shape ((N + 1) n, (N + 1) n).
+
+    Parameters
+    ----------
+    problem : WaypointProblem
+        A validated problem.
+    """
     n, T = problem.order, problem.durations
     N = T.size
     K0 = hermite_cost(n)
@@ -45,6 +51,11 @@ def reduced_hessian(problem: WaypointProblem) -> np.ndarray:
 
 def solve_unconstrained(problem: WaypointProblem) -> Solution:
     """Solve ``problem`` by ``d_free* = -R22^-1 R12' d_fix``; see the module docstring.
+
+    Parameters
+    ----------
+    problem : WaypointProblem
+        A validated problem.
 
     Returns
     -------

@@ -26,7 +26,13 @@ __all__ = ["yaw_through", "facing_yaw", "unwrap"]
 
 
 def unwrap(yaw) -> np.ndarray:
-    """Angles ``(M,)`` (rad) with jumps greater than pi removed by adding multiples of 2 pi."""
+    """Angles ``(M,)`` (rad) with jumps greater than pi removed by adding multiples of 2 pi.
+
+    Parameters
+    ----------
+    yaw : array_like, shape (M,)
+        Angles (rad).
+    """
     return np.unwrap(check_array("yaw", yaw, ndim=1))
 
 
@@ -39,6 +45,8 @@ def yaw_through(yaw, durations=None, *, times=None, order: int = 3) -> Piecewise
         Headings (rad) at the knots, unwrapped before fitting.
     durations : array_like, shape (M - 1,), optional
         Segment durations (s), or give ``times`` (M,).
+    times : array_like, shape (M,), optional
+        Knot times (s), instead of ``durations``.
     order : int, optional
         Minimum-derivative order of the fit (default 3).
 

@@ -83,7 +83,15 @@ def tracking_rmse(result, window) -> np.ndarray:
 
 
 def attitude_rmse(result, window) -> np.ndarray:
-    """RMS angle (rad) between each body and its reference heading over ``t <= window``, shape (N,)."""
+    """RMS angle (rad) between each body and its reference heading over ``t <= window``, shape (N,).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A batch of N flights.
+    window : float
+        End of the measured interval (s).
+    """
     yaw = np.swapaxes(result.refs[result.ref_index][:, :, FLAT_YAW], 0, 1)      # (K, N)
     q = result.states_batch[..., QUAT]                                          # (K, N, 4) xyzw
     dot = np.abs(q[..., 2] * np.sin(yaw / 2) + q[..., 3] * np.cos(yaw / 2))
@@ -92,7 +100,17 @@ def attitude_rmse(result, window) -> np.ndarray:
 
 
 def crash_cost(end_time, window, model: CostModel) -> np.ndarray:
-    """Cost of flights that stopped at ``end_time`` (s) before their ``window`` (s), shape (N,)."""
+    """Cost of flights that stopped at ``end_time`` (s) before their ``window`` (s), shape (N,).
+
+    Parameters
+    ----------
+    end_time : ndarray, shape (N,)
+        When each flight stopped (s).
+    window : float
+        How long each should have flown (s).
+    model : CostModel
+        Its crash penalty.
+    """
     flown = np.clip(np.asarray(end_time, dtype=float) / np.asarray(window, dtype=float), 0.0, 1.0)
     return model.crash_cost * (2.0 - flown)
 
@@ -127,7 +145,15 @@ def flight_costs(result, scenarios, model: CostModel) -> np.ndarray:
 
 
 def particle_costs(flights, scenarios) -> np.ndarray:
-    """Weighted mean over scenarios of :func:`flight_costs`: ``(P, S) -> (P,)``."""
+    """Weighted mean over scenarios of :func:`flight_costs`: ``(P, S) -> (P,)``.
+
+    Parameters
+    ----------
+    flights : ndarray, shape (P, S)
+        Cost of each particle's flight of each scenario.
+    scenarios : sequence of TuningFlight
+        The S flights; their weights weigh the mean.
+    """
     w = np.array([s.weight for s in scenarios])
     return (flights * w).sum(axis=1) / w.sum()
 

@@ -64,6 +64,11 @@ class InProcessExecutor(Executor):
 def check_executor_spec(spec) -> str | Executor:
     """Validate an executor specification without starting anything; return it normalized.
 
+    Parameters
+    ----------
+    spec : str, Executor or distributed.Client
+        As :func:`open_executor` takes it.
+
     Raises
     ------
     InvalidInput
@@ -123,7 +128,13 @@ def open_executor(spec="local", workers: int | None = None, connect_timeout: flo
 
 
 def executor_workers(executor: Executor) -> int:
-    """How many chunks to split a swarm into for ``executor`` (its worker or thread count)."""
+    """How many chunks to split a swarm into for ``executor`` (its worker or thread count).
+
+    Parameters
+    ----------
+    executor : Executor
+        An open executor.
+    """
     if isinstance(executor, InProcessExecutor):
         return 1
     client = getattr(executor, "_client", None)

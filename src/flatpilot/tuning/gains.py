@@ -81,7 +81,13 @@ _RTOL = 1e-6
 
 
 def controller_class(name: str) -> type:
-    """The controller class of a name in :data:`CONTROLLERS`, or :class:`InvalidInput` naming it."""
+    """The controller class of a name in :data:`CONTROLLERS`, or :class:`InvalidInput` naming it.
+
+    Parameters
+    ----------
+    name : str
+        A controller name.
+    """
     try:
         return CONTROLLERS[name]
     except (KeyError, TypeError):
@@ -89,7 +95,13 @@ def controller_class(name: str) -> type:
 
 
 def controller_name(controller: QuadController) -> str:
-    """The :data:`CONTROLLERS` name of a controller instance or class."""
+    """The :data:`CONTROLLERS` name of a controller instance or class.
+
+    Parameters
+    ----------
+    controller : QuadController or type
+        A controller or its class.
+    """
     cls = controller if isinstance(controller, type) else type(controller)
     for name, known in CONTROLLERS.items():
         if cls is known:

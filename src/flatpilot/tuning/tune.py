@@ -292,6 +292,8 @@ def tune(problem: TuningProblem | None = None, *, executor="local", workers: int
         JSON file rewritten after every iteration (continue with :func:`resume`).
     progress : callable, optional
         ``progress(iterations_done, best_cost)`` after every iteration.
+    **settings
+        Fields of :class:`TuningProblem`, when ``problem`` is not given.
 
     Returns
     -------
@@ -316,6 +318,17 @@ def resume(checkpoint, *, executor="local", workers: int | None = None,
            progress: Callable[[int, float], None] | None = None) -> TuningResult:
     """Continue the run saved in ``checkpoint`` (and keep checkpointing there).
 
+    Parameters
+    ----------
+    checkpoint : str or Path
+        The checkpoint JSON file (rewritten as the run goes on).
+    executor : str, Executor or distributed.Client, optional
+        As :func:`tune`.
+    workers : int, optional
+        As :func:`tune`.
+    progress : callable, optional
+        As :func:`tune`.
+
     Raises
     ------
     FileFormatError
@@ -327,6 +340,11 @@ def resume(checkpoint, *, executor="local", workers: int | None = None,
 
 def load_checkpoint(path) -> tuple[TuningProblem, ParticleSwarm, dict]:
     """Read a checkpoint: the problem, the swarm and the convergence record.
+
+    Parameters
+    ----------
+    path : str or Path
+        The checkpoint JSON file.
 
     Raises
     ------
