@@ -65,7 +65,7 @@ def unicycle_from_flat(position, velocity, acceleration, *, reverse=False, min_s
     ------
     InvalidInput
         When the speed is below ``min_speed`` at some sample (named): the heading is not a function
-        of the flat outputs there. Use :class:`TimedPath` for paths that start or stop at rest.
+        of the flat outputs there. Use :class:`~flatpilot.trajectory.timed_path.TimedPath` for paths that start or stop at rest.
 
     Examples
     --------
