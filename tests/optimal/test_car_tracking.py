@@ -9,7 +9,7 @@ from flatpilot.errors import InvalidInput
 from flatpilot.optimal import kinematic_car
 from flatpilot.optimal.point_to_point import CarArcs, optimal_move
 from flatpilot.sim.car import track_car_reference
-from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
 
 L, STEER = 1.0, 0.6
 
@@ -53,7 +53,7 @@ def test_optimal_lane_change_flown_closed_loop():
     sol = optimal_move(model, [0.0, 0.0, 0.0], [5.0, 1.0, 0.0], intervals=60, guess_duration=6.0)
     assert sol
     reference = CarArcs(sol, L)
-    pos, _, _ = reference.flat_outputs(sol.times)
+    pos, _, _ = reference.planar_outputs(sol.times)
     np.testing.assert_allclose(pos, sol.states[:, :2], atol=1e-4)   # arcs against the RK4 nodes
     run = track_car_reference(reference, [0.0, 0.0, 0.0], CarFlatTracker(wheelbase=L, max_steer=STEER, kp=2.0, kd=3.0),
                               dt=0.005, duration=sol.duration + 3.0)
@@ -64,7 +64,8 @@ def test_optimal_lane_change_flown_closed_loop():
 def test_minimum_time_car_never_slower_than_the_flat_solution():
     """The notes' cubic flat solution (driving forward at the ends), slowed until speed and
     steering fit the limits, is a feasible candidate: the optimum is at most as long."""
-    from flatpilot.trajectory.ground import car_from_flat, pose_boundary_trajectory
+    from flatpilot.trajectory.planar_basis import pose_boundary_trajectory
+    from flatpilot.trajectory.planar_flatness import car_from_flat
 
     start, goal = np.array([0.0, 0.0, 0.0]), np.array([4.0, 1.0, 0.0])
 

@@ -7,7 +7,8 @@ import pytest
 from flatpilot.control.ground import AicardiPoseController, wrap_angle
 from flatpilot.optimal import kinematic_car, unicycle
 from flatpilot.optimal.point_to_point import optimal_move
-from flatpilot.trajectory.ground import car_from_flat, pose_boundary_trajectory, unicycle_from_flat
+from flatpilot.trajectory.planar_basis import pose_boundary_trajectory
+from flatpilot.trajectory.planar_flatness import car_from_flat, unicycle_from_flat
 
 
 def _lyapunov_parking_time(start, goal, v_max, w_max, dt=0.005, limit=60.0):

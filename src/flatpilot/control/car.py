@@ -17,8 +17,8 @@ on the reference, ``phi = atan(2 L sin(alpha) / l_d)`` with ``alpha`` the bearin
 the car's frame and ``l_d`` its distance (:class:`PurePursuit`).
 
 Both laws take the car's state with the compensator ``[x, y, theta, xi]`` and a reference with
-``flat_outputs(t) -> (position, velocity, acceleration)`` each ``(K, 2)`` (as
-:class:`flatpilot.trajectory.ground.TimedPath`), and return ``(v, phi, xi_dot)``; the steering is
+``planar_outputs(t) -> (position, velocity, acceleration)`` each ``(K, 2)`` (as
+:class:`flatpilot.trajectory.timed_path.TimedPath`), and return ``(v, phi, xi_dot)``; the steering is
 clipped to the car's limit. Run them with :func:`flatpilot.sim.car.track_car_reference`.
 
 Examples
@@ -79,7 +79,7 @@ class CarFlatTracker:
 
     def command(self, t: float, state, reference) -> tuple[float, float, float]:
         """``(v, phi, xi_dot)`` at time ``t`` (s) for ``state = [x, y, theta, xi]`` and a reference."""
-        pos, vel, acc = reference.flat_outputs(np.array([float(t)]))
+        pos, vel, acc = reference.planar_outputs(np.array([float(t)]))
         return self.command_from(state, pos, vel, acc)
 
     def command_from(self, state, position, velocity, acceleration) -> tuple[float, float, float]:
@@ -131,7 +131,7 @@ class PurePursuit:
     def command(self, t: float, state, reference) -> tuple[float, float, float]:
         """``(v, phi, 0)`` at time ``t`` (s) for ``state = [x, y, theta, xi]`` (``xi`` unused)."""
         x, y, theta, _ = check_array("state", state, shape=(4,))
-        pos, vel, _ = reference.flat_outputs(np.array([float(t), min(float(t) + self.lookahead, reference.duration)]))
+        pos, vel, _ = reference.planar_outputs(np.array([float(t), min(float(t) + self.lookahead, reference.duration)]))
         c, s = math.cos(theta), math.sin(theta)
         dx, dy = pos[1, 0] - x, pos[1, 1] - y
         ahead_x, ahead_y = c * dx + s * dy, -s * dx + c * dy

@@ -124,7 +124,7 @@ class CarArcs:
         """Total time (s)."""
         return float(self.times[-1])
 
-    def flat_outputs(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def planar_outputs(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity, acceleration of ``(x, y)`` at times ``t`` (K,), each (K, 2); held outside."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
         k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.inputs.shape[0] - 1)

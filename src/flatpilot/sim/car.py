@@ -7,7 +7,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from flatpilot.control.car import CarFlatTracker
->>> from flatpilot.trajectory.ground import SplinePath, TimedPath, TimeScaling
+>>> from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling
 >>> line = TimedPath(SplinePath.through([[0.0, 0.0], [6.0, 0.0]]), TimeScaling(6.0, 8.0))
 >>> run = track_car_reference(line, [0.0, 0.4, 0.0], CarFlatTracker(wheelbase=1.0, max_steer=0.6))
 >>> bool(run.errors()[0] > 0.39 and run.errors()[-1] < 0.02)
@@ -34,7 +34,7 @@ def track_car_reference(reference, start, law, *, dt: float = 0.01, duration: fl
     Parameters
     ----------
     reference : object
-        ``duration`` (s) and ``flat_outputs(t (K,)) -> (position, velocity, acceleration)``, each (K, 2).
+        ``duration`` (s) and ``planar_outputs(t (K,)) -> (position, velocity, acceleration)``, each (K, 2).
     start : array_like, shape (3,) or (4,)
         Pose ``[x, y, theta]`` (the compensator starts at the reference speed) or ``[x, y, theta, xi]``.
     law : CarFlatTracker or PurePursuit
@@ -53,7 +53,7 @@ def track_car_reference(reference, start, law, *, dt: float = 0.01, duration: fl
     T = reference.duration if duration is None else check_positive("duration", duration)
     x0 = check_array("start", start)
     if x0.shape == (3,):
-        _, vel, _ = reference.flat_outputs(np.array([0.0]))
+        _, vel, _ = reference.planar_outputs(np.array([0.0]))
         x0 = np.append(x0, math.cos(x0[2]) * vel[0, 0] + math.sin(x0[2]) * vel[0, 1])
     elif x0.shape != (4,):
         raise InvalidInput(f"start: expected shape (3,) or (4,), got {x0.shape}")
@@ -72,7 +72,7 @@ def track_car_reference(reference, start, law, *, dt: float = 0.01, duration: fl
         z = rk4_step(closed_loop, z, None, dt)
         states.append(z)
     states = np.array(states)
-    planned, _, _ = reference.flat_outputs(np.minimum(states[:, 4], reference.duration))
+    planned, _, _ = reference.planar_outputs(np.minimum(states[:, 4], reference.duration))
     return TrackingRun(time=states[:, 4], states=states[:, :4], inputs=np.array(inputs), reference=planned)
 
 
@@ -117,7 +117,7 @@ def fly_car_mission(grid, start, goal, *, footprint_radius: float, wheelbase: fl
         ``inputs`` are ``[v, phi]``; ``parking`` is all False.
     """
     from flatpilot.control.car import CarFlatTracker
-    from flatpilot.trajectory.ground import TimedPath, TimeScaling, minimum_duration
+    from flatpilot.trajectory.timed_path import TimedPath, TimeScaling, minimum_duration
 
     start = check_array("start", start, shape=(3,))
     goal = check_array("goal", goal, shape=(3,))
