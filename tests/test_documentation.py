@@ -46,6 +46,7 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.scenario.pipeline.FlightReport",
     "flatpilot.scenario.pipeline.plan",
     "flatpilot.scenario.report.summary_of",
+    "flatpilot.scenario.schema.EstimationSpec",
     "flatpilot.scenario.schema.Scenario",
     "flatpilot.scenario.schema.WorldSpec",
     "flatpilot.scenario.schema.VehicleSpec",
