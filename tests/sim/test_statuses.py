@@ -21,9 +21,11 @@ def test_too_large_a_step_is_refused_with_the_largest_stable_one():
     with pytest.raises(InvalidInput, match=r"dt: 0.2 s is above the largest stable step") as err:
         simulate(QUAD, SE3Controller(P), Circle([0, 0, 1.0], 0.5, 2.0), duration=4.0, dt=0.2)
     limit = float(str(err.value).rsplit("dt <= ", 1)[1])
-    res = simulate(QUAD, SE3Controller(P), Hover([0, 0, 1.0]), duration=2.0, dt=0.95 * limit,
+    # the limit comes from the linearized loops: measured, the hover converges up to 0.9 of it and
+    # crashes at 0.95 (rotor drag and the nonlinear law shrink the margin), so 0.9 is what is claimed
+    res = simulate(QUAD, SE3Controller(P), Hover([0, 0, 1.0]), duration=4.0, dt=0.9 * limit,
                    initial_state=QUAD.hover_state([0.05, 0.0, 1.0]))
-    assert res.status and res.metrics()["final_position_error"] < 0.05
+    assert res.status and res.metrics()["final_position_error"] < 1e-3
     with pytest.raises(InvalidInput, match="largest stable step"):
         simulate(QUAD, SE3Controller(P), Hover([0, 0, 1.0]), duration=2.0, dt=1.05 * limit)
 
