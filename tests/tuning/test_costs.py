@@ -48,7 +48,8 @@ def test_crash_costs_are_finite_above_every_finished_flight_and_worse_when_earli
     x0[3, 2], x0[3, 5] = -1e6 + 50.0, -9e3       # leaves the finite range |p| <= 1e6 m in one step
     ctrls = [HoverPD(P), HoverPD(P, kp_position=0.01, kd_position=0.01),
              HoverPD(P, kp_attitude=1e6, kd_attitude=1e-3), HoverPD(P)]
-    res = simulate(quad, ctrls, [flight[0].reference] * 4, duration=3.0, dt=0.01, initial_state=x0)
+    res = simulate(quad, ctrls, [flight[0].reference] * 4, duration=3.0, dt=0.01, initial_state=x0,
+                   check_step=False, floor=None, track_limit=None)   # the wild gains are the point
     costs = flight_costs(res, flight, CostModel(crash_cost=100.0, lost_distance=1.0))[:, 0]
     assert list(res.status_codes) == [0, 0, 0, 2]
     assert np.all(np.isfinite(costs))
