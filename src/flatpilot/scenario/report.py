@@ -27,6 +27,7 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput
 from flatpilot.scenario.output import check_output_folder, write_marker
+from flatpilot.viz.scene import jsonable
 
 __all__ = ["write_report", "scene_of", "summary_of"]
 
@@ -41,24 +42,10 @@ def _versions() -> dict:
             "scipy": scipy.__version__, "numba": numba.__version__}
 
 
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
 def summary_of(report) -> dict:
     """The machine-readable summary of a :class:`FlightReport` (what ``--json`` prints)."""
     s = report.scenario
-    return _jsonable({
+    return jsonable({
         "scenario": s.name, "source": s.source, "seed": s.seed, "status": report.status.name,
         "success": bool(report.status), "message": report.message, "metrics": report.metrics,
         "timings": report.timings, "waypoints": report.waypoints, "target": report.target,

@@ -69,7 +69,8 @@ import numpy as np
 from flatpilot.errors import InvalidInput, check_array
 
 __all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_time_range",
-           "build_scene", "box_extents", "polytope_mesh", "occupancy_boxes", "occupancy_rectangles", "marker", "robot"]
+           "build_scene", "box_extents", "polytope_mesh", "occupancy_boxes", "occupancy_rectangles", "marker", "robot",
+           "jsonable"]
 
 _SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
 _ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
@@ -398,7 +399,7 @@ def build_scene(title: str, bounds, *, boxes=(), polytopes=(), markers=(), robot
         Keys ``title, bounds, boxes, polytopes, markers, robots, status``; numpy arrays become
         lists, numpy scalars Python numbers, non-finite floats ``None``.
     """
-    return _jsonable({"title": title, "bounds": bounds, "boxes": list(boxes), "polytopes": list(polytopes),
+    return jsonable({"title": title, "bounds": bounds, "boxes": list(boxes), "polytopes": list(polytopes),
                       "markers": list(markers), "robots": list(robots), "status": status})
 
 
@@ -548,13 +549,20 @@ def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, 
     return out
 
 
-def _jsonable(value):
+def jsonable(value):
+    """``value`` with numpy arrays and scalars made plain Python, non-finite floats ``None`` (JSON).
+
+    Parameters
+    ----------
+    value : object
+        Nested dicts, lists and tuples of numbers, arrays and strings.
+    """
     if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
+        return {k: jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return jsonable(value.tolist())
     if isinstance(value, (np.floating, float)):
         return float(value) if np.isfinite(value) else None
     if isinstance(value, np.integer):
