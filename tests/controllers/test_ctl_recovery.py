@@ -73,8 +73,9 @@ def test_lee2010_flip_with_the_paper_gains_and_rotor_limits_converges():
     quad = Quadrotor(p)
     x0 = quad.hover_state([0.0, 0.0, 0.0])
     x0[6:10] = rotmat_to_quat(S_DOWN_TO_UP @ (U @ Vt) @ S_DOWN_TO_UP)
+    # the paper's case has no floor: the vehicle falls about 17 m before it turns and climbs back
     res = simulate(quad, SE3Controller(p, **LEE2010_GAINS), Hover([0.0, 0.0, 0.0]), duration=15.0, dt=0.002,
-                   initial_state=x0)
+                   initial_state=x0, floor=None, track_limit=None)
     err = np.linalg.norm(res.positions, axis=1)
     assert res.psi[0] == pytest.approx(1.9995, abs=1e-3)
     assert err.max() > 1.0  # it fell first
