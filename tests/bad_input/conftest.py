@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import hashlib
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-from cases import SENTINEL  # noqa: E402
+from cases import SENTINEL  # the test folder is on the path (pytest's default import mode)
 
 
 def _files(ws: Path):
