@@ -13,17 +13,8 @@ from flatpilot.campaigns.spec import VARIABLES, CampaignSpec, load_campaign, par
 from flatpilot.campaigns.statistics import failure_modes, wilson_interval
 from flatpilot.errors import FileFormatError, InvalidInput
 
-SCENARIO = """
-name = "short-hop"
-[world]
-builtin = "window"
-[mission]
-start = [1.5, 3.0, 1.0]
-goal = [3.0, 3.0, 1.0]
-land = false
-[simulation]
-settle_time = 0.5
-"""
+from campaign_support import HOP as SCENARIO
+
 
 
 @pytest.fixture(scope="module")

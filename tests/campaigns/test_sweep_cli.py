@@ -6,17 +6,8 @@ import pytest
 
 from flatpilot.cli import main
 
-SCENARIO = """
-name = "hop"
-[world]
-builtin = "window"
-[mission]
-start = [1.5, 3.0, 1.0]
-goal = [3.0, 3.0, 1.0]
-land = false
-[simulation]
-settle_time = 0.5
-"""
+from campaign_support import HOP as SCENARIO
+
 
 
 @pytest.fixture(scope="module")
