@@ -35,7 +35,7 @@ from flatpilot.errors import FileFormatError, InvalidInput
 
 __all__ = [
     "Scenario", "WorldSpec", "VehicleSpec", "MissionSpec", "PlannerSpec", "TrajectorySpec",
-    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "parse_scenario", "load_scenario",
+    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "PayloadSpec", "parse_scenario", "load_scenario",
 ]
 
 PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
@@ -43,6 +43,7 @@ TIME_ALLOCATIONS = ("trapezoidal", "optimize")
 YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
 ROBOTS = ("quadrotor", "unicycle")
+PAYLOAD_CONTROLLERS = ("cable", "se3")
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,16 @@ class SimulationSpec:
 
 
 @dataclass(frozen=True)
+class PayloadSpec:
+    """A load hung from the quadrotor on a cable (:class:`flatpilot.vehicles.payload.PayloadParams`)."""
+
+    mass: float = 0.1                    # kg, > 0
+    cable_length: float = 1.0            # m, > 0
+    load_radius: float = 0.05            # m, the load's collision sphere
+    controller: str = "cable"            # cable (geometric, on the load) | se3 (flatness feed-forward)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; ``source`` is the file (or label) it came from."""
 
@@ -156,6 +167,7 @@ class Scenario:
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     disturbances: DisturbanceSpec = field(default_factory=DisturbanceSpec)
     simulation: SimulationSpec = field(default_factory=SimulationSpec)
+    payload: PayloadSpec | None = None   # a suspended load, flown by the payload loop
     source: str = "<scenario>"
 
     def replace(self, **changes) -> "Scenario":
@@ -166,7 +178,7 @@ class Scenario:
 _TABLES = {
     "world": WorldSpec, "vehicle": VehicleSpec, "mission": MissionSpec, "planner": PlannerSpec,
     "trajectory": TrajectorySpec, "controller": ControllerSpec, "disturbances": DisturbanceSpec,
-    "simulation": SimulationSpec,
+    "simulation": SimulationSpec, "payload": PayloadSpec,
 }
 _TOP = {"name", "description", "seed", "robot"}
 
@@ -341,16 +353,19 @@ _POSITIVE = {
     "trajectory": ("v_max", "a_max", "time_weight", "max_tilt", "max_body_rate"),
     "simulation": ("dt",),
     "disturbances": ("gust_time_constant",),
+    "payload": ("mass", "cable_length"),
 }
 _NON_NEGATIVE = {
     "planner": ("safety_margin",),
     "simulation": ("settle_time",),
     "disturbances": ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise"),
+    "payload": ("load_radius",),
 }
 _INTEGERS = {"planner": ("max_iterations",), "trajectory": ("order", "max_repair_rounds")}
 _CHOICES = {
     ("planner", "algorithm"): PLANNERS, ("trajectory", "time_allocation"): TIME_ALLOCATIONS,
     ("trajectory", "yaw"): YAW_MODES, ("controller", "kind"): CONTROLLERS,
+    ("payload", "controller"): PAYLOAD_CONTROLLERS,
 }
 
 
