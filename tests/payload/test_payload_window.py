@@ -69,3 +69,27 @@ def test_bad_window_input_is_named():
     with pytest.raises(InvalidInput, match="vias"):
         plan_through_window(P, window_world((-0.5, 1.0), (0.5, 1.6)), [-2, 0, 1], [2, 0, 1], duration=4.0,
                             quad_radius=0.2, vias=0)
+
+
+def test_continuation_passes_an_opening_lower_than_the_hanging_pair_with_the_cable_swung():
+    """1.25 m opening, hanging stack L + r_Q + r_L + 2 c = 1.39 m: the pair passes only tilted."""
+    from flatpilot.trajectory.payload_window import plan_by_lowering
+
+    pair = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=1.0, load_radius=0.05)
+    room = dict(room_lower=(-3.5, -2.0, 0.0), room_upper=(4.5, 2.0, 3.5))
+    plan = plan_by_lowering(pair, [-0.9, 0, 1.3], [3.5, 0, 1.3], opening_lower=(-0.6, 1.2), opening_upper=(0.6, 2.45),
+                            duration=3.0, quad_radius=0.25, start_top=2.5, steps=1, vias=4, dt=0.01,
+                            clearance=0.045, max_iter=150, **room)
+    assert plan.status is WindowStatus.SOLVED, plan.reason
+    assert 1.25 < pair.cable_length + 0.25 + pair.load_radius
+    world = window_world((-0.6, 1.2), (0.6, 2.45), **room)
+    t = np.linspace(0, plan.reference.duration, 30_001)
+    fs = payload_flat_state(plan.reference.load_outputs(t), pair)
+    xq, xl = fs.quad_flat[:, :3], fs.ref[:, :3]
+    dense = body_clearances(world, xq, xl, 0.25, pair.load_radius).min(axis=1)
+    for k, name in enumerate(("quadrotor", "load", "cable")):
+        assert 0.0 <= plan.clearance[name] <= dense[k]
+    k = np.argmin(np.abs(xl[:, 0]))                            # the load in the wall's plane
+    tilt = np.degrees(np.arccos((xq[k, 2] - xl[k, 2]) / pair.cable_length))
+    assert tilt > 10.0 and xq[k, 0] > xl[k, 0]                 # the cable trails the accelerating load
+    assert plan.feasibility.min_tension > 0.2 * pair.load_mass * 9.81

@@ -24,11 +24,19 @@ phases with SciPy: a feasible point by bounded least squares on the constraint v
 cost from there (finite-difference gradients; a few dozen variables). The initial guess puts
 the via points on the polyline ``start -> through -> goal`` (``through``: a point in the opening).
 
-Limits. This is a local method: it finds plans near its initial guess. It passes openings the
-pair fits through with the cable hanging; it has not yet found the coordinated swing a window
-lower than the cable needs (the quadrotor through the top of the opening, then climbing to pull
-the load up through it) from a straight-line guess: such problems end ``INFEASIBLE`` with the
-worst constraint named, never with a trajectory.
+With ``free_times`` the variables also hold one softmax weight per segment (the shares of the
+fixed ``duration``), so the pair can hurry through the opening and dwell elsewhere.
+
+Continuation (:func:`plan_by_lowering`). A tall opening is solved first from the load's
+rest-to-rest single-segment trajectory (the wall placed near the start, so the pair crosses while
+accelerating and the cable trails the load); the top edge is then lowered step by step, each solve
+starting from the previous via points and segment times.
+
+Limits. This is a local method: it finds plans near its initial guess. The continuation passes
+openings lower than the hanging pair (cable length plus both spheres), the cable tilted while
+crossing, but has not yet reached an opening lower than the cable itself (with a 1 m cable it
+stalls near 1.2 m); such problems end ``INFEASIBLE`` with the worst constraint named, never with a
+trajectory.
 
 Certificate (:class:`WindowPlan`), in continuous time: the clearances are the sampled distances
 less the distance a body can move in half a sample step, with certified speed bounds
@@ -49,7 +57,7 @@ from __future__ import annotations
 
 import enum
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -60,7 +68,8 @@ from flatpilot.vehicles.payload import PayloadParams
 from flatpilot.world import Bounds, Box, World
 from flatpilot.world.collision import segment_box_distance
 
-__all__ = ["WindowStatus", "WindowPlan", "plan_through_window", "window_world", "body_clearances"]
+__all__ = ["WindowStatus", "WindowPlan", "plan_through_window", "plan_by_lowering", "window_world",
+           "body_clearances"]
 
 
 class WindowStatus(enum.IntEnum):
@@ -93,6 +102,10 @@ class WindowPlan:
         Wall time of the optimization (s).
     iterations : int
         SLSQP iterations.
+    vias : ndarray, shape (V, 3) or None
+        The solved via points of the load (m), to warm-start a neighbouring problem.
+    segment_times : ndarray, shape (V + 1,) or None
+        The solved segment durations (s).
     """
 
     status: WindowStatus
@@ -102,6 +115,8 @@ class WindowPlan:
     feasibility: PayloadFeasibility | None = None
     solve_time: float = 0.0
     iterations: int = 0
+    vias: np.ndarray | None = None
+    segment_times: np.ndarray | None = None
 
     def __bool__(self) -> bool:
         return bool(self.status)
@@ -185,7 +200,8 @@ def body_clearances(world, x_quad, x_load, quad_radius: float, load_radius: floa
 
 def plan_through_window(params: PayloadParams, world: World, start, goal, *, duration: float, through=None,
                         quad_radius: float, vias: int = 4, clearance: float = 0.03, min_tension: float | None = None,
-                        dt: float = 0.01, order: int = 7, max_iter: int = 200, initial=None) -> WindowPlan:
+                        dt: float = 0.01, order: int = 7, max_iter: int = 200, initial=None,
+                        free_times: bool = False, initial_times=None) -> WindowPlan:
     """Plan the load trajectory of the pair from ``start`` to ``goal`` (both hanging still).
 
     Parameters
@@ -216,6 +232,12 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
         SLSQP iteration limit.
     initial : array_like, shape (vias, 3), optional
         Initial via points (overrides ``through``).
+    free_times : bool, optional
+        Also optimize how ``duration`` is shared between the ``vias + 1`` segments (softmax
+        weights, so no segment is more than e^2 times another), letting the pair hurry through
+        a swing and dwell elsewhere. Default False: equal segments.
+    initial_times : array_like, shape (vias + 1,), optional
+        Initial segment durations (s, positive; rescaled to ``duration``); only with ``free_times``.
 
     Returns
     -------
@@ -248,13 +270,26 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
         mid = (a + b) / 2 if through is None else check_array("through", through, shape=(3,))
         s = np.linspace(0, 1, vias + 2)[1:-1]
         z0 = np.array([a + 2 * u * (mid - a) if u <= 0.5 else mid + (2 * u - 1) * (b - mid) for u in s]).ravel()
-    seg = np.full(vias + 1, duration / (vias + 1))
+    n_free = 3 * vias
+    if free_times:
+        w0 = np.zeros(vias + 1)
+        if initial_times is not None:
+            times = check_array("initial_times", initial_times, shape=(vias + 1,))
+            if np.any(times <= 0):
+                raise InvalidInput(f"initial_times: expected positive durations, got {times.tolist()}")
+            w0 = np.log(times)
+        z0 = np.concatenate([z0, w0 - w0.mean()])
     t = np.linspace(0.0, duration, int(np.ceil(duration / dt)) + 1)
     quad = params.quad
     margin = 0.05 * (quad.rotor_thrust_max - quad.rotor_thrust_min)
 
     def spline(z):
-        return min_derivative(np.vstack([a, z.reshape(vias, 3), b]), seg, order=order)
+        if free_times:
+            w = np.exp(z[n_free:] - z[n_free:].max())
+            seg = duration * w / w.sum()
+        else:
+            seg = np.full(vias + 1, duration / (vias + 1))
+        return min_derivative(np.vstack([a, z[:n_free].reshape(vias, 3), b]), seg, order=order)
 
     J0 = max(spline(z0).cost, 1e-12)
     cache = {}
@@ -285,11 +320,13 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
     blo = np.asarray(world.bounds.lower, float) + params.load_radius
     bhi = np.asarray(world.bounds.upper, float) - params.load_radius
     # phase 1: a feasible point by least squares on the (capped) constraint violations
+    lo = np.concatenate([np.tile(blo, vias), np.full(len(z0) - n_free, -1.0)])
+    hi = np.concatenate([np.tile(bhi, vias), np.full(len(z0) - n_free, 1.0)])
+    z0 = np.clip(z0, lo, hi)
     phase1 = least_squares(lambda z: np.minimum(np.maximum(-constraints(z), 0.0), 5.0), z0,
-                           bounds=(np.tile(blo, vias), np.tile(bhi, vias)), max_nfev=int(max_iter) * 3)
+                           bounds=(lo, hi), max_nfev=int(max_iter) * 3)
     z1 = phase1.x
-    sol = minimize(lambda z: spline(z).cost / J0, z1, method="SLSQP",
-                   bounds=list(zip(np.tile(blo, vias), np.tile(bhi, vias))),
+    sol = minimize(lambda z: spline(z).cost / J0, z1, method="SLSQP", bounds=list(zip(lo, hi)),
                    constraints=[{"type": "ineq", "fun": constraints}],
                    options={"maxiter": int(max_iter), "ftol": 1e-6})
     elapsed = time.perf_counter() - t0
@@ -298,8 +335,9 @@ def plan_through_window(params: PayloadParams, world: World, start, goal, *, dur
         return WindowPlan(WindowStatus.INFEASIBLE, f"the optimizer found no trajectory meeting every constraint "
                           f"(worst constraint {worst:.3g}; SLSQP: {sol.message})", None,
                           solve_time=elapsed, iterations=int(sol.nit))
-    ref = LoadReference(spline(sol.x))
-    return _certify(ref, params, world, r_q, t_min, t, elapsed, int(sol.nit))
+    sp = spline(sol.x)
+    plan = _certify(LoadReference(sp), params, world, r_q, t_min, t, elapsed, int(sol.nit))
+    return replace(plan, vias=sol.x[:n_free].reshape(vias, 3), segment_times=np.asarray(sp.durations, float))
 
 
 def _certify(ref, params, world, r_q, t_min, t, elapsed, iterations):
@@ -317,3 +355,73 @@ def _certify(ref, params, world, r_q, t_min, t, elapsed, iterations):
                 else f"cable tension falls to {feas.min_tension:.3g} N")
         return WindowPlan(WindowStatus.INFEASIBLE, what, None, cert, feas, elapsed, iterations)
     return WindowPlan(WindowStatus.SOLVED, "", ref, cert, feas, elapsed, iterations)
+
+
+def plan_by_lowering(params: PayloadParams, start, goal, *, opening_lower, opening_upper, duration: float,
+                     quad_radius: float, start_top: float, steps: int = 5, vias: int = 3, wall_x: float = 0.0,
+                     room_lower=(-3.0, -2.0, 0.0), room_upper=(3.0, 2.0, 3.0), **options) -> WindowPlan:
+    """Pass a window lower than the cable by continuation: solve a tall opening, then lower its top.
+
+    The first problem has the opening's top edge at ``start_top``; each of the ``steps`` following
+    problems lowers it by an equal amount down to ``opening_upper[1]`` and starts from the previous
+    solution (via points and segment times). The first guess is the load's rest-to-rest
+    single-segment minimum-derivative trajectory from ``start`` to ``goal``, sampled at ``vias``
+    equally spaced times: with the wall near the start, the pair crosses while accelerating, the
+    cable trailing the load at an angle, which the solves then shape into the swing. Segment
+    times are free (``free_times``).
+
+    Parameters
+    ----------
+    params : PayloadParams
+        The pair.
+    start, goal : array_like, shape (3,)
+        Load positions at rest (m).
+    opening_lower, opening_upper : array_like, shape (2,)
+        ``(y, z)`` corners of the final opening (m), as for :func:`window_world`.
+    duration : float
+        Flight time (s).
+    quad_radius : float
+        The quadrotor's sphere (m).
+    start_top : float
+        Top edge of the first, taller opening (m), ``>= opening_upper[1]``.
+    steps : int, optional
+        Number of lowering steps after the first solve.
+    vias : int, optional
+        Free via points of the load.
+    wall_x : float, optional
+        Centre of the wall along x (m).
+    room_lower, room_upper : array_like, shape (3,), optional
+        World bounds (m).
+    **options
+        Passed to :func:`plan_through_window` (``clearance``, ``min_tension``, ``dt``, ``max_iter``, ...).
+
+    Returns
+    -------
+    WindowPlan
+        The final opening's plan, ``solve_time`` summed over every solve; ``INFEASIBLE`` naming
+        the opening height at which the continuation stopped.
+    """
+    from flatpilot.trajectory.spline import min_derivative
+
+    lo2 = check_array("opening_lower", opening_lower, shape=(2,))
+    hi2 = check_array("opening_upper", opening_upper, shape=(2,))
+    start_top = float(check_array("start_top", start_top))
+    if start_top < hi2[1]:
+        raise InvalidInput(f"start_top: expected at least the opening's top edge {hi2[1]:g} m, got {start_top:g}")
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise InvalidInput(f"steps: expected a non-negative integer, got {steps!r}")
+    a = check_array("start", start, shape=(3,))
+    b = check_array("goal", goal, shape=(3,))
+    duration = check_positive("duration", duration)
+    line = min_derivative(np.vstack([a, b]), [duration], order=options.get("order", 7))
+    initial = line.evaluate(np.linspace(0.0, duration, vias + 2)[1:-1])
+    times, total = None, 0.0
+    for top in np.linspace(start_top, hi2[1], steps + 1):
+        world = window_world(lo2, [hi2[0], top], wall_x=wall_x, room_lower=room_lower, room_upper=room_upper)
+        plan = plan_through_window(params, world, a, b, duration=duration, quad_radius=quad_radius, vias=vias,
+                                   initial=initial, free_times=True, initial_times=times, **options)
+        total += plan.solve_time
+        if not plan:
+            return replace(plan, reason=f"opening {top - lo2[1]:.3g} m high: {plan.reason}", solve_time=total)
+        initial, times = plan.vias, plan.segment_times
+    return replace(plan, solve_time=total)
