@@ -35,7 +35,8 @@ from flatpilot.errors import FileFormatError, InvalidInput
 
 __all__ = [
     "Scenario", "WorldSpec", "VehicleSpec", "MissionSpec", "PlannerSpec", "TrajectorySpec",
-    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "EstimationSpec", "parse_scenario", "load_scenario",
+    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "EstimationSpec", "PayloadSpec",
+    "parse_scenario", "load_scenario",
 ]
 
 PLANNERS = ("astar", "dijkstra", "jps", "rrtstar", "prm")
@@ -45,6 +46,7 @@ YAW_MODES = ("constant", "facing")
 CONTROLLERS = ("se3", "so3", "pd")
 ROBOTS = ("quadrotor", "unicycle", "car")
 FILTERS = {"quadrotor": ("none", "ekf", "complementary"), "unicycle": ("none", "ekf", "ukf"), "car": ("none",)}
+PAYLOAD_CONTROLLERS = ("cable", "se3")
 
 
 @dataclass(frozen=True)
@@ -173,6 +175,16 @@ class EstimationSpec:
 
 
 @dataclass(frozen=True)
+class PayloadSpec:
+    """A load hung from the quadrotor on a cable (:class:`flatpilot.vehicles.payload.PayloadParams`)."""
+
+    mass: float = 0.1                    # kg, > 0
+    cable_length: float = 1.0            # m, > 0
+    load_radius: float = 0.05            # m, the load's collision sphere
+    controller: str = "cable"            # cable (geometric, on the load) | se3 (flatness feed-forward)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; ``source`` is the file (or label) it came from."""
 
@@ -189,6 +201,7 @@ class Scenario:
     disturbances: DisturbanceSpec = field(default_factory=DisturbanceSpec)
     simulation: SimulationSpec = field(default_factory=SimulationSpec)
     estimation: EstimationSpec = field(default_factory=EstimationSpec)
+    payload: PayloadSpec | None = None   # a suspended load, flown by the payload loop
     source: str = "<scenario>"
 
     def replace(self, **changes) -> "Scenario":
@@ -199,7 +212,7 @@ class Scenario:
 _TABLES = {
     "world": WorldSpec, "vehicle": VehicleSpec, "mission": MissionSpec, "planner": PlannerSpec,
     "trajectory": TrajectorySpec, "controller": ControllerSpec, "disturbances": DisturbanceSpec,
-    "simulation": SimulationSpec, "estimation": EstimationSpec,
+    "simulation": SimulationSpec, "estimation": EstimationSpec, "payload": PayloadSpec,
 }
 _TOP = {"name", "description", "seed", "robot"}
 
@@ -380,17 +393,20 @@ _POSITIVE = {
     "trajectory": ("v_max", "a_max", "time_weight", "max_tilt", "max_body_rate"),
     "simulation": ("dt",),
     "disturbances": ("gust_time_constant",),
+    "payload": ("mass", "cable_length"),
 }
 _NON_NEGATIVE = {
     "planner": ("safety_margin",),
     "simulation": ("settle_time",),
     "disturbances": ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise"),
+    "payload": ("load_radius",),
 }
 _INTEGERS = {"planner": ("max_iterations",), "trajectory": ("order", "max_repair_rounds")}
 _CHOICES = {
     ("planner", "algorithm"): PLANNERS, ("trajectory", "time_allocation"): TIME_ALLOCATIONS,
     ("trajectory", "method"): TRAJECTORY_METHODS,
     ("trajectory", "yaw"): YAW_MODES, ("controller", "kind"): CONTROLLERS,
+    ("payload", "controller"): PAYLOAD_CONTROLLERS,
 }
 
 
