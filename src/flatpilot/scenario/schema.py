@@ -176,12 +176,25 @@ class EstimationSpec:
 
 @dataclass(frozen=True)
 class PayloadSpec:
-    """A load hung from the quadrotor on a cable (:class:`flatpilot.vehicles.payload.PayloadParams`)."""
+    """A load hung from the quadrotor on a cable (:class:`flatpilot.vehicles.payload.PayloadParams`).
 
-    mass: float = 0.1                    # kg, > 0
-    cable_length: float = 1.0            # m, > 0
-    load_radius: float = 0.05            # m, the load's collision sphere
-    controller: str = "cable"            # cable (geometric, on the load) | se3 (flatness feed-forward)
+    Attributes
+    ----------
+    mass : float
+        Load mass, kg, > 0; the rotors must lift the pair.
+    cable_length : float
+        Cable length, m, > 0.
+    load_radius : float
+        Radius of the load's collision sphere, m, >= 0.
+    controller : str
+        ``"cable"`` (the geometric controller on the load) or ``"se3"`` (the quadrotor's SE(3) law
+        fed the pair's flatness feed-forward).
+    """
+
+    mass: float = 0.1
+    cable_length: float = 1.0
+    load_radius: float = 0.05
+    controller: str = "cable"
 
 
 @dataclass(frozen=True)
