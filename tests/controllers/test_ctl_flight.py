@@ -37,15 +37,18 @@ def test_plan_then_fly_min_snap_through_five_waypoints():
     traj = _plan()
     speed = np.linalg.norm(traj.flat_outputs(np.linspace(0, traj.duration, 500))[:, 3:6], axis=1)
     assert 0.8 < speed.mean() < 1.0 and speed.max() < 1.6  # about 1 m/s
-    res = simulate(Quadrotor(RIGID), SE3Controller(CF), traj, dt=0.002)
+    res = simulate(Quadrotor(RIGID), SE3Controller(RIGID), traj, dt=0.002)
     m = res.metrics()
     assert res.status and m["position_rmse"] < 0.01
     assert m["position_rmse"] < 2e-4 and m["max_position_error"] < 3e-4  # measured 6e-5 and 1.1e-4 m
     assert m["saturated_fraction"] == 0.0
     assert np.all(res.rotor_thrusts <= CF.rotor_thrust_max) and np.all(res.rotor_thrusts >= CF.rotor_thrust_min)
-    # with RotorPy's rotor drag on, the law (which does not model it) lags by a few centimetres at 1 m/s
-    drag = simulate(Quadrotor(CF), SE3Controller(CF), traj, dt=0.002).metrics()
-    assert 10 * m["max_position_error"] < drag["max_position_error"] < 0.1
+    # with RotorPy's rotor drag on, a law whose model leaves it out lags by centimetres at 1 m/s
+    # (measured 4.6 cm); with the drag in its model the feed-forward cancels most of it (0.40 cm)
+    blind = simulate(Quadrotor(CF), SE3Controller(RIGID), traj, dt=0.002).metrics()
+    aware = simulate(Quadrotor(CF), SE3Controller(CF), traj, dt=0.002).metrics()
+    assert 10 * m["max_position_error"] < aware["max_position_error"] < 0.01
+    assert 0.02 < blind["max_position_error"] < 0.1 and aware["max_position_error"] < blind["max_position_error"] / 5
 
 
 @pytest.mark.parametrize("cls", [HoverPD, SO3Controller, SE3Controller])
@@ -143,7 +146,7 @@ def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
     p = preset("hummingbird")
     quad = Quadrotor(p.without_aerodynamics(), motor_dynamics=True)
     kick = Disturbances(torque_impulses=(Impulse(start=2.0, duration=0.1, value=(0.05, -0.03, 0.0)),))
-    res = simulate(quad, cls(p), Circle(r=0.5, w=1.0, h=1.0, duration=6.0), dt=0.002, disturbances=kick)
+    res = simulate(quad, cls(p.without_aerodynamics()), Circle(r=0.5, w=1.0, h=1.0, duration=6.0), dt=0.002, disturbances=kick)
     assert res.status
     t, psi = res.time, res.psi
     err = np.linalg.norm(res.position_error, axis=1)
@@ -155,12 +158,13 @@ def test_recovery_from_a_torque_impulse_with_motor_dynamics(cls):
 @pytest.mark.parametrize("cls", [SO3Controller, SE3Controller])
 def test_default_gains_fly_every_preset(name, cls):
     """Defaults scale with mass and inertia: every preset (rotor limits on) flies the five-waypoint plan,
-    to a millimetre on the rigid body and within centimetres with its rotor drag."""
+    to a millimetre on the rigid body and within a centimetre with its rotor drag, which the law's
+    feed-forward cancels (measured 0.37-0.75 cm; 3.3-8.8 cm with a model that leaves drag out)."""
     p = preset(name)
-    res = simulate(Quadrotor(p.without_aerodynamics()), cls(p), _plan(), dt=0.002)
+    res = simulate(Quadrotor(p.without_aerodynamics()), cls(p.without_aerodynamics()), _plan(), dt=0.002)
     assert res.status and res.metrics()["position_rmse"] < 1e-3 and res.metrics()["saturated_fraction"] == 0.0
     res = simulate(Quadrotor(p), cls(p), _plan(), dt=0.002)
-    assert res.status and res.metrics()["max_position_error"] < 0.1 and res.metrics()["saturated_fraction"] == 0.0
+    assert res.status and res.metrics()["max_position_error"] < 0.01 and res.metrics()["saturated_fraction"] == 0.0
 
 
 def _yaw_rotation(beta):

@@ -41,7 +41,7 @@ def test_hover_is_an_equilibrium_of_the_law():
 def test_on_the_reference_the_wrench_is_the_flatness_wrench(cls):
     """Zero error: thrust m |a + g e3| and moment J w' + w x J w, with w from the exact yaw-rate formula
     and w' by central differences of it."""
-    p = preset("lee2010")
+    p = preset("lee2010").without_aerodynamics()
     ctrl = cls(p)
     ref = LeeHelix()
     h = 1e-5
@@ -60,7 +60,7 @@ def test_on_the_reference_the_wrench_is_the_flatness_wrench(cls):
 def test_desired_rates_are_exact_derivatives_of_the_desired_attitude():
     """W_d = vee(R_d^T R_d') and W_d' against central differences of R_d(t) along a continuous-time
     closed loop (the feedback terms of F_d' and F_d'' included)."""
-    p = preset("lee2010")
+    p = preset("lee2010").without_aerodynamics()
     quad, ctrl, ref = Quadrotor(p.without_aerodynamics()), SE3Controller(p, **LEE), LeeHelix()
 
     def f(t, x):
@@ -110,8 +110,8 @@ def test_any_finite_state_and_reference_give_finite_commands(x, ref):
 
 
 def test_default_gains_scale_with_mass_and_inertia():
-    a, b = SE3Controller(preset("crazyflie")), SE3Controller(preset("lee2010"))
-    assert a.k_x / preset("crazyflie").mass == pytest.approx(b.k_x / preset("lee2010").mass)
+    a, b = SE3Controller(preset("crazyflie")), SE3Controller(preset("lee2010").without_aerodynamics())
+    assert a.k_x / preset("crazyflie").mass == pytest.approx(b.k_x / preset("lee2010").without_aerodynamics().mass)
     assert a.k_R / 1.43e-5 == pytest.approx(b.k_R / 0.0820)
 
 
@@ -142,7 +142,7 @@ def _decay_checks(t, ex, psi, rate, after, floor=1e-5):
 
 
 def test_lee2010_case_i_tracks_the_helix_exponentially():
-    p = preset("lee2010")
+    p = preset("lee2010").without_aerodynamics()
     ctrl = SE3Controller(p, **LEE)
     t, xs, outs, refs = fly_wrench(p, ctrl, LeeHelix(), Quadrotor(p).hover_state([0, 0, 0]), 10.0, 2e-3)
     ex = np.linalg.norm(xs[:, :3] - refs[:, :3], axis=1)
@@ -155,7 +155,7 @@ def test_lee2010_case_i_tracks_the_helix_exponentially():
 
 
 def test_lee2010_case_ii_recovers_from_nearly_upside_down():
-    p = preset("lee2010")
+    p = preset("lee2010").without_aerodynamics()
     R0 = np.array([[1, 0, 0], [0, -0.9995, -0.0314], [0, 0.0314, -0.9995]])
     U, _, Vt = np.linalg.svd(R0)
     R0 = U @ Vt  # re-orthonormalized
@@ -184,11 +184,30 @@ def test_the_converted_lee_helix_is_the_library_helix_turned_by_the_conversion()
 
 
 @pytest.mark.parametrize("cls", [SE3Controller, SO3Controller])
+def test_drag_feed_forward_cancels_the_parasitic_drag_at_the_reference_velocity(cls):
+    """With parasitic drag only (no rotor terms, so the rotor speeds do not enter), on the reference
+    the thrust is ``(m (a + g e3) - R D(R^T v)) . R e3`` with ``D(u) = -|u| diag(c_D) u`` (closed form)."""
+    from flatpilot.trajectory.flatness import flat_state
+
+    c_D = np.array([0.02, 0.03, 0.05])
+    p = preset("hummingbird").without_aerodynamics().replace(parasitic_drag=c_D)
+    flat = LeeHelix().flat_outputs(np.linspace(0.0, 2.0, 21))
+    states = flat_state(flat, p.without_aerodynamics()).states()
+    out = cls(p).wrench(states, flat)
+    for x, r, f in zip(states, flat, out[:, 0]):
+        R = quat_to_rotmat(x[6:10])
+        u = R.T @ r[3:6]
+        D = R @ (-np.linalg.norm(u) * c_D * u)
+        assert f == pytest.approx((p.mass * (r[6:9] + [0, 0, p.gravity]) - D) @ R[:, 2], rel=1e-12)
+    assert np.abs(out[:, 0] - cls(p.without_aerodynamics()).wrench(states, flat)[:, 0]).max() > 1e-3
+
+
+@pytest.mark.parametrize("cls", [SE3Controller, SO3Controller])
 def test_on_the_reference_the_wrench_matches_the_trajectory_flatness_map(cls):
     """A second, independent implementation: flatpilot.trajectory.flatness gives state and wrench."""
     from flatpilot.trajectory.flatness import flat_state
 
-    p = preset("hummingbird")
+    p = preset("hummingbird").without_aerodynamics()
     flat = LeeHelix().flat_outputs(np.linspace(0.0, 2.0, 41))
     fs = flat_state(flat, p)
     out = cls(p).wrench(fs.states(), flat)

@@ -15,6 +15,15 @@ acceleration and jerk the model predicts from the current thrust and body rates
 vectors are differentiated twice in closed form, and ``hat(W_d) = R_d^T R_d'``,
 ``hat(W_d') = skew(R_d^T R_d'')``. Nothing is differenced.
 
+Drag feed-forward. When the controller's model carries aerodynamic terms (parasitic drag, rotor
+drag, induced inflow, translational lift: :mod:`flatpilot.vehicles.quadrotor`), the desired force
+also cancels the force that model predicts at the reference velocity in still air, with the
+current attitude and equal rotor speeds sharing the thrust: ``A <- A - R F_aero(R^T v_d)``
+(:func:`expected_aero_force`); the predicted acceleration ``e_a`` includes it. The law does not
+know the wind, and the drag's own rate of change is left out of ``A'`` and ``A''`` (it follows the
+reference velocity, slowly next to the feedback terms). A model without aerodynamics
+(``params.without_aerodynamics()``) gives Lee 2010's law bit for bit.
+
 The paper's frame is z down (``m v' = m g e3 - f R e3``). Its quantities map to these by
 ``S = diag(1, -1, -1)`` (a half turn about x): ``p_up = S p_down``, ``R_up = S R_down S``,
 ``w_up = S w_down``, ``M_up = S M_down``; ``f``, ``Psi`` and ``|e_x|`` are unchanged. The paper's
@@ -66,10 +75,12 @@ import numpy as np
 
 from flatpilot.control.base import QuadController
 from flatpilot.errors import InvalidInput, check_array
-from flatpilot.vehicles.layout import FLAT_DIM, PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS, STATE_DIM
-from flatpilot.vehicles.quadrotor import rotmat_of_state
+from flatpilot.vehicles.layout import (
+    FLAT_DIM, PLANT_AERO, PLANT_GRAVITY, PLANT_INERTIA, PLANT_K_THRUST, PLANT_MASS, STATE_DIM,
+)
+from flatpilot.vehicles.quadrotor import aero_wrench_at, rotmat_of_state
 
-__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "LEE2010_GAINS"]
+__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "expected_aero_force", "LEE2010_GAINS"]
 
 #: Lee, Leok & McClamroch (CDC 2010), numerical example: ``k_x = 16 m``, ``k_v = 5.6 m`` with the
 #: paper's ``m = 4.34`` kg (N/m, N s/m), ``k_R = 8.81`` (N m/rad), ``k_Omega = 2.54`` (N m s/rad).
@@ -315,8 +326,30 @@ def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _se3_targets(x, ref, gains, m, g):
+def expected_aero_force(x, ref, A, R, model):
+    """World-frame aerodynamic force (N) the model expects at the reference velocity, a 3-tuple.
+
+    The body airspeed is ``R^T v_d`` (still air: the law does not know the wind), the body rates
+    are the state's, and each rotor turns at the speed that shares the thrust ``A . R e3``
+    equally (``sqrt(f / (4 k_thrust))``). Zero, without arithmetic, for a model with no
+    aerodynamic terms (``PLANT_AERO`` 0).
+    """
+    if model[PLANT_AERO] == 0.0:
+        return 0.0, 0.0, 0.0
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    vx, vy, vz = ref[3], ref[4], ref[5]
+    airspeed = (r00 * vx + r10 * vy + r20 * vz, r01 * vx + r11 * vy + r21 * vz, r02 * vx + r12 * vy + r22 * vz)
+    kt = model[PLANT_K_THRUST]
+    thrust = A[0] * r02 + A[1] * r12 + A[2] * r22
+    w = np.sqrt(max(thrust, 0.0) / (4.0 * kt)) if kt > 0.0 else 0.0
+    fx, fy, fz, _, _, _ = aero_wrench_at(airspeed, (x[10], x[11], x[12]), (w, w, w, w), model)
+    return (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz, r20 * fx + r21 * fy + r22 * fz)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se3_targets(x, ref, gains, model):
     """Thrust (N), attitude ``R`` (9-tuple) and the desired frame with its exact rates."""
+    m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
     kx, kv = gains[0], gains[1]
     R = rotmat_of_state(x)
     b3 = (R[2], R[5], R[8])
@@ -326,11 +359,14 @@ def _se3_targets(x, ref, gains, m, g):
     ad = (ref[6], ref[7], ref[8])
     A = (-kx * ex[0] - kv * ev[0] + m * ad[0], -kx * ex[1] - kv * ev[1] + m * ad[1],
          -kx * ex[2] - kv * ev[2] + m * (g + ad[2]))
+    # drag feed-forward: the rotors also push against the aerodynamic force expected on the path
+    D = expected_aero_force(x, ref, A, R, model)
+    A = (A[0] - D[0], A[1] - D[1], A[2] - D[2])
     f = _dot(A, b3)
     # b3' = R hat(w) e3 = w_y R e1 - w_x R e2
     b3dot = (w[1] * R[0] - w[0] * R[1], w[1] * R[3] - w[0] * R[4], w[1] * R[6] - w[0] * R[7])
     fm = f / m
-    ea = (fm * b3[0] - ad[0], fm * b3[1] - ad[1], fm * b3[2] - g - ad[2])
+    ea = (fm * b3[0] + D[0] / m - ad[0], fm * b3[1] + D[1] / m - ad[1], fm * b3[2] + D[2] / m - g - ad[2])
     A1 = (-kx * ev[0] - kv * ea[0] + m * ref[9], -kx * ev[1] - kv * ea[1] + m * ref[10],
           -kx * ev[2] - kv * ea[2] + m * ref[11])
     fdot = _dot(A1, b3) + _dot(A, b3dot)
@@ -348,7 +384,7 @@ def se3_kernel(x, ref, gains, model, out):
     ``x`` (13,) state, ``ref`` (18,) flat reference, ``model`` (PLANT_DIM,) packed parameters;
     writes ``[F, Mx, My, Mz, Psi]`` into ``out`` (5,).
     """
-    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model[PLANT_MASS], model[PLANT_GRAVITY])
+    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model)
     kR = (gains[2], gains[2], gains[2])
     kW = (gains[3], gains[3], gains[3])
     out[0] = f
@@ -359,7 +395,7 @@ def se3_kernel(x, ref, gains, model, out):
 def se3_desired_batch(states, refs, gains, model, R_d, W_d, W_d1):
     """Desired attitudes ``R_d`` (N, 3, 3) and their exact body rates ``W_d``, ``W_d'`` (N, 3)."""
     for n in range(states.shape[0]):
-        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model[PLANT_MASS], model[PLANT_GRAVITY])
+        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model)
         for i in range(3):
             R_d[n, i, 0], R_d[n, i, 1], R_d[n, i, 2] = d1[i], d2[i], d3[i]
             W_d[n, i], W_d1[n, i] = W[i], W1[i]

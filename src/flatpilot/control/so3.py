@@ -16,7 +16,10 @@ The feed-forward ``R_T``, ``w_T``, ``w_T'`` is the attitude, body rates and angu
 of the *reference* itself through the flatness map (thrust direction ``p_T'' + g e3``, yaw
 ``psi_T``), computed exactly from its jerk and snap. Unlike :class:`~flatpilot.control.SE3Controller`
 it does not differentiate the feedback terms; on the reference (zero error) both controllers give
-the same wrench. ``Psi`` is reported against ``R_d``.
+the same wrench. ``Psi`` is reported against ``R_d``. Both subtract the aerodynamic force their model
+expects at the reference velocity from ``F_d`` and from the reference's thrust direction
+(:func:`flatpilot.control.se3.expected_aero_force`); without aerodynamics in the model the law is
+Mellinger & Kumar's exactly.
 
 The reference needs position derivatives up to snap (``needs = 4``; a reference's optional
 ``derivatives`` attribute, see :func:`flatpilot.control.check_reference`). Degenerate thrust
@@ -43,7 +46,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.control.se3 import attitude_moment, desired_attitude
+from flatpilot.control.se3 import attitude_moment, desired_attitude, expected_aero_force
 from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
@@ -93,9 +96,11 @@ def so3_kernel(x, ref, gains, model, out):
     F = (m * (ref[6] + gains[3] * (ref[3] - x[3]) + gains[0] * (ref[0] - x[0])),
          m * (ref[7] + gains[4] * (ref[4] - x[4]) + gains[1] * (ref[1] - x[1])),
          m * (g + ref[8] + gains[5] * (ref[5] - x[5]) + gains[2] * (ref[2] - x[2])))
+    D = expected_aero_force(x, ref, F, R, model)  # drag feed-forward, as in SE3Controller
+    F = (F[0] - D[0], F[1] - D[1], F[2] - D[2])
     out[0] = F[0] * R[2] + F[1] * R[5] + F[2] * R[8]
     d1, d2, d3, _, _ = desired_attitude(F, z, z, ref[15], 0.0, 0.0, R, m * g)
-    A = (m * ref[6], m * ref[7], m * (g + ref[8]))
+    A = (m * ref[6] - D[0], m * ref[7] - D[1], m * (g + ref[8]) - D[2])
     A1 = (m * ref[9], m * ref[10], m * ref[11])
     A2 = (m * ref[12], m * ref[13], m * ref[14])
     t1, t2, t3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)

@@ -52,7 +52,7 @@ from flatpilot.vehicles.layout import (
 )
 from flatpilot.vehicles.params import QuadrotorParams
 
-__all__ = ["Quadrotor", "pack_plant", "PLANT_DIM", "aero_wrench"]
+__all__ = ["Quadrotor", "pack_plant", "PLANT_DIM", "aero_wrench", "aero_wrench_at"]
 
 # Packed plant vector for compiled kernels: offsets named in flatpilot.vehicles.layout.
 _RPOS, _CD = L.PLANT_ROTOR_POSITIONS, L.PLANT_PARASITIC_DRAG
@@ -107,15 +107,24 @@ def aero_wrench(x, w, plant, wind, R):
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     ax, ay, az = x[3] - wind[0], x[4] - wind[1], x[5] - wind[2]
-    vx = r00 * ax + r10 * ay + r20 * az
-    vy = r01 * ax + r11 * ay + r21 * az
-    vz = r02 * ax + r12 * ay + r22 * az
+    airspeed = (r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az, r02 * ax + r12 * ay + r22 * az)
+    return aero_wrench_at(airspeed, (x[10], x[11], x[12]), w, plant)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def aero_wrench_at(airspeed, rates, w, plant):
+    """Body-frame aerodynamic force (N) and moment (N m), a 6-tuple, at a body airspeed.
+
+    ``airspeed`` the body-frame air velocity ``v_a`` (m/s), ``rates`` the body rates ``w_B``
+    (rad/s), ``w`` the four rotor speeds (rad/s), all tuples; ``plant`` the packed plant vector.
+    """
+    vx, vy, vz = airspeed
     speed = np.sqrt(vx * vx + vy * vy + vz * vz)
     Fx = -speed * plant[_CD] * vx
     Fy = -speed * plant[_CD + 1] * vy
     Fz = -speed * plant[_CD + 2] * vz
     Mx = My = Mz = 0.0
-    p, q, r = x[10], x[11], x[12]
+    p, q, r = rates
     kd, kz, kh, kf = plant[_KD], plant[_KZ], plant[_KH], plant[_KF]
     for i in range(4):
         rx, ry, rz = plant[_RPOS + 3 * i], plant[_RPOS + 3 * i + 1], plant[_RPOS + 3 * i + 2]
