@@ -8,7 +8,7 @@ from flatpilot.estimation.ground import GroundEstimator
 from flatpilot.estimation.sensors import Odometry, PositionFix, RangeBearing
 from flatpilot.scenario import builtin_scenario
 from flatpilot.scenario.pipeline import fly
-from flatpilot.sim.ground import fly_ground_mission
+from flatpilot.scenario.ground_mission import fly_ground_mission
 from flatpilot.world import OccupancyGrid
 
 BEACONS = np.array([[0.5, 3.5], [3.5, 3.5], [2.0, 0.2], [3.8, 0.5]])

@@ -7,7 +7,9 @@ from hypothesis import strategies as st
 
 from flatpilot.control.ground import AicardiPoseController, FlatPDTracker
 from flatpilot.errors import InfeasibleProblem, InvalidInput
-from flatpilot.sim.ground import fly_ground_mission, inflate, obstacle_distance, park_at_pose, track_flat_reference
+from flatpilot.scenario.ground_mission import fly_ground_mission
+from flatpilot.sim.ground import park_at_pose, track_flat_reference
+from flatpilot.world.inflation import inflate, obstacle_distance
 from flatpilot.sim.integrate import rk4_step
 from flatpilot.sim.result import ExitStatus
 from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling

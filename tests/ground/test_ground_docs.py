@@ -15,6 +15,9 @@ MODULES = [
     "flatpilot.trajectory.planar_basis",
     "flatpilot.trajectory.timed_path",
     "flatpilot.sim.ground",
+    "flatpilot.world.inflation",
+    "flatpilot.scenario.ground_mission",
+    "flatpilot.scenario.car_mission",
     "flatpilot.viz.ground",
 ]
 

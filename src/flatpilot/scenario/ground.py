@@ -1,9 +1,9 @@
 """The main job for a ground robot: a 2-D map, A* in C-space, a flat trajectory, tracking, parking.
 
 A scenario with ``robot = "unicycle"`` (or ``"car"``, a kinematic car: ``[vehicle] wheelbase`` and
-``max_steer``, flown by :func:`flatpilot.sim.car.fly_car_mission`) reads its mission as poses ``[x, y, theta]`` (m, m, rad)
+``max_steer``, flown by :func:`flatpilot.scenario.car_mission.fly_car_mission`) reads its mission as poses ``[x, y, theta]`` (m, m, rad)
 and its world as a 2-D occupancy map: the built-in ``warehouse`` or a MovingAI ``.map`` file.
-The chain itself is :func:`flatpilot.sim.ground.fly_ground_mission`.
+The chain itself is :func:`flatpilot.scenario.ground_mission.fly_ground_mission`.
 
 Examples
 --------
@@ -91,7 +91,7 @@ def _estimator(s):
 def fly_ground(report):
     """Fill a :class:`~flatpilot.scenario.pipeline.FlightReport` for a ground-robot scenario."""
     from flatpilot.scenario.pipeline import MissionStatus
-    from flatpilot.sim.ground import fly_ground_mission
+    from flatpilot.scenario.ground_mission import fly_ground_mission
 
     s = report.scenario
     grid = build_map(s.world)
@@ -104,7 +104,7 @@ def fly_ground(report):
     estimator, tolerances = _estimator(s)
     try:
         if s.robot == "car":
-            from flatpilot.sim.car import fly_car_mission
+            from flatpilot.scenario.car_mission import fly_car_mission
 
             result = fly_car_mission(grid, s.mission.start, s.mission.goal, footprint_radius=radius,
                                      wheelbase=s.vehicle.wheelbase, max_steer=s.vehicle.max_steer,

@@ -12,7 +12,7 @@ __all__ = ["plot_ground_mission"]
 
 
 def plot_ground_mission(result, path=None, *, heading_arrows: int = 20):
-    """Draw a :class:`~flatpilot.sim.ground.GroundMissionResult`.
+    """Draw a :class:`~flatpilot.scenario.ground_mission.GroundMissionResult`.
 
     Left: the map (black), its inflation by the footprint (grey), A*'s cell path, the pruned
     waypoints, the planned spline, the tracked trajectory with heading arrows, the parking
