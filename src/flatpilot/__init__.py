@@ -11,8 +11,8 @@ from importlib import import_module
 __version__ = "0.1.0"
 
 _SUBPACKAGES = {
-    "errors", "geometry", "vehicles", "world", "planning", "trajectory", "control",
-    "sim", "estimation", "tuning", "teams", "viz", "scenario",
+    "errors", "output", "geometry", "vehicles", "world", "planning", "trajectory", "control",
+    "sim", "estimation", "optimal", "tuning", "teams", "viz", "scenario", "campaigns",
 }
 
 

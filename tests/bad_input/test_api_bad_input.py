@@ -159,14 +159,14 @@ NAMES = ["", ".", "..", "../x", "/abs", "a/b", "a\\b", ".hidden", " x", "x ", "a
 
 @pytest.mark.parametrize("name", NAMES, ids=[repr(n) for n in NAMES])
 def test_check_name_refuses_what_is_not_one_folder_name(name):
-    from flatpilot.scenario.output import check_name
+    from flatpilot.output import check_name
 
     _raises(InvalidInput, "report name: ", check_name, name, "report name")
 
 
 @pytest.mark.parametrize("name", ["rubble", "window-2", "run_3.1", "Ünïcode", "x" * 100])
 def test_check_name_accepts_plain_folder_names(name):
-    from flatpilot.scenario.output import check_name
+    from flatpilot.output import check_name
 
     assert check_name(name) == name
 
@@ -180,7 +180,7 @@ OUT = [
 
 @pytest.mark.parametrize("target, option, fragment", OUT, ids=[o[0] for o in OUT])
 def test_output_folder_checks(in_workspace, target, option, fragment):
-    from flatpilot.scenario.output import check_output_folder, claim_output_folder
+    from flatpilot.output import check_output_folder, claim_output_folder
 
     for call in (check_output_folder, claim_output_folder):
         before = snapshot(in_workspace)
@@ -189,7 +189,7 @@ def test_output_folder_checks(in_workspace, target, option, fragment):
 
 
 def test_a_user_folder_is_never_claimed(in_workspace):
-    from flatpilot.scenario.output import claim_output_folder
+    from flatpilot.output import claim_output_folder
 
     folder = in_workspace / "user-folder"
     folder.mkdir(exist_ok=True)
@@ -199,7 +199,7 @@ def test_a_user_folder_is_never_claimed(in_workspace):
 
 
 def test_a_garbled_marker_does_not_make_a_folder_flatpilots(in_workspace):
-    from flatpilot.scenario.output import MARKER, check_output_folder
+    from flatpilot.output import MARKER, check_output_folder
 
     folder = in_workspace / "garbled"
     folder.mkdir(exist_ok=True)

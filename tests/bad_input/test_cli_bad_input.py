@@ -170,7 +170,7 @@ def test_out_folder_with_user_files_is_refused_and_left_alone(cli, in_workspace,
 
 def test_a_report_folder_a_user_added_a_file_to_is_not_replaced(cli, in_workspace):
     """A folder flatpilot made, with the marker, but also a file flatpilot did not write."""
-    from flatpilot.scenario.output import claim_output_folder, record_outputs
+    from flatpilot.output import claim_output_folder, record_outputs
 
     folder = claim_output_folder(in_workspace / "old-report")
     (folder / "summary.json").write_text("{}")

@@ -10,7 +10,7 @@ from flatpilot.errors import FileFormatError, InvalidInput
 from flatpilot.scenario import builtin_scenario, builtin_scenario_names, parse_scenario
 from flatpilot.scenario.builtin import builtin_scenario_text
 from flatpilot.scenario import checks, pipeline
-from flatpilot.scenario.output import MARKER, owned_files
+from flatpilot.output import MARKER, owned_files
 
 
 class Searched(Exception):

@@ -3,7 +3,7 @@
 Every subcommand shares the options of :mod:`flatpilot.cli.common` and its exit codes: 0 success,
 1 the mission failed (no path, collision, divergence, missed goal), 2 bad input (one line naming
 the file, table, key or option, never a traceback), 130 interrupted, 3 a bug. Output folders
-follow :mod:`flatpilot.scenario.output`: flatpilot writes only into folders it created, and checks
+follow :mod:`flatpilot.output`: flatpilot writes only into folders it created, and checks
 them before any work. Heavy imports happen inside the subcommands, so ``flatpilot --help``
 answers at once.
 """
@@ -94,7 +94,7 @@ def _scenario(args):
 
 def _out(args, default: str):
     """The output folder: ``--out``, else ``flatpilot-out/<default>``, checked before any work."""
-    from flatpilot.scenario.output import check_name, check_output_folder
+    from flatpilot.output import check_name, check_output_folder
 
     if args.out is not None:
         return check_output_folder(args.out, "--out")
@@ -132,7 +132,7 @@ def _cmd_fly(args) -> int:
 
 
 def _cmd_plan(args) -> int:
-    from flatpilot.scenario.output import claim_output_folder, record_outputs
+    from flatpilot.output import claim_output_folder, record_outputs
     from flatpilot.scenario.pipeline import plan
     from flatpilot.trajectory import to_crazyflie_csv
 

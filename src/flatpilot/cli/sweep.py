@@ -116,7 +116,7 @@ def _checkpoint_spec(path):
 def _sweep(args):
     from flatpilot.campaigns.report import campaign_summary, write_campaign_contents
     from flatpilot.campaigns.runner import PlanningFailed, prepare_campaign, run_campaign
-    from flatpilot.scenario.output import check_name, check_output_folder, claim_output_folder, record_outputs
+    from flatpilot.output import check_name, check_output_folder, claim_output_folder, record_outputs
     from flatpilot.tuning.executors import check_executor_spec
 
     check_executor_spec(args.executor)
@@ -166,7 +166,7 @@ def _clear_own_files(folder: Path) -> None:
     """Remove what flatpilot wrote into ``folder`` before (the files its marker lists), nothing else."""
     import shutil
 
-    from flatpilot.scenario.output import owned_files, write_marker
+    from flatpilot.output import owned_files, write_marker
 
     for name in owned_files(folder) or ():
         path = folder / name
@@ -205,7 +205,7 @@ def run_replay(args) -> int:
     if run >= spec.runs:
         raise InvalidInput(f"--replay: the campaign has runs 0..{spec.runs - 1}, got {run}")
     name = Path(spec.scenario).stem if spec.scenario.endswith(".toml") else spec.scenario
-    from flatpilot.scenario.output import check_output_folder
+    from flatpilot.output import check_output_folder
 
     target = check_output_folder(getattr(args, "out", None) or Path("flatpilot-out") / f"{name}-run-{run}", "--out")
     plan = prepare_campaign(spec)

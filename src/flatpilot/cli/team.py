@@ -13,7 +13,7 @@ built-in world (default ``swarm``) or a scenario file with a ``[team]`` table.
 ``SCENARIO`` is a built-in team scenario (``window_swap``, the default, or ``cluttered_field``;
 see :mod:`flatpilot.teams.scenarios`). Writes ``plan.json`` (status, costs, every robot's
 trajectory), ``scene.json``, ``index.html`` (the interactive viewer) and ``scene.png`` to
-``DIR`` (default ``flatpilot-out/team-<scenario>``; it follows :mod:`flatpilot.scenario.output`
+``DIR`` (default ``flatpilot-out/team-<scenario>``; it follows :mod:`flatpilot.output`
 and is checked before any work). Exit codes (:mod:`flatpilot.cli.common`): 0 every robot flew
 its plan without a box meeting an obstacle or another box, 1 the mission failed (no plan, a
 corner still cut, a contact in flight), 2 bad input (one line on stderr).
@@ -91,7 +91,7 @@ def run_team(args) -> int:
 
 
 def _team(args) -> int:
-    from flatpilot.scenario.output import check_name, check_output_folder
+    from flatpilot.output import check_name, check_output_folder
     from flatpilot.teams import fly_team, plan_team, team_scenario
 
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
@@ -133,7 +133,7 @@ def _verdict(plan, flight, ok) -> str:
 
 
 def _write_report(out: Path, plan, flight, scenario) -> list[Path]:
-    from flatpilot.scenario.output import claim_output_folder, record_outputs
+    from flatpilot.output import claim_output_folder, record_outputs
     from flatpilot.teams import team_scene
 
     claim_output_folder(out, "--out")

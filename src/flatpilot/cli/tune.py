@@ -11,7 +11,7 @@ Writes ``gains.toml`` (read by ``flatpilot fly``; format in :mod:`flatpilot.tuni
 ``convergence.csv``, ``convergence.png``, ``comparison.png`` (held-out flights, default against
 tuned gains) and ``checkpoint.json`` (rewritten every iteration) to ``DIR`` (default
 ``flatpilot-out/tune-<controller>``; with ``--resume``, the checkpoint's folder). ``DIR`` follows
-:mod:`flatpilot.scenario.output` and is checked before any work. A progress bar shows the best
+:mod:`flatpilot.output` and is checked before any work. A progress bar shows the best
 cost. Exit codes (:mod:`flatpilot.cli.common`): 0 done, 2 bad input (one line on stderr),
 130 interrupted (the checkpoint is kept; the message says how to resume).
 
@@ -90,7 +90,7 @@ def run_tune(args) -> int:
 
 
 def _tune(args):
-    from flatpilot.scenario.output import claim_output_folder, record_outputs
+    from flatpilot.output import claim_output_folder, record_outputs
     from flatpilot.tuning.executors import check_executor_spec
 
     check_executor_spec(args.executor)
@@ -161,7 +161,7 @@ def _run_with_progress(args, problem, checkpoint, done):
 
 
 def _report(args, result, out, checkpoint):
-    from flatpilot.scenario.output import record_outputs
+    from flatpilot.output import record_outputs
     from flatpilot.viz.tuning import plot_comparison, plot_convergence
 
     record_outputs(out, ["gains.toml", "convergence.csv", "convergence.png", "comparison.png"])

@@ -8,7 +8,7 @@ path, planned and flown trajectories), ``views.png`` (top and side views), ``tra
 ``flight.mp4`` when ffmpeg is on the PATH; neither without ``animation``), ``limits.png`` (with
 ``[trajectory] method = "time-optimal"``: speed and rotor thrusts of minimum snap and time-optimal
 against the limits), and ``index.html``, the interactive viewer,
-self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
+self-contained and offline, and the marker :data:`~flatpilot.output.MARKER` listing them.
 
 A failed mission still gets its report, with whatever stages produced.
 """
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from flatpilot.errors import InvalidInput
-from flatpilot.scenario.output import check_output_folder, write_marker
+from flatpilot.output import check_output_folder, write_marker
 from flatpilot.viz.scene import jsonable
 
 __all__ = ["write_report", "scene_of", "summary_of"]
@@ -163,7 +163,7 @@ def write_report(report, out_dir, scenario_text: str | None = None, option: str 
 
     The folder is written beside its target and renamed into place, so a failure leaves the old
     report (or nothing). Only a folder flatpilot owns is replaced (see
-    :mod:`flatpilot.scenario.output`).
+    :mod:`flatpilot.output`).
 
     Parameters
     ----------

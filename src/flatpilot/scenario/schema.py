@@ -520,7 +520,7 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
             fields = parse(w, value) if parse else _generic(w, key, value)
             kwargs[key] = _TABLES[key](**fields)
         elif key == "name":
-            from flatpilot.scenario.output import check_name
+            from flatpilot.output import check_name
 
             kwargs[key] = check_name(_string(top, key, value), f"{source}: name")
         elif key == "description":

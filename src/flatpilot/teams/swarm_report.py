@@ -181,7 +181,7 @@ def run_corridor(args, quiet: bool, say) -> int:
     say : callable
         ``say(quiet, *lines)`` prints lines unless quiet.
     """
-    from flatpilot.scenario.output import check_name, check_output_folder
+    from flatpilot.output import check_name, check_output_folder
     from flatpilot.teams.flight import fly_swarm
     from flatpilot.teams.swarm import swarm_problem
     from flatpilot.teams.swarm_planner import plan_swarm
@@ -219,7 +219,7 @@ def run_corridor(args, quiet: bool, say) -> int:
 
 
 def _write(out: Path, plan, flight, name) -> list[Path]:
-    from flatpilot.scenario.output import claim_output_folder, record_outputs
+    from flatpilot.output import claim_output_folder, record_outputs
     from flatpilot.teams.scene import swarm_scene
 
     claim_output_folder(out, "--out")
