@@ -83,6 +83,9 @@ class FlightReport:
     descent_start : float
         When the landing descent begins (s; inf without landing): after it the flight is judged
         against the floor lowered below the pad.
+    payload : PayloadOutcome or None
+        With a ``[payload]`` table: the pair, the load trajectory and the flown histories
+        (:mod:`flatpilot.scenario.payload_mission`); ``trajectory`` and ``result`` are then None.
     """
 
     scenario: object
@@ -102,6 +105,7 @@ class FlightReport:
 
     comparison: object = None
     descent_start: float = np.inf
+    payload: object = None
 
 
 class _Stages:
@@ -345,8 +349,9 @@ def _time_optimal(report, params):
 
 def plan(scenario, *, progress: bool = False) -> FlightReport:
     """Every stage of :func:`fly` up to the trajectory, without flying (quadrotor scenarios)."""
-    if scenario.robot != "quadrotor":
-        raise InvalidInput(f"robot: planning without flying is for quadrotors; fly the {scenario.robot} scenario instead")
+    if scenario.robot != "quadrotor" or scenario.payload is not None:
+        what = "a payload" if scenario.payload is not None else f"the {scenario.robot}"
+        raise InvalidInput(f"robot: planning without flying is for quadrotors; fly {what} scenario instead")
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
@@ -419,6 +424,12 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
             with stages.stage("ground mission"):
                 fly_ground(report)
             return report
+        if scenario.payload is not None:
+            from flatpilot.scenario.payload_mission import fly_payload
+
+            if trajectory is not None:
+                raise InvalidInput(f"{scenario.source}: --trajectory: a payload scenario flies the load trajectory it plans")
+            return fly_payload(report, stages)
         params = _plan_into(report, stages) if trajectory is None else _given_trajectory(report, stages, trajectory)
         if report.trajectory is not None:
             _fly_into(report, stages, params)

@@ -35,7 +35,7 @@ from flatpilot.errors import FileFormatError, InvalidInput
 
 __all__ = [
     "Scenario", "WorldSpec", "VehicleSpec", "MissionSpec", "PlannerSpec", "TrajectorySpec",
-    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "EstimationSpec", "PayloadSpec",
+    "ControllerSpec", "DisturbanceSpec", "SimulationSpec", "EstimationSpec", "PayloadSpec", "WindowSpec",
     "parse_scenario", "load_scenario",
 ]
 
@@ -175,6 +175,49 @@ class EstimationSpec:
 
 
 @dataclass(frozen=True)
+class WindowSpec:
+    """A wall with a rectangular opening the load is flown through (``[payload.window]``).
+
+    The wall stands across the ``[world] bounds`` (the room) at ``x = wall_x``; the opening's
+    corners are ``(y, z)`` pairs. The other keys tune the window planner
+    (:mod:`flatpilot.trajectory.payload_window`).
+
+    Attributes
+    ----------
+    opening_lower, opening_upper : tuple of float
+        ``(y, z)`` corners of the opening (m).
+    wall_x : float
+        Centre of the wall along x (m).
+    duration : float
+        Flight time of the planned trajectory (s).
+    vias : int
+        Free via points of the load.
+    clearance : float
+        Planning margin on every distance (m).
+    start_top : float or None
+        Top edge (m) of the taller opening the planner starts from before lowering it to the
+        real one; None: plan the real opening directly.
+    steps : int
+        Lowering steps from ``start_top`` to the opening's top edge.
+    dt : float
+        Constraint sampling step of the planner (s).
+    max_iter : int
+        Iteration limit of each solve.
+    """
+
+    opening_lower: tuple = (-0.6, 1.0)
+    opening_upper: tuple = (0.6, 1.8)
+    wall_x: float = 0.0
+    duration: float = 3.0
+    vias: int = 4
+    clearance: float = 0.045
+    start_top: float | None = None
+    steps: int = 0
+    dt: float = 0.01
+    max_iter: int = 150
+
+
+@dataclass(frozen=True)
 class PayloadSpec:
     """A load hung from the quadrotor on a cable (:class:`flatpilot.vehicles.payload.PayloadParams`).
 
@@ -189,12 +232,16 @@ class PayloadSpec:
     controller : str
         ``"cable"`` (the geometric controller on the load) or ``"se3"`` (the quadrotor's SE(3) law
         fed the pair's flatness feed-forward).
+    window : WindowSpec or None
+        ``[payload.window]``: fly the load through an opening in a wall (the window planner)
+        instead of searching the world.
     """
 
     mass: float = 0.1
     cable_length: float = 1.0
     load_radius: float = 0.05
     controller: str = "cable"
+    window: WindowSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -445,6 +492,47 @@ def _generic(w, table, d):
     return out
 
 
+_WINDOW_POSITIVE = ("duration", "clearance", "dt")
+_WINDOW_COUNTS = {"vias": 1, "max_iter": 1, "steps": 0}
+
+
+def _window(source, d):
+    """``[payload.window]``: the opening's corners, the wall and the planner's settings."""
+    w = _Where(source, "payload.window")
+    if not isinstance(d, dict):
+        w.fail(None, f"expected a table, got {d!r}")
+    _check_keys(w, d, WindowSpec)
+    out = {}
+    for key, value in d.items():
+        if key in ("opening_lower", "opening_upper"):
+            out[key] = _vector(w, key, value, 2)
+        elif key in ("wall_x", "start_top"):
+            out[key] = float(_number(w, key, value))
+        elif key in _WINDOW_POSITIVE:
+            out[key] = float(_number(w, key, value, positive=True))
+        else:
+            out[key] = int(_number(w, key, value, non_negative=True, integer=True))
+            if out[key] < _WINDOW_COUNTS[key]:
+                w.fail(key, f"expected an integer >= {_WINDOW_COUNTS[key]}, got {value!r}")
+    spec = WindowSpec(**out)
+    for axis, lo, hi in zip("yz", spec.opening_lower, spec.opening_upper):
+        if not lo < hi:
+            w.fail("opening_upper", f"the opening's {axis} must rise from opening_lower to opening_upper, "
+                                    f"got {lo:g} and {hi:g}")
+    if spec.start_top is not None and spec.start_top < spec.opening_upper[1]:
+        w.fail("start_top", f"expected at least the opening's top edge {spec.opening_upper[1]:g} m, got {spec.start_top:g}")
+    return spec
+
+
+def _payload(source, w, d):
+    """``[payload]``: the load's numbers and an optional ``[payload.window]``."""
+    window = d.get("window")
+    out = _generic(w, "payload", {k: v for k, v in d.items() if k != "window"})
+    if window is not None:
+        out["window"] = _window(source, window)
+    return out
+
+
 _ESTIMATION_RATES = ("position_rate", "heading_rate", "landmark_rate", "max_range")
 _ESTIMATION_NOISES = ("position_noise", "position_latency", "heading_noise", "slip", "range_noise", "bearing_noise")
 
@@ -516,7 +604,8 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
                 top.fail(key, "expected a table")
             w = _Where(source, key)
             _check_keys(w, value, _TABLES[key])
-            parse = {"world": _world, "vehicle": _vehicle, "mission": _mission, "estimation": _estimation}.get(key)
+            parse = {"world": _world, "vehicle": _vehicle, "mission": _mission, "estimation": _estimation,
+                     "payload": lambda where, d: _payload(source, where, d)}.get(key)
             fields = parse(w, value) if parse else _generic(w, key, value)
             kwargs[key] = _TABLES[key](**fields)
         elif key == "name":
@@ -534,6 +623,8 @@ def parse_scenario(text: str, source: str = "<scenario>", base_dir=None) -> Scen
     _check_mission_points(source, kwargs)
     scenario = Scenario(**kwargs)
     _check_filter_robot(source, scenario)
+    if scenario.payload is not None and scenario.robot != "quadrotor":
+        _Where(source, "payload").fail(None, f"a load hangs from a quadrotor; this scenario's robot is {scenario.robot!r}")
     return _resolve_paths(scenario, Path(base_dir) if base_dir else None)
 
 
