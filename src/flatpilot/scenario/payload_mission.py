@@ -88,6 +88,8 @@ class PayloadOutcome:
         Flown clearance (m) of the quadrotor sphere, the load sphere and the cable at each step.
     window_plan : WindowPlan or None
         The window planner's answer (window missions).
+    min_tension : float
+        The lowest tension the load trajectory is planned with (N).
     """
 
     params: object
@@ -97,6 +99,7 @@ class PayloadOutcome:
     flight: object = None
     clearance: np.ndarray | None = None
     window_plan: object = None
+    min_tension: float = 0.0
 
 
 def pair_clearances(world, x_quad, x_load, quad_radius: float, load_radius: float) -> np.ndarray:
@@ -232,7 +235,7 @@ def _validate(report):
                                f"touches an obstacle or the bounds ({bodies})")
     if s.payload.window is None and s.mission.waypoints:
         raise InvalidInput(f"{s.source}: [mission] waypoints: the payload mission flies from start to the drop-off")
-    return PayloadOutcome(params, quad_radius, goal)
+    return PayloadOutcome(params, quad_radius, goal, min_tension=_TENSION_FRACTION * params.load_mass * params.quad.gravity)
 
 
 def _refuse_unsupported(s):
@@ -374,8 +377,8 @@ def _within_limits(report, outcome, waypoints, durations, factor):
     spec = s.trajectory
     for _ in range(_SLOWDOWNS + 1):
         ref = _stop_and_go(waypoints, factor * durations, spec.order, s.mission.yaw)
-        feas = payload_feasibility(ref, params, min_tension=_TENSION_FRACTION * params.load_mass * params.quad.gravity,
-                                   max_tilt=spec.max_tilt, max_body_rate=spec.max_body_rate)
+        feas = payload_feasibility(ref, params, min_tension=outcome.min_tension, max_tilt=spec.max_tilt,
+                                   max_body_rate=spec.max_body_rate)
         if feas:
             return ref, factor
         factor *= _SLOWDOWN

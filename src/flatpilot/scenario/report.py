@@ -9,6 +9,8 @@ path, planned and flown trajectories), ``views.png`` (top and side views), ``tra
 ``[trajectory] method = "time-optimal"``: speed and rotor thrusts of minimum snap and time-optimal
 against the limits), and ``index.html``, the interactive viewer,
 self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
+A payload mission writes its own set (:mod:`flatpilot.scenario.payload_report`): the load's
+trajectory, tension and cable angle, the cable and the load in the viewer.
 
 A failed mission still gets its report, with whatever stages produced.
 """
@@ -65,6 +67,10 @@ def scene_of(report, max_samples: int = 4000) -> dict:
     """
     from flatpilot.viz import scene as build
 
+    if report.payload is not None:
+        from flatpilot.scenario.payload_report import payload_scene
+
+        return payload_scene(report, max_samples)
     s = report.scenario
     res = report.result
     keep = None if res is None else np.unique(np.linspace(0, len(res.time) - 1, min(max_samples, len(res.time))).astype(int))
@@ -128,6 +134,11 @@ def _write_contents(report, folder: Path, scenario_text: str | None, animation: 
 
     if scenario_text:
         (folder / "scenario.toml").write_text(scenario_text)
+    if report.payload is not None:
+        from flatpilot.scenario.payload_report import write_payload_contents
+
+        write_payload_contents(report, folder, animation)
+        return
     if report.trajectory is not None:
         from flatpilot.trajectory import to_crazyflie_csv
 

@@ -20,13 +20,17 @@ Format
           "path": [[x, y, z], ...],
           "planned": {"t": [...], "p": [[x, y, z], ...]},
           "flown": {"t": [...], "p": [[x, y, z], ...], "q": [[qx, qy, qz, qw], ...]},
+          "load": {"t": [...], "p": [[x, y, z], ...]},
+          "load_radius": float,
       }, ...],
       "status": str,
     }
 
 Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``boxes``,
 ``polytopes``, ``markers`` and ``robots`` (empty), ``status`` (``""``). In a robot, ``name``,
-``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional. A
+``arm_length`` and ``frame`` are required; ``path``, ``planned``, ``flown`` and ``load`` are
+optional. ``load`` is a load hanging from the robot on a cable (flown positions of the load, m);
+it is drawn as a ball of ``load_radius`` (m, default 0.05) and a cable from the vehicle. A
 ``"ground"`` robot (unicycle, car) is drawn as a chassis of half-length ``arm_length`` pointing
 along its body x axis; a quadrotor (``"+"`` or ``"x"``, rotor layout as in the vehicle
 conventions) as its arms and rotors. Markers' ``radius`` (m) defaults to 0.1; a marker's optional ``robot`` (index)
@@ -73,7 +77,7 @@ __all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_ti
            "jsonable"]
 
 _SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
-_ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
+_ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown", "load", "load_radius"}
 _FRAMES = ("+", "x", "ground")
 
 
@@ -91,8 +95,8 @@ def validate_scene(scene) -> dict:
         A new scene with every optional key present and every array a numpy float array:
         ``bounds (6,)``, ``boxes (M, 6)``, polytope ``vertices (V, 3)`` (faces lists of int),
         marker ``position (3,)``, robot ``path (P, 3)``, ``planned`` ``t (K,)``, ``p (K, 3)``,
-        ``flown`` ``t (K,)``, ``p (K, 3)``, ``q (K, 4)`` (normalized). Absent robot series are
-        ``None``.
+        ``flown`` ``t (K,)``, ``p (K, 3)``, ``q (K, 4)`` (normalized), ``load`` ``t (K,)``,
+        ``p (K, 3)``, ``load_radius`` a float. Absent robot series are ``None``.
 
     Raises
     ------
@@ -164,7 +168,7 @@ def downsample_scene(scene, max_samples: int = 4000) -> dict:
     """
     scene = validate_scene(scene)
     for robot in scene["robots"]:
-        for key in ("planned", "flown"):
+        for key in ("planned", "flown", "load"):
             series = robot[key]
             if series is not None:
                 idx = downsample_indices(series["t"], max_samples)
@@ -185,7 +189,7 @@ def scene_time_range(scene) -> tuple[float, float]:
     tuple of float
         ``(t0, t1)``; ``(0.0, 0.0)`` when no robot has a time series.
     """
-    stamps = [s["t"][[0, -1]] for r in scene["robots"] for s in (r["planned"], r["flown"]) if s is not None]
+    stamps = [s["t"][[0, -1]] for r in scene["robots"] for s in (r["planned"], r["flown"], r["load"]) if s is not None]
     if not stamps:
         return 0.0, 0.0
     stamps = np.concatenate(stamps)
@@ -345,7 +349,16 @@ def _check_robot(name, value):
         "path": path,
         "planned": _check_series(f'{name}["planned"]', value.get("planned"), {"t": None, "p": 3}),
         "flown": _check_series(f'{name}["flown"]', value.get("flown"), {"t": None, "p": 3, "q": 4}),
+        "load": _check_series(f'{name}["load"]', value.get("load"), {"t": None, "p": 3}),
+        "load_radius": _check_load_radius(f'{name}["load_radius"]', value.get("load_radius", 0.05)),
     }
+
+
+def _check_load_radius(name, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not np.isfinite(value) \
+            or value <= 0:
+        raise InvalidInput(f"{name}: expected a finite positive number (m), got {value!r}")
+    return float(value)
 
 
 def _check_series(name, value, columns):
@@ -517,7 +530,8 @@ def marker(name: str, position, radius: float = 0.1, robot: int | None = None) -
     return out
 
 
-def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, flown=None) -> dict:
+def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, flown=None, load=None,
+          load_radius: float | None = None) -> dict:
     """A robot of the scene with its optional path, planned and flown series.
 
     Parameters
@@ -534,12 +548,20 @@ def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, 
         Planned positions (m) at times (s).
     flown : (t (K,), p (K, 3), q (K, 4)), optional
         Flown positions (m) and quaternions ``[x, y, z, w]`` at times (s).
+    load : (t (K,), p (K, 3)), optional
+        Flown positions (m) of a load hanging from the robot on a cable, at times (s).
+    load_radius : float, optional
+        The load's radius (m), with ``load``.
 
     Returns
     -------
     dict
     """
     out = {"name": name, "arm_length": float(arm_length), "frame": frame}
+    if load is not None:
+        out["load"] = dict(zip(("t", "p"), load))
+        if load_radius is not None:
+            out["load_radius"] = float(load_radius)
     if path is not None:
         out["path"] = path
     if planned is not None:

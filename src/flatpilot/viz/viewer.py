@@ -4,16 +4,16 @@ The page embeds the scene (see :mod:`flatpilot.viz.scene`) as JSON and a small r
 own on an HTML canvas: no network, no external file. It shows the obstacles (shaded, depth
 sorted), a ground grid with axis labels, each robot's search path, planned and flown
 trajectories, the markers, and the vehicle (arms and rotors, oriented by the flown quaternion)
-at the current time, with play/pause, a time slider and a legend. Mouse: drag to orbit,
-shift-drag or right-drag to pan, wheel to zoom, double-click to frame the world again;
-keyboard: space plays or pauses, arrows step the time. *See-through* draws the obstacles
-translucent, to follow a flight inside a maze or under a ceiling.
+at the current time, with the load and its cable when the scene has one, with play/pause, a
+time slider and a legend. Mouse: drag to orbit, shift-drag or right-drag to pan, wheel to zoom,
+double-click to frame the world again; keyboard: space plays or pauses, arrows step the time.
+*See-through* draws the obstacles translucent, to follow a flight inside a maze or under a ceiling.
 
 Scripts can drive the page through ``window.flatpilotViewer``: ``setTime(t)``, ``time()``,
 ``timeRange``, ``play()``, ``pause()``, ``isPlaying()``, ``vehiclePosition(i=0)`` (m),
-``vehicleRotation(i=0)`` (rotation matrix, body to world, as rows),
-``camera()``, ``setCamera({azimuth, elevation, distance, target})``, ``setSeeThrough(on)``,
-``stats()``.
+``vehicleRotation(i=0)`` (rotation matrix, body to world, as rows), ``loadPosition(i=0)`` (m;
+null without a load), ``camera()``, ``setCamera({azimuth, elevation, distance, target})``,
+``setSeeThrough(on)``, ``stats()``.
 
 Examples
 --------
@@ -181,9 +181,11 @@ def _jsonable(scene: dict) -> dict:
 
 def _robot_jsonable(robot: dict) -> dict:
     out = dict(robot)
+    if robot["load"] is None:  # a robot without a load is written as before
+        del out["load"], out["load_radius"]
     if robot["path"] is not None:
         out["path"] = np.round(robot["path"], 6).tolist()
-    for key in ("planned", "flown"):
+    for key in ("planned", "flown", "load"):
         if robot[key] is not None:
             out[key] = {k: np.round(v, _DECIMALS[k]).tolist() for k, v in robot[key].items()}
     return out

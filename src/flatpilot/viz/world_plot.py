@@ -34,6 +34,7 @@ OBSTACLE_RGB = np.array([124, 138, 156]) / 255
 LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 ROBOT_COLORS = [("#1c7ed6", "#e8590c"), ("#7048e8", "#2b8a3e"), ("#0c8599", "#c2255c"), ("#5f3dc4", "#e67700")]
 PATH_COLOR = "#6c757d"
+LOAD_COLOR = "#f59f00"
 MARKER_COLORS = ["#2f9e44", "#f08c00", "#1098ad", "#ae3ec9", "#d6336c"]
 
 _BOX_FACES = (  # corner indices (bit 0: x max, bit 1: y max, bit 2: z max) and outward normal
@@ -249,6 +250,8 @@ class _AnimationFrames:
                 trail = self.project(np.vstack([flown["p"][:k], pose[0]]))
                 parts["trail"].set_data(trail[:, 0], trail[:, 1])
             segments, polygons, colors = _vehicle_geometry(robot, *pose, self.scale)
+            if robot["load"] is not None:
+                segments, polygons, colors = _with_load(robot, t, pose[0], segments, polygons, colors)
             parts["lines"].set_segments([self.project(seg) for seg in segments])
             parts["shapes"].set_verts([self.project(poly) for poly in polygons])
             parts["shapes"].set_facecolors(colors)
@@ -346,16 +349,17 @@ def _series_styles(index):
         "path": {"color": PATH_COLOR, "ls": "--", "lw": 1.3, "marker": "o", "ms": 3, "zorder": 3},
         "planned": {"color": planned, "ls": (0, (5, 3)), "lw": 1.6, "zorder": 3.2},
         "flown": {"color": flown, "lw": 2.2, "zorder": 3.1},
+        "load": {"color": LOAD_COLOR, "lw": 1.6, "zorder": 3.05},
     }
 
 
 def _robot_series(scene):
     """(key, points (K, 3), style, label) for each drawn line, in drawing order."""
     many = len(scene["robots"]) > 1
-    names = {"path": "search path", "planned": "planned", "flown": "flown"}
+    names = {"path": "search path", "planned": "planned", "flown": "flown", "load": "load (flown)"}
     for i, robot in enumerate(scene["robots"]):
         styles = _series_styles(i)
-        for key in ("path", "planned", "flown"):
+        for key in ("path", "planned", "flown", "load"):
             data = robot[key]
             if data is not None:
                 points = data if key == "path" else data["p"]
@@ -472,6 +476,16 @@ def _pose_at(robot, t):
     q0, q1 = series["q"][k], series["q"][k1]
     q = (1 - w) * q0 + w * (1.0 if q0 @ q1 >= 0 else -1.0) * q1
     return p, quat_to_rotmat(q / np.linalg.norm(q))
+
+
+def _with_load(robot, t, p, segments, polygons, colors):
+    """The vehicle's drawing with the cable from ``p`` to the load at time ``t`` and the load's ring."""
+    load = robot["load"]
+    q = np.array([np.interp(t, load["t"], load["p"][:, k]) for k in range(3)])
+    a = np.linspace(0, 2 * np.pi, 16)
+    ring = q + robot["load_radius"] * np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+    return (np.concatenate([np.asarray(segments).reshape(-1, 2, 3), [[p, q]]]), [*polygons, ring],
+            [*colors, LOAD_COLOR])
 
 
 def _vehicle_geometry(robot, p, R, scale):

@@ -17,6 +17,8 @@
     { planned: "#5f3dc4", flown: "#e67700" }
   ];
   var PATH_COLOR = "#6c757d";
+  var LOAD_COLOR = "#f59f00";
+  var CABLE_COLOR = "#343a40";
   var MARKER_COLORS = ["#2f9e44", "#f08c00", "#1098ad", "#ae3ec9", "#d6336c"];
   var FOV_Y = 40 * Math.PI / 180;
   var CHUNK = 24;
@@ -223,6 +225,8 @@
       planned: r.planned ? makeLine(r.planned.p, r.planned.t) : null,
       flown: r.flown ? makeLine(r.flown.p, r.flown.t) : null,
       quat: r.flown ? r.flown.q : null,
+      load: r.load ? makeLine(r.load.p, r.load.t) : null,
+      loadRadius: r.load_radius || 0.05,
       motion: motion ? (r.flown ? "flown" : "planned") : null,
       rest: r.path ? r.path[0] : null
     };
@@ -231,7 +235,7 @@
   function findTimeRange(list) {
     var lo = Infinity, hi = -Infinity;
     list.forEach(function (r) {
-      [r.planned, r.flown].forEach(function (s) {
+      [r.planned, r.flown, r.load].forEach(function (s) {
         if (s) { lo = Math.min(lo, s.t[0]); hi = Math.max(hi, s.t[s.n - 1]); }
       });
     });
@@ -341,6 +345,15 @@
       line.xyz[3 * k1 + 2] - line.xyz[3 * k + 2]) / dt : 0;
     var q = robot.quat ? quatAt(robot.quat, k, at.w) : [0, 0, 0, 1];
     return { p: p, R: rotmat(q), k: k, speed: speed };
+  }
+
+  /* The load's position at time t (linear between its samples), or null without a load. */
+  function loadAt(robot, t) {
+    var line = robot.load;
+    if (!line) { return null; }
+    var at = locate(line.t, line.n, t), k = at.k, k1 = Math.min(k + 1, line.n - 1), p = [0, 0, 0];
+    for (var i = 0; i < 3; i++) { p[i] = (1 - at.w) * line.xyz[3 * k + i] + at.w * line.xyz[3 * k1 + i]; }
+    return p;
   }
 
   function rotorDirections(frame) {
@@ -626,7 +639,27 @@
       robot.current = ps;
       var s = project(ps.p);
       if (s) { items.push({ depth: s[2] - 1e-3 * diag, draw: drawVehicle, robot: robot, pose: ps }); }
+      var load = loadAt(robot, state.t), sl = load ? project(load) : null;
+      if (sl) { items.push({ depth: Math.min(sl[2], s ? s[2] : sl[2]) - 2e-3 * diag, draw: drawLoad, robot: robot, pose: ps, load: load }); }
     });
+  }
+
+  /* The cable from the vehicle's centre to the load, and the load as a shaded ball of its true radius. */
+  function drawLoad(item) {
+    var p = item.pose.p, q = item.load, s = project(q);
+    strokeSegments([[p, q]], CABLE_COLOR, 1.5);
+    if (!s) { return; }
+    var r = Math.max(2.5, view.focal * item.robot.loadRadius / s[2]);
+    var g = ctx.createRadialGradient(s[0] - 0.35 * r, s[1] - 0.35 * r, 0.1 * r, s[0], s[1], r);
+    g.addColorStop(0, "#ffe8a3");
+    g.addColorStop(1, LOAD_COLOR);
+    ctx.fillStyle = g;
+    ctx.strokeStyle = "#a05a00";
+    ctx.lineWidth = 1;
+    ctx.beginPath();
+    ctx.arc(s[0], s[1], r, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
   }
 
   function drawVehicle(item) {
@@ -693,6 +726,7 @@
       waypointItems(items, robot.waypoints);
       lineItems(items, robot.planned, { color: c.planned, width: 1.75, alpha: 0.95, dash: [7, 5], bias: -bias }, null);
       lineItems(items, robot.flown, { color: c.flown, width: 2.75, alpha: 1, bias: 0 }, flownSplit(robot));
+      lineItems(items, robot.load, { color: LOAD_COLOR, width: 2, alpha: 0.9, bias: 0 }, null);
     });
   }
 
@@ -825,6 +859,10 @@
       if (r.path) { rows.push(legendRow(lineSwatch(PATH_COLOR, true, 2), who + "search path")); }
       if (r.planned) { rows.push(legendRow(lineSwatch(c.planned, true, 2), who + "planned")); }
       if (r.flown) { rows.push(legendRow(lineSwatch(c.flown, false, 3), who + "flown")); }
+      if (r.load) {
+        rows.push(legendRow(lineSwatch(LOAD_COLOR, false, 2), who + "load (flown)"));
+        rows.push(legendRow(lineSwatch(CABLE_COLOR, false, 1.5), who + "cable"));
+      }
       if (robots[i].current) {
         var scale = robots[i].scale > 1 ? " (drawn \u00d7" + robots[i].scale + ")" : "";
         var icon = r.frame === "ground" ? "fp-ground" : "fp-quad";
@@ -925,6 +963,10 @@
       vehicleRotation: function (i) {
         var r = robots[i || 0], ps = r ? pose(r, state.t) : null;
         return ps ? ps.R.map(function (row) { return row.slice(); }) : null;
+      },
+      loadPosition: function (i) {
+        var r = robots[i || 0], p = r ? loadAt(r, state.t) : null;
+        return p ? p.slice() : null;
       },
       camera: function () { return { azimuth: camera.azimuth, elevation: camera.elevation, distance: camera.distance, target: camera.target.slice() }; },
       setCamera: function (c) {
