@@ -34,6 +34,23 @@ GROUND = {
     "mission": {"start": [1.0, 5.0, 0.0], "goal": [15.2, 6.5, 0.0]},
 }
 
+#: A valid payload scenario: a load carried over a low wall (a window scenario adds [payload.window]).
+PAYLOAD = {
+    "": {"name": "payload-case"},
+    "world": {"bounds": [0, 6, 0, 4, 0, 3], "boxes": [[2.5, 3.0, 0.0, 4.0, 0.0, 1.0]]},
+    "vehicle": {"preset": "hummingbird", "radius": 0.2},
+    "mission": {"start": [1.0, 2.0, 1.0], "goal": [5.0, 2.0, 1.0], "landing_tolerance": 0.05},
+    "payload": {"mass": 0.1, "cable_length": 0.5, "load_radius": 0.05},
+}
+#: The changes that make PAYLOAD a window mission: the room alone, a wall at x = 3 m with an opening.
+WINDOW = {"world": {"boxes": DROP}, "payload.window": {"opening_lower": [1.4, 0.8], "opening_upper": [2.6, 1.8],
+                                                          "wall_x": 3.0}}
+
+
+def _window(**window):
+    """WINDOW with the ``[payload.window]`` keys changed."""
+    return {**WINDOW, "payload.window": {**WINDOW["payload.window"], **window}}
+
 
 def _value(v) -> str:
     if isinstance(v, bool):
@@ -229,6 +246,45 @@ GROUND_SCENARIOS = [
     ("ground-start-outside", {"mission": {"start": [-3.0, 5.0, 0.0]}}, "mission.start: [-3.0, 5.0, 0.0] is outside the map", InvalidInput),
     ("ground-goal-in-shelf", {"mission": {"goal": [2.8, 2.0, 0.0]}}, "mission.goal: [2.8, 2.0, 0.0] is inside an obstacle", InvalidInput),
     ("ground-world-3d", {"world": {"builtin": "window"}}, "world.builtin: a ground robot needs a 2-D map", InvalidInput),
+]
+
+# (id, changes on PAYLOAD, fragment, error): a load on a cable
+PAYLOAD_SCENARIOS = [
+    ("payload-length-zero", {"payload": {"cable_length": 0}}, "[payload] cable_length: expected a positive number", InvalidInput),
+    ("payload-length-negative", {"payload": {"cable_length": -0.5}}, "[payload] cable_length: expected a positive", InvalidInput),
+    ("payload-mass-zero", {"payload": {"mass": 0}}, "[payload] mass: expected a positive number", InvalidInput),
+    ("payload-mass-negative", {"payload": {"mass": -0.1}}, "[payload] mass: expected a positive number", InvalidInput),
+    ("payload-overload", {"payload": {"mass": 10.0}}, "[payload] mass: the quadrotor and a 10 kg load weigh", InvalidInput),
+    ("payload-unknown-key", {"payload": {"length": 1.0}}, "[payload] unknown key 'length'", InvalidInput),
+    ("payload-on-a-ground-robot", {"": {"robot": "unicycle"}}, "[payload] a load hangs from a quadrotor", InvalidInput),
+    ("payload-polytope-world", {"world": {"bounds": DROP, "boxes": DROP, "builtin": "rubble"}},
+     "[world]: the payload mission measures clearances exactly against boxes", InvalidInput),
+    ("payload-land", {"mission": {"land": True}}, "[mission] land: a payload mission holds the load", InvalidInput),
+    ("payload-filter", {"estimation": {"filter": "ekf"}}, "[estimation] filter: the payload loop", InvalidInput),
+    ("payload-gusts", {"disturbances": {"gust_std": 0.2}}, "[disturbances] gust_std: the payload loop", InvalidInput),
+    ("payload-sampling-planner", {"planner": {"algorithm": "rrtstar"}}, "[planner] algorithm: the payload mission",
+     InvalidInput),
+    ("payload-order-low", {"trajectory": {"order": 3}}, "[trajectory] order: the load trajectory must be C^6", InvalidInput),
+    ("payload-start-in-wall", {"mission": {"start": [2.75, 2.0, 0.5]}}, "mission.start: the load hanging still",
+     InvalidInput),
+    ("payload-goal-under-ceiling", {"mission": {"goal": [5.0, 2.0, 2.6]}}, "mission.goal: the load hanging still",
+     InvalidInput),
+    ("payload-window-unknown-key", _window(height=1.0), "[payload.window] unknown key 'height'", InvalidInput),
+    ("payload-window-vias-zero", _window(vias=0), "[payload.window] vias: expected an integer >= 1", InvalidInput),
+    ("payload-window-duration-zero", _window(duration=0), "[payload.window] duration: expected a positive", InvalidInput),
+    ("payload-window-inverted", _window(opening_upper=[2.6, 0.5]), "[payload.window] opening_upper: the opening's z",
+     InvalidInput),
+    ("payload-window-outside", _window(opening_upper=[4.5, 1.8]), "[payload.window] opening_lower: the opening",
+     InvalidInput),
+    ("payload-window-smaller-than-the-quadrotor", _window(opening_lower=[1.8, 1.0], opening_upper=[2.15, 1.35]),
+     "[payload.window] opening_upper: the opening's smaller side, 0.35 m, does not pass the quadrotor", InvalidInput),
+    ("payload-window-smaller-than-the-load", {**_window(opening_lower=[1.7, 1.0], opening_upper=[2.3, 1.6]),
+                                              "payload": {"load_radius": 0.35}},
+     "does not pass the load (0.7 m across)", InvalidInput),
+    ("payload-window-no-room", {**WINDOW, "world": {"bounds": DROP, "boxes": DROP, "builtin": "window"}},
+     "[world] bounds: a window mission's world is a room", InvalidInput),
+    ("payload-window-wall-outside", _window(wall_x=7.0), "[payload.window] wall_x: 7 m is not inside the room",
+     InvalidInput),
 ]
 
 # (id, bytes of the scenario file, fragment, error): files that are not scenarios at all

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cases import BASE, GROUND, GROUND_SCENARIOS, RAW_SCENARIOS, SCENARIOS, SENTINEL, scenario_text
+from cases import BASE, GROUND, GROUND_SCENARIOS, PAYLOAD, PAYLOAD_SCENARIOS, RAW_SCENARIOS, SCENARIOS, SENTINEL, scenario_text
 from conftest import snapshot
 from flatpilot.errors import FileFormatError, FlatpilotError, InvalidInput
 
@@ -19,14 +19,15 @@ def _raises(error, fragment, call, *args, **kwargs):
     assert fragment in message and "\n" not in message, (fragment, message)
 
 
-@pytest.mark.parametrize("case, changes, fragment, error", SCENARIOS + GROUND_SCENARIOS,
-                         ids=[c[0] for c in SCENARIOS + GROUND_SCENARIOS])
+@pytest.mark.parametrize("case, changes, fragment, error", SCENARIOS + GROUND_SCENARIOS + PAYLOAD_SCENARIOS,
+                         ids=[c[0] for c in SCENARIOS + GROUND_SCENARIOS + PAYLOAD_SCENARIOS])
 def test_load_and_fly_raise_before_any_work(in_workspace, case, changes, fragment, error):
     from flatpilot.scenario import load_scenario
     from flatpilot.scenario.pipeline import fly
 
     path = in_workspace / f"api-{case}.toml"
-    path.write_text(scenario_text(changes, GROUND if case.startswith("ground-") else BASE), encoding="utf-8")
+    base = GROUND if case.startswith("ground-") else PAYLOAD if case.startswith("payload-") else BASE
+    path.write_text(scenario_text(changes, base), encoding="utf-8")
     before = snapshot(in_workspace)
     _raises(error, fragment, lambda: fly(load_scenario(path)))
     assert snapshot(in_workspace) == before

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from cases import GROUND, GROUND_SCENARIOS, RAW_SCENARIOS, SCENARIOS, SENTINEL, scenario_text
+from cases import GROUND, GROUND_SCENARIOS, PAYLOAD, PAYLOAD_SCENARIOS, RAW_SCENARIOS, SCENARIOS, SENTINEL, scenario_text
 
 
 def _one_error_line(err: str, fragment: str):
@@ -44,6 +44,16 @@ def test_fly_refuses_a_bad_ground_scenario(cli, in_workspace, case, changes, fra
     code, _, err = cli("fly", path.name, "--quiet")
     assert code == 2
     _one_error_line(err, fragment)
+
+
+@pytest.mark.parametrize("case, changes, fragment, error", PAYLOAD_SCENARIOS, ids=[c[0] for c in PAYLOAD_SCENARIOS])
+def test_fly_refuses_a_bad_payload_scenario(cli, in_workspace, case, changes, fragment, error):
+    path = in_workspace / f"{case}.toml"
+    path.write_text(scenario_text(changes, PAYLOAD), encoding="utf-8")
+    code, _, err = cli("fly", path.name, "--quiet")
+    assert code == 2
+    _one_error_line(err, fragment)
+    assert f"{case}.toml: " in err
 
 
 @pytest.mark.parametrize("command", ["fly", "plan"])
@@ -101,6 +111,7 @@ MISC = [
     (["fly", "missing.toml"], "no such file 'missing.toml'"),
     (["fly", "folder.json"], "folder.json: is a folder"),
     (["plan", "missing.toml"], "no such file 'missing.toml'"),
+    (["plan", "payload"], "fly a payload scenario instead"),
     (["worlds", "atlantis"], "atlantis"),
     (["view", "."], "no index.html"),
     (["view", "nowhere"], "nowhere: no index.html"),

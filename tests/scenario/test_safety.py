@@ -133,7 +133,8 @@ def test_gains_identity_refuses_the_wrong_vehicle_unless_allowed(tmp_path):
         pipeline.build_controller(ControllerSpec(gains_file=str(path)), heavier)
 
 
-@pytest.mark.parametrize("name", [n for n in builtin_scenario_names() if builtin_scenario(n).robot == "quadrotor"])
+@pytest.mark.parametrize("name", [n for n in builtin_scenario_names()
+                                  if builtin_scenario(n).robot == "quadrotor" and builtin_scenario(n).payload is None])
 def test_every_template_shows_the_gains_file_line(tmp_path, name):
     from flatpilot.control import SE3Controller
     from flatpilot.tuning.gains import save_gains
