@@ -216,9 +216,15 @@ def test_the_hanging_pair_world_is_clear_exactly_where_the_hanging_stack_is():
     from flatpilot.vehicles.payload import PayloadParams
     from flatpilot.world import Bounds, Box, World
 
+    from flatpilot.scenario.payload_mission import PayloadOutcome, _search_reach
+
     world = World(Bounds([0, 0, 0], [6, 6, 4]), [Box([1, 1, 0], [2, 3, 1.5]), Box([3, 2, 2.5], [5, 3, 3])])
     params = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=0.7)
-    search = _hanging_world(world, params, 0.3)
+    s = parse_scenario("[mission]\nstart = [1, 1, 1]\ngoal = [2, 2, 1]\n[planner]\nsafety_margin = 0.0\n"
+                       "[trajectory]\na_max = 0.0001\n")
+    outcome = PayloadOutcome(params, 0.3, np.zeros(3))
+    assert _search_reach(s, outcome) == pytest.approx(0.3, abs=1e-4)
+    search = _hanging_world(s, world, outcome)
     rng = np.random.default_rng(3)
     p = rng.uniform([0.5, 0.5, 0.4], [5.5, 5.5, 2.9], (2000, 3))
     lo, hi = world.box_arrays()

@@ -216,3 +216,26 @@ def test_a_missing_chromium_fails_under_ci_and_skips_elsewhere(tmp_path):
         outcomes[ci] = (proc.returncode, proc.stdout)
     assert outcomes["1"][0] == 1 and "required under CI" in outcomes["1"][1]
     assert outcomes[""][0] == 0 and "skipped" in outcomes[""][1]
+
+
+def test_a_load_on_its_cable_is_drawn_and_follows_the_slider(browser, tmp_path):
+    """A scene with a load: no script error, the legend names load and cable, the hook reads the
+    load's flown samples, and the load's colour appears where the load is drawn."""
+    from flatpilot.viz.scene import build_scene, robot
+
+    t = np.linspace(0.0, 4.0, 201)
+    quad = np.column_stack([np.linspace(1, 5, t.size), np.full(t.size, 2.0), np.full(t.size, 2.0)])
+    load = quad - [0.3 * np.sin(t[-1] / 4), 0.0, 0.9]
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (t.size, 1))
+    scene = build_scene("load", [0, 6, 0, 4, 0, 3], boxes=[[3.0, 3.2, 0.0, 4.0, 0.0, 0.6]],
+                        robots=[robot("hummingbird", 0.17, "x", flown=(t, quad, quat), load=(t, load), load_radius=0.15)])
+    browser.open(write_viewer(scene, tmp_path))
+    assert browser.evaluate("window.flatpilotViewer && window.flatpilotViewer.ready") is True
+    legend = browser.evaluate("document.getElementById('fp-legend').innerText")
+    assert "load (flown)" in legend and "cable" in legend
+    for k in (0, 100, 200):
+        browser.evaluate(f"window.flatpilotViewer.setTime({float(t[k])!r})")
+        np.testing.assert_allclose(browser.evaluate("window.flatpilotViewer.loadPosition()"), load[k], atol=1e-3)
+    rgb = np.asarray(browser.screenshot().convert("RGB")).astype(int)
+    assert np.count_nonzero(np.abs(rgb - [245, 159, 0]).sum(axis=-1) < 40) > 50      # the load's orange
+    _assert_no_script_error(browser)

@@ -186,10 +186,11 @@ def fly_payload(report, stages):
     s = report.scenario
     with stages.stage("world"):
         outcome = _validate(report)
+        search_world = _hanging_world(s, report.world, outcome) if s.payload.window is None else None
     report.payload = outcome
     if s.payload.window is None:
         with stages.stage("search"):
-            waypoints = _search(report, outcome)
+            waypoints = _search(report, outcome, search_world)
         if waypoints is None:
             return report
         with stages.stage("trajectory"):
@@ -233,7 +234,7 @@ def _validate(report):
             bodies = ", ".join(b for b, c in zip(BODIES, cl) if c <= 0)
             raise InvalidInput(f"{s.source}: {name}: the load hanging still at {p.tolist()} on its {L:g} m cable "
                                f"touches an obstacle or the bounds ({bodies})")
-    if s.payload.window is None and s.mission.waypoints:
+    if s.mission.waypoints:
         raise InvalidInput(f"{s.source}: [mission] waypoints: the payload mission flies from start to the drop-off")
     return PayloadOutcome(params, quad_radius, goal, min_tension=_TENSION_FRACTION * params.load_mass * params.quad.gravity)
 
@@ -286,34 +287,39 @@ def _window_world(s, quad_radius):
 
 
 # ---------------------------------------------------------------------------------------------
-def _hanging_world(world, params, reach):
-    """The world the load's centre must avoid by ``reach`` so the hanging pair stays clear.
+def _search_reach(s, outcome):
+    """How far (m) the load's centre keeps from the hanging-pair world: the larger body and the swing."""
+    params = outcome.params
+    return max(outcome.quad_radius, params.load_radius) + params.cable_length * s.trajectory.a_max / params.quad.gravity
+
+
+def _hanging_world(s, world, outcome):
+    """The world the load's centre must avoid by the search's reach so the hanging pair stays clear.
 
     Each box is extended downward by the cable length (the cable and the quadrotor hang above the
     load) and the ceiling lowered by it.
     """
     from flatpilot.world import Bounds, Box, World
 
-    L = params.cable_length
+    L = outcome.params.cable_length
+    reach = _search_reach(s, outcome) + s.planner.safety_margin
     lower, upper = world.bounds.lower.copy(), world.bounds.upper.copy()
     upper[2] -= L
     if upper[2] - lower[2] <= 2 * reach:
-        raise InvalidInput(f"[payload] cable_length: the world is {world.bounds.size[2]:g} m tall, too low for the "
-                           f"pair hanging on a {L:g} m cable with a {reach:.3g} m clearance")
+        raise InvalidInput(f"{s.source}: [payload] cable_length: the world is {world.bounds.size[2]:g} m tall, too low "
+                           f"for the pair hanging on a {L:g} m cable with a {reach:.3g} m clearance")
     boxes = [Box([b.lower[0], b.lower[1], max(b.lower[2] - L, lower[2] - 1.0)], b.upper) for b in world.boxes()]
     return World(Bounds(lower, upper), boxes, name=f"{world.name} (hanging pair)")
 
 
-def _search(report, outcome):
-    """Grid path of the load through the hanging-pair world; the drop-off appended below its approach point."""
+def _search(report, outcome, world):
+    """Grid path of the load through the hanging-pair ``world``; the drop-off appended below its approach point."""
     from flatpilot.scenario.pipeline import _search as search
 
-    s, params = report.scenario, outcome.params
-    reach = (max(outcome.quad_radius, params.load_radius) + params.cable_length * s.trajectory.a_max / params.quad.gravity)
-    world = _hanging_world(report.world, params, reach + s.planner.safety_margin)
+    s = report.scenario
     approach = outcome.goal + [0.0, 0.0, s.planner.approach_height]
     mission = dataclasses.replace(s.mission, goal=tuple(approach.tolist()), land=False)
-    found = search(world, report, mission, s.planner, reach, s.seed)
+    found = search(world, report, mission, s.planner, _search_reach(s, outcome), s.seed)
     if found is None:
         report.message += " (the load's centre, searched with the hanging pair around it)"
         return None
