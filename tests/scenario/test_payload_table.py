@@ -58,3 +58,15 @@ def test_a_load_just_inside_the_lift_is_accepted():
     quad = get("hummingbird")
     mass = 0.99 * 4 * quad.rotor_thrust_max / quad.gravity - quad.mass
     assert build_payload(parse_scenario(BASE + f"[payload]\nmass = {mass}\n")).load_mass == pytest.approx(mass)
+
+
+def test_a_window_table_is_read_with_its_defaults_and_checked():
+    opening = "[payload.window]\nopening_lower = [-0.5, 1.0]\nopening_upper = [0.5, 1.7]\n"
+    w = parse_scenario(BASE + opening + "steps = 3\nstart_top = 2.4\n", source="x.toml").payload.window
+    assert (w.opening_lower, w.opening_upper, w.steps, w.start_top) == ((-0.5, 1.0), (0.5, 1.7), 3, 2.4)
+    assert (w.wall_x, w.vias, w.max_iter) == (0.0, 4, 150) and parse_scenario(BASE + "[payload]\n").payload.window is None
+    for text, message in ((opening + "start_top = 1.5\n", r"\[payload.window\] start_top: expected at least the opening's top"),
+                          (opening + "steps = -1\n", r"\[payload.window\] steps: expected a non-negative"),
+                          ("[payload.window]\nopening_lower = [0.0]\n", r"\[payload.window\] opening_lower: expected a list of 2")):
+        with pytest.raises(InvalidInput, match=message):
+            parse_scenario(BASE + text, source="x.toml")

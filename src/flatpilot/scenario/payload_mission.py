@@ -236,7 +236,8 @@ def _validate(report):
                                f"touches an obstacle or the bounds ({bodies})")
     if s.mission.waypoints:
         raise InvalidInput(f"{s.source}: [mission] waypoints: the payload mission flies from start to the drop-off")
-    return PayloadOutcome(params, quad_radius, goal, min_tension=_TENSION_FRACTION * params.load_mass * params.quad.gravity)
+    weight = params.load_mass * params.quad.gravity
+    return PayloadOutcome(params, quad_radius, goal, min_tension=_TENSION_FRACTION * weight)
 
 
 def _refuse_unsupported(s):
@@ -249,9 +250,11 @@ def _refuse_unsupported(s):
         raise InvalidInput(where + "[estimation] filter: the payload loop flies on the true state; use \"none\"")
     for key in ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise"):
         if getattr(d, key) != 0:
-            raise InvalidInput(where + f"[disturbances] {key}: the payload loop takes constant wind and drag only; use 0")
+            raise InvalidInput(where + f"[disturbances] {key}: the payload loop takes constant wind and drag "
+                                       f"only; use 0")
     if s.trajectory.method != "min-snap":
-        raise InvalidInput(where + "[trajectory] method: the payload mission plans a minimum-derivative load trajectory")
+        raise InvalidInput(where + "[trajectory] method: the payload mission plans a minimum-derivative load "
+                                   "trajectory")
     if s.trajectory.order < 4:
         raise InvalidInput(where + f"[trajectory] order: the load trajectory must be C^6 for the flatness map "
                                    f"(order >= 4), got {s.trajectory.order}")
@@ -376,7 +379,7 @@ def _stop_and_go(waypoints, durations, order, yaw):
 
 
 def _within_limits(report, outcome, waypoints, durations, factor):
-    """``(reference, slow-down factor >= factor)`` meeting the pair's limits, or ``(None, factor)`` with the status set."""
+    """``(reference, slow-down factor >= factor)`` within the pair's limits, or ``(None, factor)``, status set."""
     from flatpilot.trajectory.payload_feasibility import payload_feasibility
 
     s, params = report.scenario, outcome.params
@@ -488,7 +491,8 @@ def _judge(report, outcome):
         k = int(np.argmax(hits))
         bodies = ", ".join(b for b, c in zip(BODIES, cl[:, k]) if c <= 0)
         report.status = _status("COLLIDED")
-        report.message = f"the {bodies} touched an obstacle at t = {fl.time[k]:.2f} s near {np.round(xl[k], 2).tolist()}"
+        report.message = (f"the {bodies} touched an obstacle at t = {fl.time[k]:.2f} s near "
+                          f"{np.round(xl[k], 2).tolist()}")
     elif error > s.mission.landing_tolerance:
         report.status = _status("MISSED_GOAL")
         report.message = f"the load ended {error:.3f} m from the drop-off (tolerance {s.mission.landing_tolerance:g} m)"
