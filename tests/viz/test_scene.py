@@ -69,6 +69,10 @@ def test_validation_copies_and_normalizes_quaternions(scene):
     (("robots", 0, "flown", "q"), np.ones((600, 3)), 'scene["robots"][0]["flown"]["q"]'),
     (("robots", 0, "flown", "wind"), [0], 'scene["robots"][0]["flown"]'),
     (("robots", 0, "colour"), "red", 'scene["robots"][0]'),
+    (("robots", 0, "load"), {"t": [0.0, 1.0], "p": [[0, 0, 0]]}, 'scene["robots"][0]["load"]["p"]'),
+    (("robots", 0, "load"), {"t": [1.0, 0.0], "p": [[0, 0, 0], [1, 1, 1]]}, 'scene["robots"][0]["load"]["t"]'),
+    (("robots", 0, "load_radius"), -0.1, 'scene["robots"][0]["load_radius"]'),
+    (("robots", 0, "load_radius"), float("inf"), 'scene["robots"][0]["load_radius"]'),
     (("camera",), {}, "scene: unknown key 'camera'"),
 ])
 def test_bad_values_name_their_key(scene, keys, value, named):
@@ -86,6 +90,16 @@ def test_bad_values_name_their_key(scene, keys, value, named):
 def test_missing_keys_are_named(scene, keys, named):
     with pytest.raises(InvalidInput, match=named.replace("[", r"\[")):
         validate_scene(_drop(scene, keys))
+
+
+def test_a_load_is_validated_thinned_and_timed_with_the_robot(scene):
+    t = np.linspace(0.0, 30.0, 5000)
+    scene["robots"][0]["load"] = {"t": t, "p": np.column_stack([t, t, t])}
+    out = validate_scene(scene)
+    assert out["robots"][0]["load_radius"] == 0.05 and out["robots"][0]["load"]["p"].shape == (5000, 3)
+    assert scene_time_range(out)[1] == 30.0
+    thin = downsample_scene(scene, 100)["robots"][0]["load"]
+    assert len(thin["t"]) <= 100 and thin["t"][-1] == 30.0 and np.array_equal(thin["p"][:, 0], thin["t"])
 
 
 def test_not_a_dict():
