@@ -241,3 +241,22 @@ def test_a_payload_scenario_refuses_a_given_trajectory_before_any_work():
 
     with pytest.raises(InvalidInput, match="--trajectory: a payload scenario flies the load trajectory it plans"):
         fly(builtin_scenario("payload"), trajectory=object())
+
+
+def test_the_plan_check_sees_the_quadrotor_and_the_cable_above_a_clear_load():
+    """A load path clear of a ledge, but the quadrotor (0.6 m above) and the cable pass through it:
+    the certified check names the leg; lowered by the hanging pair's height, the same path is clear."""
+    from flatpilot.scenario.payload_mission import PayloadOutcome, _first_close_segment
+    from flatpilot.trajectory.payload_flatness import load_reference
+    from flatpilot.vehicles import preset
+    from flatpilot.vehicles.payload import PayloadParams
+    from flatpilot.world import Bounds, Box, World
+
+    params = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=0.6, load_radius=0.05)
+    world = World(Bounds([0, 0, 0], [6, 4, 4]), [Box([2.5, 0, 2.0], [3.5, 4, 2.2])])     # a ledge at 2 m
+    outcome = PayloadOutcome(params, 0.2, np.zeros(3))
+    legs = np.array([[1.0, 2.0, 1.0], [1.0, 2.0, 1.6], [5.0, 2.0, 1.6]])
+    ref = load_reference(legs, [2.0, 5.0], order=7)
+    assert _first_close_segment(world, ref, outcome) == 1                # the load is 0.35 m below the ledge
+    lower = load_reference(legs - [0, 0, 0.5], [2.0, 5.0], order=7)
+    assert _first_close_segment(world, lower, outcome) is None
