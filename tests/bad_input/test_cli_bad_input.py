@@ -111,7 +111,7 @@ MISC = [
     (["fly", "missing.toml"], "no such file 'missing.toml'"),
     (["fly", "folder.json"], "folder.json: is a folder"),
     (["plan", "missing.toml"], "no such file 'missing.toml'"),
-    (["plan", "payload"], "fly a payload scenario instead"),
+    (["plan", "payload"], "payload (built-in): [payload] a payload mission is planned and flown in one go"),
     (["worlds", "atlantis"], "atlantis"),
     (["view", "."], "no index.html"),
     (["view", "nowhere"], "nowhere: no index.html"),

@@ -10,6 +10,9 @@ A landing mission ends the search ``approach_height`` above the goal and adds a 
 to the touchdown point (the goal raised by ``landing_height``); during the descent the floor of
 the bounds is not an obstacle, the vehicle is meant to reach it.
 
+A scenario with a ``[payload]`` table (a load on a cable) is planned, flown and judged by
+:func:`flatpilot.scenario.payload_mission.fly_payload` instead.
+
 Examples
 --------
 >>> from flatpilot.scenario import builtin_scenario
@@ -349,9 +352,11 @@ def _time_optimal(report, params):
 
 def plan(scenario, *, progress: bool = False) -> FlightReport:
     """Every stage of :func:`fly` up to the trajectory, without flying (quadrotor scenarios)."""
-    if scenario.robot != "quadrotor" or scenario.payload is not None:
-        what = "a payload" if scenario.payload is not None else f"the {scenario.robot}"
-        raise InvalidInput(f"robot: planning without flying is for quadrotors; fly {what} scenario instead")
+    if scenario.robot != "quadrotor":
+        raise InvalidInput(f"robot: planning without flying is for quadrotors; fly the {scenario.robot} scenario instead")
+    if scenario.payload is not None:
+        raise InvalidInput(f"{scenario.source}: [payload] a payload mission is planned and flown in one go "
+                           f"(flatpilot fly); planning alone is for a quadrotor without a load")
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
