@@ -10,6 +10,9 @@ A landing mission ends the search ``approach_height`` above the goal and adds a 
 to the touchdown point (the goal raised by ``landing_height``); during the descent the floor of
 the bounds is not an obstacle, the vehicle is meant to reach it.
 
+A scenario with a ``[payload]`` table (a load on a cable) is planned, flown and judged by
+:func:`flatpilot.scenario.payload_mission.fly_payload` instead.
+
 Examples
 --------
 >>> from flatpilot.scenario import builtin_scenario
@@ -83,6 +86,9 @@ class FlightReport:
     descent_start : float
         When the landing descent begins (s; inf without landing): after it the flight is judged
         against the floor lowered below the pad.
+    payload : PayloadOutcome or None
+        With a ``[payload]`` table: the pair, the load trajectory and the flown histories
+        (:mod:`flatpilot.scenario.payload_mission`); ``trajectory`` and ``result`` are then None.
     """
 
     scenario: object
@@ -102,6 +108,7 @@ class FlightReport:
 
     comparison: object = None
     descent_start: float = np.inf
+    payload: object = None
 
 
 class _Stages:
@@ -347,6 +354,9 @@ def plan(scenario, *, progress: bool = False) -> FlightReport:
     """Every stage of :func:`fly` up to the trajectory, without flying (quadrotor scenarios)."""
     if scenario.robot != "quadrotor":
         raise InvalidInput(f"robot: planning without flying is for quadrotors; fly the {scenario.robot} scenario instead")
+    if scenario.payload is not None:
+        raise InvalidInput(f"{scenario.source}: [payload] a payload mission is planned and flown in one go "
+                           f"(flatpilot fly); planning alone is for a quadrotor without a load")
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
     try:
@@ -419,6 +429,12 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
             with stages.stage("ground mission"):
                 fly_ground(report)
             return report
+        if scenario.payload is not None:
+            from flatpilot.scenario.payload_mission import fly_payload
+
+            if trajectory is not None:
+                raise InvalidInput(f"{scenario.source}: --trajectory: a payload scenario flies the load trajectory it plans")
+            return fly_payload(report, stages)
         params = _plan_into(report, stages) if trajectory is None else _given_trajectory(report, stages, trajectory)
         if report.trajectory is not None:
             _fly_into(report, stages, params)
