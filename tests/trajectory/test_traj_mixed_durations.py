@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from flatpilot.errors import InvalidInput, SolverError
+from flatpilot.errors import InvalidInput
 from flatpilot.trajectory import cost_and_gradient, min_derivative, optimize_durations, waypoint_problem
 from flatpilot.trajectory.timing import trapezoidal_durations
 
@@ -154,14 +154,7 @@ def mixed_problems(draw):
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mixed_problems())
 def test_default_solver_is_the_optimum_for_mixed_durations(case):
-    W, T, kwargs, log_uniform = case
-    if kwargs["order"] >= 5 and log_uniform:
-        # orders 5 and 6 over the whole range: the optimum, or SolverError when the certificate
-        # cannot be met (5-10 % of cases, neighbour ratios 1e5-1e7) -- never a wrong answer
-        try:
-            min_derivative(W, T, **kwargs)
-        except SolverError:
-            return
+    W, T, kwargs, _ = case
     assert_optimal(W, T, **kwargs)
 
 

@@ -37,7 +37,9 @@ import numba as nb
 import numpy as np
 
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
+from flatpilot.errors import SolverError
 from flatpilot.trajectory.certificate import certified
+from flatpilot.trajectory.extended import solve_extended
 from flatpilot.trajectory.problem import WaypointProblem
 from flatpilot.trajectory.stiff import solve_stiff
 
@@ -102,7 +104,10 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
                     _scratch("band", 2 * n * unknowns, np.float64), _scratch("rhs", unknowns * dim, np.float64),
                     _scratch("index", unknowns, np.int64))
     if status != 0 or not certified(problem, coeffs, knots, costs.sum()):
-        return solve_stiff(problem, gradient)
+        try:
+            return solve_stiff(problem, gradient)
+        except SolverError:       # float64 cannot reach the optimum: solve in extended precision
+            return solve_extended(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
 

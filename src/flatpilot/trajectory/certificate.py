@@ -48,11 +48,14 @@ OPTIMALITY_TOLERANCE = 1e-8
 
 #: The stricter tolerance where neighbouring durations differ by more than
 #: :data:`GRADED_RATIO`: there the estimate, whose stand-in for the error is the knot derivative
-#: itself, was seen to be only 1e3 times above a partly wrong answer's true excess.
+#: itself, is not a bound: it was seen 1e3 times above a partly wrong answer's true excess, and
+#: (order 5, rest ends, neighbours 860 times apart) 100 times below it (1.2e-10 for 1.3e-8).
 MIXED_TOLERANCE = 1e-11
 
-#: Largest ratio of neighbouring durations for which :data:`OPTIMALITY_TOLERANCE` applies.
-GRADED_RATIO = 1e3
+#: Largest ratio of neighbouring durations for which :data:`OPTIMALITY_TOLERANCE` applies (no
+#: accepted answer of 720 random order 4..6 problems with neighbours up to 100 times apart was
+#: more than 2e-13 from the optimum).
+GRADED_RATIO = 1e2
 
 #: How many rounding units of a segment's coefficients its ``n``-th derivative may be and still
 #: count as zero (an optimum of cost 0: waypoints on one polynomial of degree below ``n``).
