@@ -24,7 +24,10 @@ Then following a reference (20 segments): ``update(t)`` one time at a time besid
 ``MinSnap.update``, and ``flat_outputs`` of 10,000 times at once. And time allocation alone: ``optimize_durations`` (L-BFGS on log-durations with the analytic
 gradient, from trapezoidal durations at 2 m/s and 2 m/s^2, ``c_tau = 10``) at N = 20 and 1000.
 
-Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120] [--peer NAME]``.
+Run: ``python benchmarks/bench_trajectory.py [--quick] [--budget 120] [--peer NAME]``, or
+``--ratio-only N --rounds R`` for the default beside the previous one alone at size N, R rounds
+in a row (each round's ratios and their medians: on a shared machine single ratios move by tens
+of per cent).
 """
 
 from __future__ import annotations
@@ -212,7 +215,14 @@ def main():
     ap.add_argument("--quick", action="store_true", help="N = 5, 20, 100 only, fewer repeats")
     ap.add_argument("--peer", default="", help="run only the peers whose name contains this text")
     ap.add_argument("--budget", type=float, default=120.0, help="skip a peer whose extrapolated time exceeds this (s)")
+    ap.add_argument("--ratio-only", type=int, default=0, metavar="N",
+                    help="time only the default beside the previous one at this N")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of --ratio-only")
     args = ap.parse_args()
+    if args.ratio_only:
+        print(f"machine: {machine()}")
+        ratio_rounds(args.ratio_only, args.rounds)
+        return
     peer_n = PEER_N[:3] if args.quick else PEER_N
     solo_n = () if args.quick else SOLO_N
     print(f"machine: {machine()}")
@@ -276,6 +286,23 @@ def main():
               f"{best[100_000] / best[10_000]:.2f} on minima (target < 12)")
     time_allocation(20 if args.quick else 1000)
     evaluation("rotorpy MinSnap" in peers)
+
+
+def ratio_rounds(N, rounds):
+    """The default beside the previous one at size ``N``, ``rounds`` times; medians of the ratios."""
+    W, T = problem(N)
+    prob = waypoint_problem(W, T)
+    whole, solve = [], []
+    for r in range(rounds):
+        t_now = median_time(lambda: min_derivative(W, T), 20)
+        t_prev = median_time(lambda: previous_min_derivative(W, T), 20)
+        k_now = median_time(lambda: solve_banded(prob), 20)
+        k_prev = median_time(lambda: previous_solve(prob), 20)
+        whole.append(t_now / t_prev)
+        solve.append(k_now / k_prev)
+        print(f"N = {N}, round {r + 1}: whole call {t_now * 1e3:.4f} ms vs previous {t_prev * 1e3:.4f} ms = "
+              f"{whole[-1]:.2f}; solve only {k_now * 1e3:.4f} vs {k_prev * 1e3:.4f} ms = {solve[-1]:.2f}")
+    print(f"median now / previous over {rounds} rounds: whole call {np.median(whole):.2f}, solve only {np.median(solve):.2f}")
 
 
 def evaluation(with_rotorpy):

@@ -117,7 +117,7 @@ def falling_table(m: int) -> np.ndarray:
     return fall
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def cost_excess_estimate(T, fixed, coeffs, knots, fall):
     """``sum |[p^(2n-1-j)]_k| |p^(j)(t_k)|`` over knots and free derivatives (see the module docstring).
 
@@ -139,13 +139,15 @@ def cost_excess_estimate(T, fixed, coeffs, knots, fall):
     m = 2 * n
     dim = coeffs.shape[2]
     total = 0.0
-    inv_left = np.empty(m)
-    inv_right = np.empty(m)
+    inv_left = np.zeros(m)        # T^-r of the segment left of the knot (0 at the start)
+    inv_right = np.zeros(m)       # and right of it (0 at the end)
     for k in range(M):
+        il = 1.0 / T[k - 1] if k > 0 else 0.0
+        ir = 1.0 / T[k] if k < N else 0.0
         inv_left[0] = inv_right[0] = 1.0
         for r in range(1, m):
-            inv_left[r] = inv_left[r - 1] / T[k - 1] if k > 0 else 0.0
-            inv_right[r] = inv_right[r - 1] / T[k] if k < N else 0.0
+            inv_left[r] = inv_left[r - 1] * il
+            inv_right[r] = inv_right[r - 1] * ir
         for j in range(1, n):
             if fixed[k, j]:
                 continue
@@ -159,5 +161,3 @@ def cost_excess_estimate(T, fixed, coeffs, knots, fall):
                 right = fall[r, r] * coeffs[k, r, d] * inv_right[r] if k < N else 0.0
                 total += abs(left - right) * abs(knots[k, j, d])
     return total
-
-
