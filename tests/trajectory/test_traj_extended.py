@@ -9,6 +9,8 @@ perturbed by one), so the answer is a definite number that the solver must retur
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from flatpilot.trajectory import cost_and_gradient, min_derivative, waypoint_problem
 from flatpilot.trajectory.certificate import _numerically_zero_cost
@@ -70,3 +72,24 @@ def test_the_extended_precision_answer_is_continuous_to_derivative_2n_minus_2():
     W, T, kwargs = log_uniform_case(29, 5, 10, "free")
     pp = min_derivative(W, T, **kwargs)
     assert max(continuity_error(pp, j) for j in range(9)) < 1e-12
+
+
+@st.composite
+def high_order_log_uniform(draw):
+    order = draw(st.integers(5, 6))
+    N = draw(st.integers(order, 8))              # more waypoints than a polynomial of degree < n fits
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    W = rng.uniform(-10, 10, (N + 1, draw(st.integers(1, 2))))
+    T = 10.0 ** rng.uniform(-4, 3, N)
+    fixed = None
+    if draw(st.booleans()):
+        fixed = {(int(rng.integers(1, N)), int(rng.integers(1, order))): rng.normal(size=W.shape[1])}
+    ends = draw(st.sampled_from(["free", "rest"]))
+    return W, T, dict(order=order, start=ends, end=draw(st.sampled_from(["free", "rest"])), fixed=fixed)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(high_order_log_uniform())
+def test_orders_5_and_6_with_log_uniform_durations_are_optimal(case):
+    W, T, kwargs = case
+    assert_optimal(W, T, **kwargs)

@@ -4,7 +4,9 @@ Its answer is accepted only when it meets the natural conditions of the optimum 
 of its cost excess below :data:`flatpilot.trajectory.certificate.OPTIMALITY_TOLERANCE`); otherwise, or when the Hessian is
 numerically not positive definite, :func:`flatpilot.trajectory.stiff.solve_stiff` solves the
 optimality conditions in coefficient space instead (strongly mixed durations, where the normal
-equations below lose the optimum to rounding).
+equations below lose the optimum to rounding); when that answer fails the check too,
+:func:`flatpilot.trajectory.extended.solve_extended` eliminates these normal equations in
+extended precision. Only a degenerate problem raises.
 
 Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's cost is a quadratic
 form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
@@ -90,7 +92,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
     Raises
     ------
     SolverError
-        If even the coefficient-space system is exactly singular (a degenerate problem).
+        If even the extended-precision elimination does not settle (a degenerate problem; never
+        seen for validated input).
     """
     n = problem.order
     N, dim = problem.n_segments, problem.dim

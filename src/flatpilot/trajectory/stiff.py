@@ -22,7 +22,9 @@ refinement: the result is the solution a perfectly scaled elimination would give
 keeps the relative accuracy of tiny high-order coefficients of short segments next to huge ones
 of long segments (the cost is dominated by the former). Linear in N; a few times slower than the
 banded Cholesky, so :func:`flatpilot.trajectory.banded.solve_banded` calls it only when its own
-answer fails the optimality check.
+answer fails the optimality check. Where this solve fails the check too (orders 5 and 6 with free
+ends and neighbour ratios 1e5..1e7, a few per cent of log-uniform durations), the default solver
+goes on to :mod:`flatpilot.trajectory.extended`.
 
 Examples
 --------
@@ -68,7 +70,8 @@ def solve_stiff(problem: WaypointProblem, gradient: bool = False):
     ------
     SolverError
         If no round's answer passes the optimality certificate
-        (:mod:`flatpilot.trajectory.certificate`): never a silently wrong optimum.
+        (:mod:`flatpilot.trajectory.certificate`): never a silently wrong optimum (the default
+        solver then calls :func:`flatpilot.trajectory.extended.solve_extended`).
     """
     from flatpilot.trajectory.banded import Solution
     from flatpilot.trajectory.kkt import knots_from_coefficients
@@ -84,7 +87,8 @@ def solve_stiff(problem: WaypointProblem, gradient: bool = False):
     weight = T ** (1.0 - m)
 
     def costs_of(x):
-        return np.einsum("i,ird->d", weight, np.einsum("rk,ikd->ird", F, x.reshape(N, m, dim)) ** 2)
+        with np.errstate(over="ignore"):     # a round's wrong answer may overflow: rejected as inf
+            return np.einsum("i,ird->d", weight, np.einsum("rk,ikd->ird", F, x.reshape(N, m, dim)) ** 2)
 
     def accept(x):
         c = x.reshape(N, m, dim)
