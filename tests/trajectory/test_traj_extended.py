@@ -93,3 +93,13 @@ def high_order_log_uniform(draw):
 def test_orders_5_and_6_with_log_uniform_durations_are_optimal(case):
     W, T, kwargs = case
     assert_optimal(W, T, **kwargs)
+
+
+@pytest.mark.parametrize("seed,order,ends", [(4, 5, "free"), (1, 6, "rest")])
+def test_gradient_with_log_uniform_durations(seed, order, ends):
+    # answered by the coefficient-space stage: its gradient from the coefficients
+    W, T, kwargs = log_uniform_case(seed, order, 7, ends)
+    prob = waypoint_problem(W, T, **kwargs)
+    _, g = cost_and_gradient(prob)
+    fd = np.array([float(exact_gradient(prob, i)) for i in range(T.size)])
+    assert np.abs(g - fd).max() < 1e-6 * np.abs(fd).max()
