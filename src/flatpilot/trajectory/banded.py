@@ -4,7 +4,9 @@ Its answer is accepted only when it meets the natural conditions of the optimum 
 of its cost excess below :data:`flatpilot.trajectory.certificate.OPTIMALITY_TOLERANCE`); otherwise, or when the Hessian is
 numerically not positive definite, :func:`flatpilot.trajectory.stiff.solve_stiff` solves the
 optimality conditions in coefficient space instead (strongly mixed durations, where the normal
-equations below lose the optimum to rounding).
+equations below lose the optimum to rounding); when that answer fails the check too,
+:func:`flatpilot.trajectory.extended.solve_extended` eliminates these normal equations in
+extended precision. Only a degenerate problem raises.
 
 Unknowns are the free knot derivatives ``q[k, j]`` (``j < n``). Each segment's cost is a quadratic
 form ``d_i' H(T_i) d_i`` in the Hermite data of its two knots
@@ -37,7 +39,9 @@ import numba as nb
 import numpy as np
 
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
+from flatpilot.errors import SolverError
 from flatpilot.trajectory.certificate import certified
+from flatpilot.trajectory.extended import solve_extended
 from flatpilot.trajectory.problem import WaypointProblem
 from flatpilot.trajectory.stiff import solve_stiff
 
@@ -88,7 +92,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
     Raises
     ------
     SolverError
-        If even the coefficient-space system is exactly singular (a degenerate problem).
+        If even the extended-precision elimination does not settle (a degenerate problem; never
+        seen for validated input).
     """
     n = problem.order
     N, dim = problem.n_segments, problem.dim
@@ -102,7 +107,10 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
                     _scratch("band", 2 * n * unknowns, np.float64), _scratch("rhs", unknowns * dim, np.float64),
                     _scratch("index", unknowns, np.int64))
     if status != 0 or not certified(problem, coeffs, knots, costs.sum()):
-        return solve_stiff(problem, gradient)
+        try:
+            return solve_stiff(problem, gradient)
+        except SolverError:       # float64 cannot reach the optimum: solve in extended precision
+            return solve_extended(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
 
