@@ -185,13 +185,22 @@ class PiecewisePolynomial:
 
         A jump of derivative ``j`` at a knot counts when it exceeds ``rtol`` times the largest
         one-sided value of that derivative over all outputs at that knot, or ``P / T^j`` if larger
-        (``P`` the largest knot value, ``T`` the longer adjacent duration: a short segment's own
-        time scale does not excuse a jump its long neighbour sees).
+        (``P`` the largest value the outputs reach, sampled 20 times a segment: a float64
+        polynomial that overshoots to ``P`` between knots carries rounding of ``eps P`` at them;
+        ``T`` the longer adjacent duration: a short segment's own time scale does not excuse a jump
+        its long neighbour sees).
+
+        Parameters
+        ----------
+        rtol : float, optional
+            Relative size of a jump that counts.
         """
         if self.n_segments < 2:
             return self.degree
         T_long = np.maximum(self.durations[:-1], self.durations[1:])
-        P = max(float(np.abs(self.evaluate(self.breakpoints)).max()), 1e-300)
+        segments = np.repeat(np.arange(self.n_segments), 20)
+        local = np.tile(np.linspace(0.0, 1.0, 20), self.n_segments)
+        P = max(float(np.abs(self.evaluate_segments(segments, local)).max()), 1e-300)
         for j in range(self.degree + 1):
             left, right = self.knot_derivatives(j)
             scale = np.maximum(np.maximum(np.abs(left), np.abs(right)).max(axis=1), P / T_long**j)
