@@ -1,37 +1,51 @@
-"""Running a campaign: plan once, fly every run in batches, keep per-run metrics.
+"""Running a campaign: plan once, fly every run in big batched compiled calls, keep per-run metrics.
 
 The scenario is planned once (the randomization touches the vehicle, the wind, the sensors, the
-gains and the initial state, never the plan). Runs are flown in chunks of ``chunk`` runs, each
-chunk one batched closed-loop simulation in sub-batches of ``batch`` vehicles (bounded memory:
-metrics are reduced per run, the histories dropped). A run's flight is a pure function of the
-campaign and its index, so the metrics are the same bits on every executor
-(:mod:`flatpilot.tuning.executors`) and in any chunking. Chunks are checkpointed as they finish;
-a resumed campaign flies only the chunks not yet done.
+gains and the initial state, never the plan). Runs are flown in chunks of ``chunk`` runs (a task
+of an executor, :mod:`flatpilot.tuning.executors`, and a checkpoint), each chunk in batches of
+``batch`` vehicles, one :func:`~flatpilot.sim.simulate` call each: the runs' perturbations are
+per-vehicle rows of that call (plant rows with the mass and inertia scaled, gain rows, initial
+states, mean wind), the gusts are drawn per run from the run's seed
+(:func:`~flatpilot.sim.seeded.seeded_gusts`) and the sensor noise inside the compiled loop
+(:class:`~flatpilot.sim.seeded.SeededNoise`), so no Python work is done per run. Every draw is a
+function of the run's seed alone: a run's metrics are the same bits in a batch of one or of
+thousands, in any chunking and on every executor. Chunks are checkpointed as they finish; a
+resumed campaign flies only the chunks not yet done.
 
-Per-run metrics (:data:`METRICS`): the simulator's exit status, whether the mission succeeded
-(complete, no collision, within the landing tolerance of the target), tracking RMSE (m), goal
-error (m), minimum clearance of the body centre (m, a lower bound near polytope edges:
-:mod:`flatpilot.campaigns.clearance`), peak rotor thrust (N) and the time the flight ended (s).
+The flight is guarded by the world (``simulate(..., world=...)``): a vehicle whose body sphere
+touches an obstacle, a wall or the ceiling stops with ``COLLIDED`` at that step; below the floor
+with ``CRASHED``. Histories are recorded every ``record_every`` steps (100 Hz by default) and
+reduced per run in one compiled pass (:mod:`flatpilot.campaigns.judge`), then dropped.
+
+Per-run metrics (:data:`METRICS`): the simulator's exit status; whether the mission succeeded
+(complete, the body sphere above the floor before the landing descent, within the landing
+tolerance of the target); tracking RMSE (m) and minimum clearance (m, the guard's distance,
+:func:`flatpilot.sim.guards.clearance`, and the height above the floor before the descent) over
+the recorded rows; goal error (m, at the end); peak rotor thrust (N) over the recorded rows; the
+time the flight ended (s).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from flatpilot.campaigns.clearance import clearance, pack_world
+from flatpilot.campaigns.judge import judge_batch
 from flatpilot.campaigns.spec import CampaignSpec, run_table
 from flatpilot.errors import FlatpilotError, InvalidInput
 
 __all__ = ["METRICS", "CampaignPlan", "PlanningFailed", "prepare_campaign", "fly_runs", "run_campaign",
-           "CampaignRuns", "replay_run"]
+           "CampaignRuns", "replay_run", "RECORD_RATE"]
 
 #: Columns of the per-run metrics array.
 METRICS = ("status", "success", "rmse", "goal_error", "min_clearance", "peak_thrust", "end_time")
+#: Rate (Hz) of the recorded rows the metrics are reduced from (at most every step).
+RECORD_RATE = 100.0
 
 
 class PlanningFailed(FlatpilotError):
@@ -40,7 +54,7 @@ class PlanningFailed(FlatpilotError):
 
 @dataclass(frozen=True, eq=False)
 class CampaignPlan:
-    """What every run shares: the scenario, its plan and the packed world (picklable).
+    """What every run shares: the scenario, its plan, the nominal vehicle and controller (picklable).
 
     Attributes
     ----------
@@ -50,14 +64,16 @@ class CampaignPlan:
         The planned reference.
     params : QuadrotorParams
         The nominal vehicle (the controller's model).
+    vehicle : Quadrotor
+        The nominal plant (the scenario's drag); runs scale its packed row.
+    controller : QuadController
+        The nominal controller; runs scale its gains vector.
     radius : float
-        Vehicle radius (m).
+        Vehicle radius (m), the guard's body sphere.
     target : numpy.ndarray, shape (3,)
         Where the flight must end (m).
     descent_start : float
-        Time (s) after which the landing descent is judged against the floor lowered (inf without landing).
-    world, landing_world : tuple
-        :func:`~flatpilot.campaigns.clearance.pack_world` of the world and of the landing world.
+        Time (s) from which the landing descent may reach the floor (inf without landing).
     report : FlightReport
         The planning report (world, waypoints, trajectory) the replays' viewers draw.
     """
@@ -66,16 +82,27 @@ class CampaignPlan:
     scenario: object
     trajectory: object
     params: object
+    vehicle: object
+    controller: object
     radius: float
     target: np.ndarray
     descent_start: float
-    world: tuple
-    landing_world: tuple
     report: object
+
+    @property
+    def steps(self) -> int:
+        """Steps of every flight (the trajectory and the settle time)."""
+        sim = self.scenario.simulation
+        return int(round((self.trajectory.duration + sim.settle_time) / sim.dt))
+
+    @property
+    def record_every(self) -> int:
+        """Steps between recorded rows (:data:`RECORD_RATE`)."""
+        return max(1, int(round(1.0 / (RECORD_RATE * self.scenario.simulation.dt))))
 
 
 def prepare_campaign(spec: CampaignSpec) -> CampaignPlan:
-    """Load and plan the campaign's scenario once.
+    """Load and plan the campaign's scenario once, and check every run's step size.
 
     Parameters
     ----------
@@ -85,12 +112,13 @@ def prepare_campaign(spec: CampaignSpec) -> CampaignPlan:
     Raises
     ------
     InvalidInput
-        A scenario that cannot be flown as written.
+        A scenario that cannot be flown as written, or gains that make its step unstable.
     PlanningFailed
         When planning fails (the mission status and its reason in the message).
     """
     from flatpilot.scenario.builtin import resolve_scenario
-    from flatpilot.scenario.pipeline import _landing_world, build_vehicle, plan
+    from flatpilot.scenario.pipeline import build_controller, build_vehicle, plan
+    from flatpilot.vehicles import Quadrotor
 
     scenario = resolve_scenario(spec.scenario)
     if scenario.robot != "quadrotor":
@@ -99,59 +127,90 @@ def prepare_campaign(spec: CampaignSpec) -> CampaignPlan:
     if report.trajectory is None:
         raise PlanningFailed(f"{spec.scenario}: planning failed ({report.status.name.lower()}): {report.message}")
     params, radius = build_vehicle(scenario.vehicle)
-    return CampaignPlan(spec, scenario, report.trajectory, params, float(radius), np.asarray(report.target, float),
-                        report.descent_start, pack_world(report.world), pack_world(_landing_world(report.world, radius)), report)
+    drag = scenario.disturbances.drag
+    plant = params if drag is None else params.replace(drag_coefficients=np.array(drag))
+    vehicle = Quadrotor(plant, motor_dynamics=scenario.vehicle.motor_dynamics)
+    controller = build_controller(scenario.controller, params)
+    _check_steps(vehicle, controller, run_table(spec, np.arange(spec.runs))["gain_scale"], scenario.simulation.dt)
+    return CampaignPlan(spec, scenario, report.trajectory, params, vehicle, controller, float(radius),
+                        np.asarray(report.target, float), report.descent_start, report)
 
 
-class _RunDisturbances:
-    """Per-run disturbances stacked for one batch (the ``sample(t, n)`` of :class:`~flatpilot.sim.Disturbances`)."""
+def _check_steps(vehicle, controller, scales, dt) -> None:
+    """Refuse gain scales whose loops are unstable at ``dt`` (linearized, :mod:`flatpilot.sim.stability`)."""
+    from flatpilot.sim.kinds import plant_kind
+    from flatpilot.sim.stability import check_step, spectral_radius
 
-    def __init__(self, per_run):
-        self.per_run = per_run
+    loops = controller.loop_gains()
+    gains = controller.gains_vector()
+    scales = np.unique(scales)
+    doubled = controller.with_gains_vector(2.0 * gains).loop_gains()
+    if loops.size == 0 or not np.allclose(doubled, 2.0 * loops, rtol=1e-12, atol=0.0):
+        for s in scales:                                    # loops not linear in the gains: each scale
+            check_step([vehicle], [controller.with_gains_vector(gains * s)], dt)
+        return
+    tau = plant_kind(vehicle).lag(vehicle)
+    rho = spectral_radius((scales[:, None] * loops[None, :, 0]).ravel(), (scales[:, None] * loops[None, :, 1]).ravel(),
+                          tau, dt).reshape(scales.size, -1)
+    bad = np.flatnonzero(np.any(rho > 1.0 + 1e-12, axis=1))
+    if bad.size:
+        check_step([vehicle], [controller.with_gains_vector(gains * scales[bad[0]])], dt)   # raises, naming the limit
+
+
+class _Wind:
+    """The runs' wind for one batch (the ``sample(t, n)`` of :class:`~flatpilot.sim.Disturbances`): (n, K or 1, 3)."""
+
+    def __init__(self, wind):
+        self.wind = wind
 
     def sample(self, times, n_vehicles: int) -> dict:
-        parts = [d.sample(times, 1) for d in self.per_run]
-        out = {}
-        for key in ("wind", "force", "torque", "noise"):
-            length = max(p[key].shape[1] for p in parts)
-            out[key] = np.ascontiguousarray(np.concatenate([np.broadcast_to(p[key], (1, length) + p[key].shape[2:])
-                                                            for p in parts]))
-        return out
+        zeros = np.zeros((1, 1, 3))
+        return {"wind": self.wind, "force": zeros, "torque": zeros, "noise": np.zeros((1, 1, 13))}
 
 
-def _batch_inputs(plan: CampaignPlan, table: dict, rows: slice):
-    from flatpilot.scenario.pipeline import build_controller
-    from flatpilot.sim import Disturbances
-    from flatpilot.vehicles import Quadrotor
+def _flight_inputs(plan: CampaignPlan, table: dict, rows: slice) -> dict:
+    """The per-vehicle rows of one batch: plant, gains, initial states, wind, sensor noise."""
+    from flatpilot.sim.kinds import plant_kind
+    from flatpilot.sim.seeded import SeededNoise, seeded_gusts
+    from flatpilot.vehicles.layout import PLANT_INERTIA, PLANT_INERTIA_INV, PLANT_MASS
 
-    s = plan.scenario
-    nominal = build_controller(s.controller, plan.params)
+    s, vehicle, params = plan.scenario, plan.vehicle, plan.vehicle.params
     d = s.disturbances
-    drag = None if d.drag is None else np.array(d.drag)
-    vehicles, controllers, disturbances, starts = [], [], [], []
-    traj = plan.trajectory
-    yaw0 = float(traj.flat_outputs(np.zeros(1))[0, 15])
-    for i in range(rows.start, rows.stop):
-        plant = plan.params.replace(mass=plan.params.mass * table["mass_scale"][i],
-                                    inertia=plan.params.inertia * table["inertia_scale"][i])
-        if drag is not None:
-            plant = plant.replace(drag_coefficients=drag)
-        vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
-        vehicles.append(vehicle)
-        controllers.append(nominal.with_gains_vector(nominal.gains_vector() * table["gain_scale"][i]))
-        heading = table["wind_heading"][i]
-        wind = np.array(d.wind) + table["wind_speed"][i] * np.array([np.cos(heading), np.sin(heading), 0.0])
-        noise = {k: max(getattr(d, k), table[k][i]) for k in ("position_noise", "velocity_noise", "attitude_noise",
-                                                             "rate_noise")}
-        disturbances.append(Disturbances(wind=wind, gust_std=max(d.gust_std, table["gust_std"][i]),
-                                         gust_time_constant=d.gust_time_constant, seed=int(table["disturbance_seed"][i]),
-                                         **noise))
-        start = np.array(s.mission.start) + table["start_offset"][i] * table["start_direction"][i]
-        starts.append(vehicle.hover_state(start, yaw=yaw0))
-    return vehicles, controllers, _RunDisturbances(disturbances), np.array(starts)
+    pick = {k: v[rows] for k, v in table.items()}
+    n = pick["mass_scale"].size
+    plant = np.tile(plant_kind(vehicle).pack(vehicle), (n, 1))
+    inertia = params.inertia[None] * pick["inertia_scale"][:, None, None]
+    plant[:, PLANT_MASS] = params.mass * pick["mass_scale"]
+    plant[:, PLANT_INERTIA:PLANT_INERTIA + 9] = inertia.reshape(n, 9)
+    plant[:, PLANT_INERTIA_INV:PLANT_INERTIA_INV + 9] = np.linalg.inv(inertia).reshape(n, 9)
+    gains = plan.controller.gains_vector()[None] * pick["gain_scale"][:, None]
+    yaw0 = float(plan.trajectory.flat_outputs(np.zeros(1))[0, 15])
+    x0 = np.tile(vehicle.hover_state(np.array(s.mission.start, float), yaw=yaw0), (n, 1))
+    x0[:, 0:3] += pick["start_offset"][:, None] * pick["start_direction"]
+    if vehicle.motor_dynamics:
+        x0[:, 13:17] = np.sqrt(params.hover_thrust * pick["mass_scale"] / params.k_thrust)[:, None]
+    heading = pick["wind_heading"]
+    mean = np.array(d.wind) + pick["wind_speed"][:, None] * np.column_stack([np.cos(heading), np.sin(heading), np.zeros(n)])
+    sigma = np.maximum(d.gust_std, pick["gust_std"])
+    seeds = pick["disturbance_seed"]
+    wind = (mean[:, None, :] if not np.any(sigma > 0)
+            else seeded_gusts(seeds, sigma, d.gust_time_constant, s.simulation.dt, plan.steps, mean))
+    std = np.column_stack([np.maximum(getattr(d, k), pick[k]) for k in ("position_noise", "velocity_noise",
+                                                                        "attitude_noise", "rate_noise")])
+    return {"plant_rows": plant, "gain_rows": gains, "initial_state": x0, "disturbances": _Wind(wind),
+            "estimator": SeededNoise(std, seeds)}
 
 
-def fly_runs(plan: CampaignPlan, indices, *, batch: int = 64) -> np.ndarray:
+def _fly(plan: CampaignPlan, inputs: dict, record_every: int):
+    from flatpilot.sim import simulate
+
+    sim = plan.scenario.simulation
+    return simulate(plan.vehicle, plan.controller, plan.trajectory, duration=plan.steps * sim.dt, dt=sim.dt,
+                    world=plan.report.world, radius=plan.radius, record_every=record_every, check_step=False,
+                    **inputs)
+
+
+def fly_runs(plan: CampaignPlan, indices, *, batch: int = 512, timings: dict | None = None) -> np.ndarray:
     """Fly the runs ``indices`` and reduce each to its metrics.
 
     Parameters
@@ -161,53 +220,57 @@ def fly_runs(plan: CampaignPlan, indices, *, batch: int = 64) -> np.ndarray:
     indices : array_like of int, shape (n,)
         Run indices.
     batch : int, optional
-        Vehicles per batched simulation (memory: about ``batch x steps x 200`` bytes).
+        Vehicles per batched simulation (memory: about ``batch x (steps / record_every x 180 +
+        steps x 24)`` bytes, the recorded rows and the gusts).
+    timings : dict, optional
+        Seconds spent per stage (``table``, ``inputs``, ``simulate``, ``judge``) are added to it.
 
     Returns
     -------
     numpy.ndarray, shape (n, len(METRICS))
     """
+    from flatpilot.sim.guards import pack_world
+
+    clock = _Clock(timings)
     idx = np.asarray(indices, dtype=np.int64).ravel()
-    table = run_table(plan.spec, idx)
+    with clock("table"):
+        table = run_table(plan.spec, idx)
+        world = pack_world(plan.report.world)
+        floor = float(plan.report.world.bounds.lower[2])
     out = np.empty((idx.size, len(METRICS)))
     for start in range(0, idx.size, batch):
         rows = slice(start, min(start + batch, idx.size))
-        out[rows] = _judge(plan, _simulate(plan, table, rows))
+        with clock("inputs"):
+            inputs = _flight_inputs(plan, table, rows)
+        with clock("simulate"):
+            result = _fly(plan, inputs, plan.record_every)
+        with clock("judge"):
+            out[rows] = judge_batch(result, world, floor, plan.descent_start, plan.target, plan.radius,
+                                    plan.scenario.mission.landing_tolerance)
     return out
 
 
-def _simulate(plan, table, rows):
-    from flatpilot.sim import simulate
+class _Clock:
+    """Context managers adding the seconds of each stage to a dict (nothing without one)."""
 
-    vehicles, controllers, disturbances, x0 = _batch_inputs(plan, table, rows)
-    sim = plan.scenario.simulation
-    return simulate(vehicles, controllers, plan.trajectory, duration=plan.trajectory.duration + sim.settle_time,
-                    dt=sim.dt, initial_state=x0, disturbances=disturbances)
+    def __init__(self, timings):
+        self.timings = timings
+
+    def __call__(self, stage):
+        return _Stage(self.timings, stage)
 
 
-def _judge(plan: CampaignPlan, result) -> np.ndarray:
-    from flatpilot.sim import ExitStatus
+class _Stage:
+    def __init__(self, timings, stage):
+        self.timings, self.stage = timings, stage
 
-    t = result.time
-    pos = result.states_batch[:, :, 0:3]                     # (K, n, 3)
-    ref = result.refs[result.ref_index][:, :, 0:3]           # (n, K, 3)
-    n = pos.shape[1]
-    out = np.empty((n, len(METRICS)))
-    for v in range(n):
-        flown = t <= result.end_time[v] + 1e-12
-        p = pos[flown, v]
-        err = np.linalg.norm(p - ref[v, flown], axis=1)
-        before = t[flown] < plan.descent_start
-        gap = np.empty(p.shape[0])
-        gap[before] = clearance(plan.world, p[before])
-        gap[~before] = clearance(plan.landing_world, p[~before])
-        status = int(result.status_codes[v])
-        goal_error = float(np.linalg.norm(p[-1] - plan.target))
-        ok = (status == int(ExitStatus.COMPLETE) and gap.min() >= plan.radius
-              and goal_error <= plan.scenario.mission.landing_tolerance)
-        out[v] = (status, float(ok), float(np.sqrt(np.mean(err**2))), goal_error, float(gap.min()),
-                  float(result.thrusts_batch[flown, v].max()), float(result.end_time[v]))
-    return out
+    def __enter__(self):
+        self.start = time.perf_counter()
+
+    def __exit__(self, *exc):
+        if self.timings is not None:
+            self.timings[self.stage] = self.timings.get(self.stage, 0.0) + time.perf_counter() - self.start
+        return False
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,7 +294,7 @@ class CampaignRuns:
         return self.metrics[:, METRICS.index(name)]
 
 
-def run_campaign(spec: CampaignSpec, *, executor="local", chunk: int = 512, batch: int = 64, checkpoint=None,
+def run_campaign(spec: CampaignSpec, *, executor="local", chunk: int = 2048, batch: int = 512, checkpoint=None,
                  progress: bool = False, plan: CampaignPlan | None = None) -> CampaignRuns:
     """Plan once and fly every run of ``spec``.
 
@@ -294,7 +357,7 @@ def replay_run(plan: CampaignPlan, index: int):
         The run.
     """
     table = run_table(plan.spec, [int(index)])
-    return _simulate(plan, table, slice(0, 1)).vehicle(0)
+    return _fly(plan, _flight_inputs(plan, table, slice(0, 1)), 1).vehicle(0)
 
 
 def _checkpoint_key(spec, chunk):

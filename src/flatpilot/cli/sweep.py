@@ -188,7 +188,7 @@ def run_replay(args) -> int:
     from flatpilot.campaigns.runner import prepare_campaign, replay_run
     from flatpilot.campaigns.spec import CampaignSpec
     from flatpilot.errors import FileFormatError, InvalidInput
-    from flatpilot.scenario.pipeline import _judge
+    from flatpilot.scenario.pipeline import judge_flight
     from flatpilot.scenario.report import write_report
     from flatpilot.world.files import read_text
 
@@ -212,7 +212,7 @@ def run_replay(args) -> int:
     report = plan.report
     report.result = replay_run(plan, run)
     with _timed(report, "simulate"):
-        _judge(report)
+        judge_flight(report)
     out = write_report(report, target, animation=getattr(args, "animation", True))
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     if not quiet:

@@ -30,7 +30,7 @@ import numpy as np
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 
-__all__ = ["MissionStatus", "FlightReport", "fly", "plan"]
+__all__ = ["MissionStatus", "FlightReport", "fly", "plan", "judge_flight"]
 
 
 class MissionStatus(enum.Enum):
@@ -466,7 +466,7 @@ def _fly_into(report, stages, params):
             report.estimation = _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances)
             report.result = report.estimation.simulation
     with stages.stage("metrics"):
-        _judge(report)
+        judge_flight(report)
         if report.estimation is not None:
             report.metrics.update(estimation_rmse=report.estimation.estimation_rmse(),
                                   nees_mean=report.estimation.nees_mean(),
@@ -485,8 +485,22 @@ def _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances):
                             estimator=kind, seed=s.seed)
 
 
-def _judge(report):
-    """Fill ``metrics`` and decide the mission status from the flight."""
+def judge_flight(report) -> None:
+    """Fill ``report.metrics`` and decide ``report.status`` from the flight in ``report.result``.
+
+    What ``fly`` does after the simulation, public so that a flight flown elsewhere (a campaign's
+    run replayed by ``flatpilot fly --replay``) is judged the same way.
+
+    Parameters
+    ----------
+    report : FlightReport
+        With ``scenario``, ``world``, ``radius``, ``target``, ``descent_start`` and ``result`` (a
+        one-vehicle :class:`~flatpilot.sim.SimulationResult`) set. The body sphere must stay
+        free of the world, its floor lowered from ``descent_start`` on (the landing descent is
+        meant to reach the floor); the flight must be ``COMPLETE`` and end within the landing
+        tolerance of the target. A flight the world guard stopped (``COLLIDED``) is a collision,
+        any other early stop a divergence.
+    """
     s, res = report.scenario, report.result
     report.metrics.update({k: (float(v) if np.ndim(v) == 0 else v) for k, v in res.metrics().items()})
     pos = res.positions
@@ -504,7 +518,10 @@ def _judge(report):
     report.metrics["collision_time"] = float(res.time[np.argmax(hits)]) if hits.any() else None
     from flatpilot.sim import ExitStatus
 
-    if res.status is not ExitStatus.COMPLETE:
+    if res.status is ExitStatus.COLLIDED:
+        report.status = MissionStatus.COLLIDED
+        report.message = f"collided at t = {res.end_time[0]:.2f} s near {np.round(res.end_position[0], 2).tolist()}"
+    elif res.status is not ExitStatus.COMPLETE:
         report.status = MissionStatus.DIVERGED
         report.message = f"the flight stopped at t = {res.end_time[0]:.2f} s: {res.status.name.lower()}"
     elif hits.any():

@@ -14,6 +14,10 @@ order:
 
 Without a world the status ``COLLIDED`` is never produced.
 
+:func:`clearance` is the distance the guard judges by: the sphere of radius ``r`` touches when
+the clearance of its centre is below ``r`` and is free when it is above (the floor excluded, as
+in the guard).
+
 The packed world (:func:`pack_world`): ``boxes (B, 6)`` rows ``[lower (3), upper (3)]``;
 ``planes (H, 4)`` unit normal and offset of every polytope face; ``faces (P + 1,)`` where
 polytope ``j`` owns planes ``faces[j]:faces[j + 1]``; ``hulls (P, 6)`` each polytope's bounding
@@ -28,6 +32,8 @@ Examples
 >>> packed = pack_world(world)
 >>> bool(touches(3.8, 5.0, 1.0, 0.25, *packed)), bool(touches(3.0, 5.0, 1.0, 0.25, *packed))
 (True, False)
+>>> round(clearance(3.0, 5.0, 1.0, *packed), 6)
+1.0
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput
 
-__all__ = ["pack_world", "touches", "empty_world"]
+__all__ = ["pack_world", "touches", "clearance", "empty_world"]
 
 
 def empty_world():
@@ -105,3 +111,28 @@ def touches(px, py, pz, radius, boxes, planes, faces, hulls, bounds):
         if max(face, 0.0) <= radius and _box_sqdist(px, py, pz, hulls[j]) <= r2:
             return True
     return False
+
+
+@nb.njit(cache=True, error_model="numpy")
+def clearance(px, py, pz, boxes, planes, faces, hulls, bounds):
+    """Clearance (m) of the point ``(px, py, pz)`` in the packed world: what :func:`touches` compares with the radius.
+
+    The smallest of the distances to the bounds' faces (the floor excluded), to every box
+    (minus the depth inside one) and, for every polytope, the larger of its face distance and its
+    bounding box's distance (a lower bound of the distance near edges, exact at faces); ``inf``
+    without a world.
+    """
+    best = min(px - bounds[0], py - bounds[1], pz - bounds[2], bounds[3] - px, bounds[4] - py, bounds[5] - pz)
+    for b in range(boxes.shape[0]):
+        d2 = _box_sqdist(px, py, pz, boxes[b])
+        if d2 > 0.0:
+            best = min(best, np.sqrt(d2))
+        else:
+            best = min(best, max(boxes[b, 0] - px, px - boxes[b, 3], boxes[b, 1] - py, py - boxes[b, 4],
+                                 boxes[b, 2] - pz, pz - boxes[b, 5]))
+    for j in range(hulls.shape[0]):
+        face = -np.inf
+        for h in range(faces[j], faces[j + 1]):
+            face = max(face, planes[h, 0] * px + planes[h, 1] * py + planes[h, 2] * pz - planes[h, 3])
+        best = min(best, max(face, np.sqrt(_box_sqdist(px, py, pz, hulls[j]))))
+    return best

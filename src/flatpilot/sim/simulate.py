@@ -81,7 +81,8 @@ def _initial_states(initial_state, vehicles, ref_starts, n):
 
 def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *, initial_state=None,
              disturbances: Disturbances | None = None, record_every: int = 1, world=None, floor="auto",
-             track_limit="auto", estimator=None, check_step: bool = True) -> SimulationResult:
+             track_limit="auto", estimator=None, check_step: bool = True, radius=None, plant_rows=None,
+             gain_rows=None) -> SimulationResult:
     """Fly one vehicle, or a batch, in closed loop with fixed-step RK4.
 
     Parameters
@@ -126,6 +127,15 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     check_step : bool
         Refuse a ``dt`` above the largest stable step of the plant and controller
         (:mod:`flatpilot.sim.stability`); on by default.
+    radius : float, optional
+        Radius (m) of the body sphere the world guard checks; default the plant kind's body radius.
+    plant_rows : array_like, shape (N, Q), optional
+        Each vehicle's packed plant row in place of its vehicle's own (the plant kind's ``pack``):
+        a batch of one vehicle perturbed per vehicle (mass, inertia) without an object each. The
+        vehicles still give the kind, the state layout, the actuator matrix and the step limit.
+    gain_rows : array_like, shape (N, G), optional
+        Each vehicle's controller gains in place of ``gains_vector()`` (one controller class);
+        the step-size check covers every distinct row.
 
     Returns
     -------
@@ -170,19 +180,21 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     estimator = Measured() if estimator is None else estimator
     estimate = estimator_kind(estimator)
     packed_world = pack_world(world)
-    limits = _limits(plant, vehicles, world, floor, track_limit, n)
+    limits = _limits(plant, vehicles, world, floor, track_limit, n, radius)
+    plant_rows = _rows("plant_rows", plant_rows, n, plant.pack(vehicles[0]).size)
+    gain_rows = None if python_law else _rows("gain_rows", gain_rows, n, controllers[0].gains_vector().size)
     if check_step and not python_law:
-        refuse_unstable_step(vehicles, controllers, dt)
+        refuse_unstable_step(vehicles, _with_gain_rows(controllers, gain_rows), dt)
     refs, ref_index = _distinct_references(references, t, n)
     x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
     single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
     dist = (disturbances or Disturbances()).sample(t, n)
     flight = _Flight(plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, packed_world, dt,
-                     steps, int(record_every))
+                     steps, int(record_every), plant_rows)
     if python_law:
         flight.fly_python(controller)
     else:
-        flight.fly_compiled(control, controllers)
+        flight.fly_compiled(control, controllers, gain_rows)
     return flight.result(t, single)
 
 
@@ -208,7 +220,24 @@ def _duration(duration, references):
     return check_positive("duration", duration)
 
 
-def _limits(plant, vehicles, world, floor, track_limit, n):
+def _rows(name, rows, n, width):
+    """Per-vehicle parameter rows checked: None, or (N, width) finite floats."""
+    if rows is None:
+        return None
+    rows = check_array(name, rows, ndim=2)
+    if rows.shape != (n, width):
+        raise InvalidInput(f"{name}: expected shape ({n}, {width}), got {rows.shape}")
+    return np.ascontiguousarray(rows)
+
+
+def _with_gain_rows(controllers, gain_rows):
+    """The controllers the step-size check sees: one per distinct gain row when rows are given."""
+    if gain_rows is None:
+        return controllers
+    return [controllers[0].with_gains_vector(row) for row in np.unique(gain_rows, axis=0)]
+
+
+def _limits(plant, vehicles, world, floor, track_limit, n, body_radius=None):
     """``(N, 3)`` ``[floor z, tracking limit, body radius]`` per vehicle."""
     radius = np.array([plant.size(v) for v in vehicles], dtype=float)
     if isinstance(floor, str) and floor == "auto":
@@ -224,6 +253,8 @@ def _limits(plant, vehicles, world, floor, track_limit, n):
     out[:, 0] = floor
     out[:, 1] = np.broadcast_to(track, (n,)) if track.size in (1, n) else track[0]
     out[:, 2] = np.broadcast_to(radius, (n,)) if radius.size in (1, n) else radius[0]
+    if body_radius is not None:
+        out[:, 2] = check_positive("radius", body_radius)
     return out
 
 
@@ -245,14 +276,14 @@ class _Flight:
     """The arrays of one simulate call, flown by the compiled loop or the Python path."""
 
     def __init__(self, plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, world, dt, steps,
-                 stride):
+                 stride, plant_rows=None):
         n, dim = x0.shape
         take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
         self.take = take
         self.plant, self.estimate = plant, estimate
         self.refs, self.ref_index, self.x0, self.dist, self.limits, self.world = refs, ref_index, x0, dist, limits, world
         self.dt, self.steps, self.stride = dt, steps, stride
-        self.plants = take(np.stack([plant.pack(v) for v in vehicles]))
+        self.plants = take(np.stack([plant.pack(v) for v in vehicles])) if plant_rows is None else plant_rows
         self.actuators = take(np.stack([plant.actuator(v) for v in vehicles]))
         self.est_params = take(np.atleast_2d(estimate.params(estimator)))
         self.est_memory = np.ascontiguousarray(estimate.memory(estimator, x0))
@@ -270,9 +301,9 @@ class _Flight:
         for name in ("wind", "force", "torque", "noise"):
             self.disturbance_args += [dist[name], _index(len(dist[name]), n)]
 
-    def fly_compiled(self, control, controllers):
-        """The whole flight in the compiled loop."""
-        gains = self.take(np.stack([c.gains_vector() for c in controllers]))
+    def fly_compiled(self, control, controllers, gain_rows=None):
+        """The whole flight in the compiled loop (``gain_rows`` (N, G) in place of the controllers' gains)."""
+        gains = self.take(np.stack([c.gains_vector() for c in controllers])) if gain_rows is None else gain_rows
         models = self.take(np.stack([c.packed_model() for c in controllers]))
         specialized(
             run_closed_loop, (self.plant.key, self.estimate.key, control.key), self.x0, self.refs, self.ref_index, gains, models,
