@@ -9,12 +9,12 @@ batch of one or of thousands, on any executor and in any chunking.
 
 - :class:`SeededNoise`: an estimator kind (``seeded_noise``) that adds sensor noise to the true
   state inside the compiled loop, standard deviations and seed per vehicle: component ``i`` of
-  step ``k`` is ``std_i * normal(seed, NOISE_STREAM, 13 k + i)`` (the attitude deviation halved on
+  step ``k`` is ``std_i * normal(seed, NOISE_STREAM, 14 k + i)`` (the attitude deviation halved on
   each quaternion component, as :class:`~flatpilot.sim.Disturbances` does).
 - :func:`seeded_gusts`: Gauss-Markov gusts per vehicle (the AR(1) of
   :class:`~flatpilot.sim.Disturbances`: ``g_0 = sigma xi_0``,
   ``g_k = phi g_{k-1} + sigma sqrt(1 - phi^2) xi_k``, ``phi = exp(-dt / T)``; ``xi`` of axis ``j``
-  at step ``k`` is ``normal(seed, GUST_STREAM, 3 k + j)``), computed in parallel over vehicles.
+  at step ``k`` is ``normal(seed, GUST_STREAM, 4 k + j)``), computed in parallel over vehicles.
 
 Examples
 --------
@@ -69,15 +69,25 @@ def _key(seed, stream):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _normal_pair(key, pair):
+    """Normal draws ``2 pair`` and ``2 pair + 1`` of a stream (both Box-Muller outputs of two uniforms)."""
+    radius = np.sqrt(-2.0 * np.log(_uniform(key, 2 * pair)))
+    angle = 2.0 * np.pi * _uniform(key, 2 * pair + 1)
+    return radius * np.cos(angle), radius * np.sin(angle)
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _normal_keyed(key, counter):
-    u1 = _uniform(key, 2 * counter)
-    u2 = _uniform(key, 2 * counter + 1)
-    return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+    a, b = _normal_pair(key, counter // 2)
+    return a if counter % 2 == 0 else b
 
 
 @nb.njit(cache=True, error_model="numpy")
 def normal(seed, stream, counter):
-    """Standard normal draw ``counter`` (>= 0) of ``stream`` of ``seed`` (module docstring)."""
+    """Standard normal draw ``counter`` (>= 0) of ``stream`` of ``seed`` (module docstring).
+
+    Draws ``2 c`` and ``2 c + 1`` are the two Box-Muller outputs of uniforms ``2 c`` and ``2 c + 1``.
+    """
     return _normal_keyed(_key(seed, stream), counter)
 
 
@@ -118,10 +128,19 @@ def seeded_noise_kernel(k, dt, x, noise, params, memory, inputs, out):
     key = _key(np.int64(params[4]), NOISE_STREAM)
     for i in range(x.shape[0]):
         out[i] = x[i]
-    for i in range(NOISE_DIM):
-        std = params[0] if i < 3 else params[1] if i < 6 else params[2] if i < 10 else params[3]
-        if std > 0.0:
-            out[i] += std * _normal_keyed(key, NOISE_DIM * k + i)
+    if params[0] == 0.0 and params[1] == 0.0 and params[2] == 0.0 and params[3] == 0.0:
+        return
+    for i in range(0, NOISE_DIM, 2):                 # draws 14 k .. 14 k + 12 (the pair's last one unused)
+        a, b = _normal_pair(key, 7 * k + i // 2)
+        out[i] += _noise_std(params, i) * a
+        if i + 1 < NOISE_DIM:
+            out[i + 1] += _noise_std(params, i + 1) * b
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _noise_std(params, i):
+    """The standard deviation of state entry ``i`` (< 13) in a :class:`SeededNoise` row."""
+    return params[0] if i < 3 else params[1] if i < 6 else params[2] if i < 10 else params[3]
 
 
 def seeded_gusts(seeds, gust_std, time_constant: float, dt: float, steps: int, mean_wind) -> np.ndarray:
@@ -161,12 +180,25 @@ def _gusts(seeds, sigma, phi, mean, out):
     for v in nb.prange(seeds.shape[0]):
         key = _key(seeds[v], GUST_STREAM)
         s = sigma[v]
-        for j in range(3):
-            g = s * _normal_keyed(key, j)
-            out[v, 0, j] = mean[v, j] + g
-            for k in range(1, out.shape[1]):
-                g = phi * g + s * drive * _normal_keyed(key, 3 * k + j)
-                out[v, k, j] = mean[v, j] + g
+        if s == 0.0:
+            for k in range(out.shape[1]):
+                for j in range(3):
+                    out[v, k, j] = mean[v, j]
+            continue
+        for j in range(0, 3, 2):                     # axes (0, 1) from one pair of draws, axis 2 from the next
+            a, b = _normal_pair(key, j // 2)
+            out[v, 0, j] = s * a
+            if j + 1 < 3:
+                out[v, 0, j + 1] = s * b
+        for k in range(1, out.shape[1]):
+            for j in range(0, 3, 2):
+                a, b = _normal_pair(key, 2 * k + j // 2)
+                out[v, k, j] = phi * out[v, k - 1, j] + s * drive * a
+                if j + 1 < 3:
+                    out[v, k, j + 1] = phi * out[v, k - 1, j + 1] + s * drive * b
+        for k in range(out.shape[1]):
+            for j in range(3):
+                out[v, k, j] += mean[v, j]
 
 
 register_estimator(EstimatorKind(
