@@ -181,8 +181,10 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     estimate = estimator_kind(estimator)
     packed_world = pack_world(world)
     limits = _limits(plant, vehicles, world, floor, track_limit, n, radius)
-    plant_rows = _rows("plant_rows", plant_rows, n, plant.pack(vehicles[0]).size)
-    gain_rows = None if python_law else _rows("gain_rows", gain_rows, n, controllers[0].gains_vector().size)
+    plant_rows = _rows("plant_rows", plant_rows, n, lambda: plant.pack(vehicles[0]).size)
+    if python_law and gain_rows is not None:
+        raise InvalidInput("gain_rows: only for a registered controller kind (it has a gains vector)")
+    gain_rows = _rows("gain_rows", gain_rows, n, lambda: controllers[0].gains_vector().size)
     if check_step and not python_law:
         refuse_unstable_step(vehicles, _with_gain_rows(controllers, gain_rows), dt)
     refs, ref_index = _distinct_references(references, t, n)
@@ -221,10 +223,10 @@ def _duration(duration, references):
 
 
 def _rows(name, rows, n, width):
-    """Per-vehicle parameter rows checked: None, or (N, width) finite floats."""
+    """Per-vehicle parameter rows checked: None, or (N, width()) finite floats."""
     if rows is None:
         return None
-    rows = check_array(name, rows, ndim=2)
+    rows, width = check_array(name, rows, ndim=2), width()
     if rows.shape != (n, width):
         raise InvalidInput(f"{name}: expected shape ({n}, {width}), got {rows.shape}")
     return np.ascontiguousarray(rows)
