@@ -128,13 +128,15 @@ def seeded_noise_kernel(k, dt, x, noise, params, memory, inputs, out):
     key = _key(np.int64(params[4]), NOISE_STREAM)
     for i in range(x.shape[0]):
         out[i] = x[i]
-    if params[0] == 0.0 and params[1] == 0.0 and params[2] == 0.0 and params[3] == 0.0:
-        return
     for i in range(0, NOISE_DIM, 2):                 # draws 14 k .. 14 k + 12 (the pair's last one unused)
+        s0 = _noise_std(params, i)
+        s1 = _noise_std(params, i + 1) if i + 1 < NOISE_DIM else 0.0
+        if s0 == 0.0 and s1 == 0.0:
+            continue                                 # a pair without noise is not drawn (counters are fixed)
         a, b = _normal_pair(key, 7 * k + i // 2)
-        out[i] += _noise_std(params, i) * a
+        out[i] += s0 * a
         if i + 1 < NOISE_DIM:
-            out[i + 1] += _noise_std(params, i + 1) * b
+            out[i + 1] += s1 * b
 
 
 @nb.njit(cache=True, error_model="numpy")
