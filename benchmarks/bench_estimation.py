@@ -4,7 +4,10 @@
   1,000 vehicles for 2 s. ``flatpilot.sim.simulate`` (true state) is timed in the same run as the
   yardstick, then :func:`flatpilot.estimation.flight.fly_on_estimates` with ``"none"`` (the
   sensors' loop without a filter), the complementary filter and the MEKF (IMU every step,
-  motion-capture fix at 100 Hz, magnetometer at 50 Hz, covariance every 10 ms).
+  motion-capture fix at 100 Hz, magnetometer at 50 Hz, covariance every 10 ms). The four loops
+  are timed in turn, three rounds, best of each, in wall-clock time and in the process's CPU
+  time (all threads): on a machine shared with other jobs the CPU time still counts only this
+  loop's work, so its ratios are the steadier figure.
 - MEKF kernels alone: predict (state every step, covariance every 5th), a position fix every 5th
   step and a heading fix every 10th, one vehicle, in a compiled loop: ns per IMU step.
 - Monte Carlo consistency: the run-averaged NEES against its 95 % chi-square bounds for the MEKF
@@ -58,16 +61,24 @@ class Circle:
         return out
 
 
-def best_of(fn, repeats=3):
+def best_of(fn, repeats=3, clock=time.perf_counter):
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times)
 
 
-def closed_loop(n=1000, duration=2.0):
+def timed(fn):
+    """Wall-clock and CPU seconds (all threads of this process) of one call."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def closed_loop(n=1000, duration=2.0, rounds=3):
+    """Vehicle-steps per wall second and per CPU second of each loop, best of ``rounds`` interleaved."""
     p = preset("hummingbird")
     quads, ctrl, ref = [Quadrotor(p)] * n, SE3Controller(p), Circle()
     x0 = np.tile(Quadrotor(p).hover_state([0.5, 0.0, 1.0]), (n, 1))
@@ -79,10 +90,13 @@ def closed_loop(n=1000, duration=2.0):
     for kind in ("none", "complementary", "mekf"):
         runs[f"fly_on_estimates {kind}"] = lambda kind=kind: fly_on_estimates(
             quads, ctrl, ref, duration=duration, initial_state=x0, estimator=kind, record_every=250, with_nees=False)
-    for name, fn in runs.items():
+    for fn in runs.values():
         fn()  # compile / warm
-        rows[name] = steps / best_of(fn)
-    return rows
+    best = {name: [np.inf, np.inf] for name in runs}
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            best[name] = np.minimum(best[name], timed(fn))
+    return {name: (steps / wall, steps / cpu) for name, (wall, cpu) in best.items()}
 
 
 @nb.njit(cache=True)
@@ -107,7 +121,7 @@ def mekf_kernels(steps=200_000):
     noise = np.array([1e-6, 1e-4, 1e-10, 1e-8])
     ws = mekf_workspace()
     _kernel_loop(10, x, P, noise, ws)
-    return best_of(lambda: _kernel_loop(steps, x, P, noise, ws)) / steps * 1e9
+    return best_of(lambda: _kernel_loop(steps, x, P, noise, ws), clock=time.process_time) / steps * 1e9
 
 
 def ground_ekf(n=1000, steps=100, peer_robots=10):
@@ -190,11 +204,12 @@ def main():
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}")
     rows = closed_loop()
-    base = rows["simulate (true state)"]
-    print("\nclosed loop, 1,000 vehicles x 2 s at 500 Hz (vehicle-steps/s, ratio to simulate):")
-    for name, rate in rows.items():
-        print(f"  {name:32s} {rate / 1e6:6.2f} M   {rate / base:5.2f}x")
-    print(f"\nMEKF kernels alone: {mekf_kernels():.0f} ns per IMU step (fix every 5th, heading every 10th)")
+    wall0, cpu0 = rows["simulate (true state)"]
+    print(f"\nclosed loop, 1,000 vehicles x 2 s at 500 Hz on {nb.get_num_threads()} threads "
+          "(vehicle-steps per wall second, per CPU second; ratios to simulate):")
+    for name, (wall, cpu) in rows.items():
+        print(f"  {name:32s} {wall / 1e6:6.2f} M  {wall / wall0:5.2f}x   {cpu / 1e6:6.2f} M/CPU-s  {cpu / cpu0:5.2f}x")
+    print(f"\nMEKF kernels alone: {mekf_kernels():.0f} ns of CPU per IMU step (fix every 5th, heading every 10th)")
     mine, peer = ground_ekf()
     print(f"\nground EKF: flatpilot batched {mine:,.0f} robot-steps/s, filterpy {peer:,.0f} robot-steps/s, "
           f"ratio {mine / peer:.0f}x")

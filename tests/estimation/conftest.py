@@ -1,4 +1,5 @@
-"""Shared helpers: a unicycle Monte Carlo with seeded sensors."""
+"""Shared helpers: a unicycle Monte Carlo with seeded sensors, and the built-in scenarios on
+estimates flown once per session with their reports written."""
 
 import numpy as np
 import pytest
@@ -35,3 +36,25 @@ def drive():
         return dict(landmarks=LANDMARKS, x=x, u=u, u_meas=u_meas, z=z, valid=valid, zl=zl, vis=vis, dt=dt,
                     odometry=odometry, fix=fix, sensor=sensor, rng=rng)
     return make
+
+
+def _flown_with_report(name, tmp_path_factory):
+    from flatpilot.scenario import builtin_scenario
+    from flatpilot.scenario.pipeline import fly
+    from flatpilot.scenario.report import write_report
+
+    report = fly(builtin_scenario(name))
+    folder = write_report(report, tmp_path_factory.mktemp(name) / "report", animation=False)
+    return report, folder
+
+
+@pytest.fixture(scope="session")
+def rubble_ekf(tmp_path_factory):
+    """The built-in rubble-ekf flown once: (FlightReport, report folder)."""
+    return _flown_with_report("rubble-ekf", tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def warehouse_ekf(tmp_path_factory):
+    """The built-in warehouse-ekf driven once: (FlightReport, report folder)."""
+    return _flown_with_report("warehouse-ekf", tmp_path_factory)

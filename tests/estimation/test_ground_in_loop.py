@@ -6,8 +6,6 @@ import pytest
 from flatpilot.errors import InvalidInput
 from flatpilot.estimation.ground import GroundEstimator
 from flatpilot.estimation.sensors import Odometry, PositionFix, RangeBearing
-from flatpilot.scenario import builtin_scenario
-from flatpilot.scenario.pipeline import fly
 from flatpilot.sim.ground import fly_ground_mission
 from flatpilot.world import OccupancyGrid
 
@@ -56,8 +54,8 @@ def test_wrong_robot_and_missing_sensors_are_refused():
         est.estimate([0, 0, 0], [0, 0], 0.01)
 
 
-def test_warehouse_on_the_ekf_succeeds():
-    report = fly(builtin_scenario("warehouse-ekf"))
+def test_warehouse_on_the_ekf_succeeds(warehouse_ekf):
+    report, _ = warehouse_ekf
     assert report.status, report.message
     assert report.metrics["goal_error"] < 0.05
     assert report.metrics["estimation_rmse"] < 0.02 and report.metrics["tracking_rmse"] < 0.05

@@ -3,8 +3,7 @@
 import pytest
 
 from flatpilot.errors import InvalidInput
-from flatpilot.scenario import builtin_scenario, parse_scenario
-from flatpilot.scenario.pipeline import fly
+from flatpilot.scenario import parse_scenario
 
 QUAD = "[mission]\nstart = [1.0, 1.0, 1.0]\ngoal = [2.0, 2.0, 1.0]\n"
 GROUND = 'robot = "unicycle"\n[mission]\nstart = [1.0, 5.0, 0.0]\ngoal = [15.2, 6.5, 0.0]\n'
@@ -35,9 +34,9 @@ def test_bad_estimation_input_names_the_key(text, message):
         parse_scenario(text, source="x.toml")
 
 
-def test_rubble_on_the_mekf_lands_within_5_cm():
+def test_rubble_on_the_mekf_lands_within_5_cm(rubble_ekf):
     """The built-in rubble-ekf: default sensors, the controller on the MEKF's estimate."""
-    report = fly(builtin_scenario("rubble-ekf"))
+    report, _ = rubble_ekf
     assert report.status, report.message
     m = report.metrics
     assert m["goal_error"] < 0.05

@@ -9,7 +9,7 @@ from flatpilot.estimation.ellipses import covariance_ellipse, ellipse_points
 from flatpilot.estimation.flight import fly_on_estimates
 from flatpilot.sim import Hover
 from flatpilot.vehicles import Quadrotor, preset
-from flatpilot.viz.estimation import plot_ellipses, plot_estimate
+from flatpilot.viz.estimation import nees_bounds, plot_ellipses, plot_estimate
 
 
 def test_estimate_plot_bands_are_three_sigma(tmp_path):
@@ -17,8 +17,15 @@ def test_estimate_plot_bands_are_three_sigma(tmp_path):
     run = fly_on_estimates(Quadrotor(p), SE3Controller(p), Hover([0, 0, 1.0]), duration=0.5, seed=2)
     fig = plot_estimate(run, tmp_path / "est.png")
     assert (tmp_path / "est.png").stat().st_size > 0
-    band = fig.axes[0].collections[0].get_paths()[0].vertices
+    true_x, est_x = fig.axes[0].lines[0].get_ydata(), fig.axes[0].lines[1].get_ydata()
+    np.testing.assert_array_equal(true_x, run.simulation.positions[:, 0])
+    np.testing.assert_array_equal(est_x, run.estimates[:, 0])
+    band = fig.axes[1].collections[0].get_paths()[0].vertices     # x position error: +-3 sigma
     assert np.isclose(band[:, 1].max(), 3 * run.sigmas[:, 0].max())
+    assert np.isclose(band[:, 1].min(), -3 * run.sigmas[:, 0].max())
+    nees_lines = fig.axes[3].lines
+    np.testing.assert_array_equal(nees_lines[0].get_ydata(), np.maximum(run.nees, 1e-6))
+    assert [line.get_ydata()[0] for line in nees_lines[2:]] == pytest.approx(list(nees_bounds(15)))
     with pytest.raises(InvalidInput, match="vehicle"):
         plot_estimate(run, vehicle=3)
 

@@ -216,3 +216,25 @@ def test_a_missing_chromium_fails_under_ci_and_skips_elsewhere(tmp_path):
         outcomes[ci] = (proc.returncode, proc.stdout)
     assert outcomes["1"][0] == 1 and "required under CI" in outcomes["1"][1]
     assert outcomes[""][0] == 0 and "skipped" in outcomes[""][1]
+
+
+def test_a_filters_estimate_and_uncertainty_outlines_are_drawn(browser, tmp_path):
+    """The robot keys estimate / ellipses / ellipse_scale: outlines in their colour, the legend says
+    how much they are magnified, no script error; without them none of that colour."""
+    from flatpilot.viz.scene import robot, robot_estimate
+
+    t = np.linspace(0, 4, 50)
+    p = np.column_stack([1 + 2 * t, 5 + 0 * t, 1 + 0 * t])
+    base = robot("quad", 0.2, "x", flown=(t, p, np.tile([0, 0, 0, 1.0], (50, 1))))
+    ring = np.linspace(0, 2 * np.pi, 49)
+    outlines = [c + 0.8 * np.column_stack([np.cos(ring), np.sin(ring), 0 * ring]) for c in p[::10]]
+    pink = "#d6336c"
+    shots = []
+    for r in (base, robot_estimate(base, t, p + [0, 0.3, 0], outlines, scale=20.0)):
+        browser.open(write_viewer({"bounds": [0, 10, 0, 10, 0, 3], "robots": [r]}, tmp_path))
+        browser.evaluate("window.flatpilotViewer.setTime(4)")
+        _assert_no_script_error(browser)
+        shots.append(_near(browser.screenshot(), pink, tol=40))
+    assert shots[0] < 20 < 300 < shots[1]
+    legend = browser.evaluate("document.getElementById('fp-legend').textContent")
+    assert "estimate" in legend and "3-sigma uncertainty (drawn \u00d720)" in legend

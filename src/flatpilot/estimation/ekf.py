@@ -34,7 +34,8 @@ import numpy as np
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.estimation.sensors import Odometry, RangeBearing
 
-__all__ = ["UnicycleEKF", "unicycle_motion", "motion_jacobians", "landmark_model", "wrap"]
+__all__ = ["UnicycleEKF", "unicycle_motion", "motion_jacobians", "landmark_model", "position_model", "residual",
+           "wrap"]
 
 
 def wrap(a):
@@ -88,23 +89,50 @@ def motion_jacobians(x, u, dt):
 
 
 def landmark_model(x, landmark):
-    """Predicted ``[range, bearing]`` (N, 2) and Jacobian (N, 2, 3) for one landmark (2,).
+    """Predicted ``[range, bearing]`` (..., 2) and Jacobian (..., 2, 3) for one landmark (2,).
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (N, 3)
-        Poses.
+    x : numpy.ndarray, shape (..., 3)
+        Poses (e.g. (N, 3), or sigma points (N, 7, 3)).
     landmark : numpy.ndarray, shape (2,) or (N, 2)
         Landmark position (m).
     """
-    d = landmark - x[:, :2]
-    r2 = np.maximum(np.sum(d * d, axis=1), 1e-12)
+    d = landmark - x[..., :2]
+    r2 = np.maximum(np.sum(d * d, axis=-1), 1e-12)
     r = np.sqrt(r2)
-    h = np.stack([r, wrap(np.arctan2(d[:, 1], d[:, 0]) - x[:, 2])], axis=1)
-    H = np.zeros((x.shape[0], 2, 3))
-    H[:, 0, 0], H[:, 0, 1] = -d[:, 0] / r, -d[:, 1] / r
-    H[:, 1, 0], H[:, 1, 1], H[:, 1, 2] = d[:, 1] / r2, -d[:, 0] / r2, -1.0
+    h = np.stack([r, wrap(np.arctan2(d[..., 1], d[..., 0]) - x[..., 2])], axis=-1)
+    H = np.zeros(x.shape[:-1] + (2, 3))
+    H[..., 0, 0], H[..., 0, 1] = -d[..., 0] / r, -d[..., 1] / r
+    H[..., 1, 0], H[..., 1, 1], H[..., 1, 2] = d[..., 1] / r2, -d[..., 0] / r2, -1.0
     return h, H
+
+
+def position_model(x):
+    """Predicted position fix ``[x, y]`` (..., 2) and its Jacobian (..., 2, 3).
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (..., 3)
+        Poses.
+    """
+    return x[..., :2], np.broadcast_to(np.eye(2, 3), x.shape[:-1] + (2, 3))
+
+
+def residual(a, b, angle_index=()):
+    """``a - b`` with the components in ``angle_index`` wrapped.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray, shape (..., m)
+        Measurements (or states).
+    angle_index : sequence of int
+        Components that are angles (rad).
+    """
+    d = a - b
+    for i in angle_index:
+        d[..., i] = wrap(d[..., i])
+    return d
 
 
 class UnicycleEKF:
@@ -205,18 +233,39 @@ class UnicycleEKF:
         self.x[:, 2] = wrap(self.x[:, 2])
         self.P = _symmetric(F @ self.P @ F.swapaxes(1, 2) + self.process_noise(u, L))
 
-    def _joseph(self, H, residual, R, mask):
-        """Joseph-form update of the robots in ``mask``; returns the NIS (0 where masked out)."""
+    def _fuse(self, model, z, R, angles, mask):
+        """Joseph-form EKF update of the robots in ``mask`` with ``model(x) -> (h, H)``; returns the NIS.
+
+        Parameters
+        ----------
+        model : callable
+            :func:`position_model` or a :func:`landmark_model` of one landmark.
+        z : numpy.ndarray, shape (N, m)
+            Measurements.
+        R : numpy.ndarray, shape (m, m)
+            Their noise covariance.
+        angles : tuple of int
+            Components of ``z`` that are angles.
+        mask : numpy.ndarray of bool, shape (N,)
+            Robots with a measurement.
+        """
+        h, H = model(self.x)
+        r = residual(z, h, angles)
         PHt = self.P @ H.swapaxes(1, 2)
         S = H @ PHt + R
         K = np.linalg.solve(S, PHt.swapaxes(1, 2)).swapaxes(1, 2)
         IKH = np.eye(3) - K @ H
-        P_new = _symmetric(IKH @ self.P @ IKH.swapaxes(1, 2) + K @ R @ K.swapaxes(1, 2))
-        x_new = self.x + np.einsum("nij,nj->ni", K, residual)
+        P_new = IKH @ self.P @ IKH.swapaxes(1, 2) + K @ R @ K.swapaxes(1, 2)
+        return self._commit(K, r, S, P_new, mask)
+
+    def _commit(self, K, r, S, P_new, mask):
+        """Apply the gain ``K`` (N, 3, m) to the residuals ``r`` (N, m) and take ``P_new`` for the robots
+        in ``mask``; returns the NIS ``r^T S^-1 r`` (0 where masked out)."""
+        x_new = self.x + np.einsum("nij,nj->ni", K, r)
         x_new[:, 2] = wrap(x_new[:, 2])
-        nis = np.einsum("ni,ni->n", residual, np.linalg.solve(S, residual[..., None])[..., 0])
+        nis = np.einsum("ni,ni->n", r, np.linalg.solve(S, r[..., None])[..., 0])
         self.x = np.where(mask[:, None], x_new, self.x)
-        self.P = np.where(mask[:, None, None], P_new, self.P)
+        self.P = np.where(mask[:, None, None], _symmetric(P_new), self.P)
         return np.where(mask, nis, 0.0)
 
     def update_position(self, z, mask=None):
@@ -233,9 +282,7 @@ class UnicycleEKF:
             raise InvalidInput("position_noise: the filter was built without position fixes")
         z = check_array("z", z).reshape(self.n, -1)[:, :2]
         mask = np.ones(self.n, bool) if mask is None else np.asarray(mask, bool).reshape(self.n)
-        H = np.broadcast_to(np.eye(2, 3), (self.n, 2, 3))
-        R = np.eye(2) * self.position_noise ** 2
-        return self._joseph(H, z - self.x[:, :2], R, mask)
+        return self._fuse(position_model, z, np.eye(2) * self.position_noise ** 2, (), mask)
 
     def update_landmarks(self, z, visible=None):
         """Fuse range-bearing measurements ``z`` (N, L, 2), one landmark after the other; returns the NIS (N,).
@@ -254,11 +301,8 @@ class UnicycleEKF:
         visible = np.ones((self.n, L), bool) if visible is None else np.asarray(visible, bool).reshape(self.n, L)
         R = np.diag([self.range_bearing.range_noise ** 2, self.range_bearing.bearing_noise ** 2])
         nis = np.zeros(self.n)
-        for j in range(L):
-            h, H = landmark_model(self.x, self.landmarks[j])
-            residual = z[:, j] - h
-            residual[:, 1] = wrap(residual[:, 1])
-            nis += self._joseph(H, residual, R, visible[:, j])
+        for j, landmark in enumerate(self.landmarks):
+            nis += self._fuse(lambda x, lm=landmark: landmark_model(x, lm), z[:, j], R, (1,), visible[:, j])
         return nis
 
 

@@ -44,7 +44,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_positive
-from flatpilot.estimation._random import normal, uniform
+from flatpilot.estimation._random import normal_pair, uniform
 from flatpilot.estimation._so3 import quat_exp, quat_log, quat_multiply, quat_rotmat, yaw_zxy
 from flatpilot.estimation.complementary import complementary_fix, complementary_heading, complementary_step
 from flatpilot.estimation.mekf import (
@@ -142,9 +142,9 @@ class EstimatedFlight:
         The true flight (states, commands, statuses).
     estimates_batch : numpy.ndarray, shape (K, N, 16)
         Filter state ``[p, v, q_xyzw, b_g, b_a]`` at each recorded step.
-    sigmas_batch : numpy.ndarray, shape (K, N, 15)
-        Square roots of the covariance diagonal (``[dp, dv, dtheta, db_g, db_a]``; zero for
-        filters without covariance).
+    covariances_batch : numpy.ndarray, shape (K, N, 15, 15)
+        The filter's error-state covariance (``[dp, dv, dtheta, db_g, db_a]``; zero for filters
+        without covariance).
     nees_batch : numpy.ndarray, shape (K, N)
         Normalized estimation error squared (15 degrees of freedom; NaN-free, 0 without covariance).
     errors_batch : numpy.ndarray, shape (K, N, 15)
@@ -153,7 +153,7 @@ class EstimatedFlight:
 
     simulation: SimulationResult
     estimates_batch: np.ndarray
-    sigmas_batch: np.ndarray
+    covariances_batch: np.ndarray
     nees_batch: np.ndarray
     errors_batch: np.ndarray
 
@@ -166,9 +166,19 @@ class EstimatedFlight:
         return self._out(self.estimates_batch)
 
     @property
+    def sigmas_batch(self) -> np.ndarray:
+        """Square roots of the covariance diagonal, (K, N, 15)."""
+        return np.sqrt(np.diagonal(self.covariances_batch, axis1=-2, axis2=-1))
+
+    @property
     def sigmas(self) -> np.ndarray:
         """(K, 15) or (K, N, 15)."""
         return self._out(self.sigmas_batch)
+
+    @property
+    def covariances(self) -> np.ndarray:
+        """(K, 15, 15) or (K, N, 15, 15)."""
+        return self._out(self.covariances_batch)
 
     @property
     def nees(self) -> np.ndarray:
@@ -196,8 +206,8 @@ class QuadFilter:
 
     Built by :func:`fly_on_estimates`; the registered kinds are ``mekf`` (this class) and
     ``complementary`` (:class:`ComplementaryFilter`). The controller's state is followed, in the
-    result's ``estimates``, by the filter state (16), the sigmas (15), the true error state (15)
-    and the NEES (1); see :data:`EXTRA_OUTPUTS`.
+    result's ``estimates``, by the filter state (16), the covariance's upper triangle row by row
+    (120), the true error state (15) and the NEES (1); see :data:`EXTRA_OUTPUTS`.
 
     Parameters
     ----------
@@ -254,8 +264,10 @@ class ComplementaryFilter(QuadFilter):
     """The complementary filter as an estimator kind (parameters as :class:`QuadFilter`)."""
 
 
-#: Entries after the controller's state in each estimate row: filter state, sigmas, error, NEES.
-EXTRA_OUTPUTS = MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM + 1
+_TRIANGLE = MEKF_ERROR_DIM * (MEKF_ERROR_DIM + 1) // 2
+#: Entries after the controller's state in each estimate row: filter state, covariance (upper
+#: triangle), error, NEES.
+EXTRA_OUTPUTS = MEKF_STATE_DIM + _TRIANGLE + MEKF_ERROR_DIM + 1
 
 # estimator memory layout (per vehicle)
 _XH, _P, _BIAS, _XPREV, _GYRO, _AUX, _RNG, _WS = 0, 16, 241, 247, 260, 263, 266, 267
@@ -322,8 +334,14 @@ def fly_on_estimates(vehicle, controller, reference, duration=None, dt: float = 
                    disturbances=disturbances, record_every=int(record_every), estimator=filt)
     est = res.estimates_batch
     n = res.states_batch.shape[-1]
-    a, b, c = n + MEKF_STATE_DIM, n + MEKF_STATE_DIM + MEKF_ERROR_DIM, n + MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM
-    return EstimatedFlight(res, est[..., n:a], est[..., a:b], est[..., c], est[..., b:c])
+    a = n + MEKF_STATE_DIM
+    b = a + _TRIANGLE
+    c = b + MEKF_ERROR_DIM
+    rows, cols = np.triu_indices(MEKF_ERROR_DIM)
+    P = np.empty(est.shape[:-1] + (MEKF_ERROR_DIM, MEKF_ERROR_DIM))
+    P[..., rows, cols] = est[..., a:b]
+    P[..., cols, rows] = est[..., a:b]
+    return EstimatedFlight(res, est[..., n:a], P, est[..., c], est[..., b:c])
 
 
 def _filter_config(spec, sensors, imu, dt):
@@ -430,8 +448,10 @@ def quad_filter_kernel(k, dt, x, noise, params, memory, inputs, out):
     for i in range(3):
         hist[k % (lag + 1), i] = x[i]
     if code != 0 and k % period == 0 and uniform(rng) >= dropout:
+        z[0], z[1] = normal_pair(rng)
+        z[2], _ = normal_pair(rng)
         for i in range(3):
-            z[i] = hist[(k - lag) % (lag + 1) if k >= lag else 0, i] + fix_sigma * normal(rng) + xh[3 + i] * latency
+            z[i] = hist[(k - lag) % (lag + 1) if k >= lag else 0, i] + fix_sigma * z[i] + xh[3 + i] * latency
         if code == 1:
             mekf_propagate_covariance(xh, P, params[4:8], ws)
             mekf_update_position(xh, P, z, fix_var, ws)
@@ -439,7 +459,7 @@ def quad_filter_kernel(k, dt, x, noise, params, memory, inputs, out):
             complementary_fix(xh, aux, z, gains, period * dt)
     if code != 0 and head_period > 0 and k % head_period == 0:
         quat_rotmat(x[6:10], R)
-        psi = yaw_zxy(R) + head_sigma * normal(rng)
+        psi = yaw_zxy(R) + head_sigma * normal_pair(rng)[0]
         if code == 1:
             mekf_propagate_covariance(xh, P, params[4:8], ws)
             mekf_update_heading(xh, P, psi, head_var, ws)
@@ -465,10 +485,14 @@ def quad_filter_kernel(k, dt, x, noise, params, memory, inputs, out):
         mekf_error(xh, x[0:3], x[3:6], x[6:10], bias[0:3], bias[3:6], e, ws)
         for i in range(MEKF_STATE_DIM):
             out[n + i] = xh[i]
+        j = n + MEKF_STATE_DIM
+        for r in range(MEKF_ERROR_DIM):
+            for c in range(r, MEKF_ERROR_DIM):
+                out[j] = P[r, c] if code == 1 else 0.0
+                j += 1
         for i in range(MEKF_ERROR_DIM):
-            out[n + MEKF_STATE_DIM + i] = np.sqrt(P[i, i]) if code == 1 else 0.0
-            out[n + MEKF_STATE_DIM + MEKF_ERROR_DIM + i] = e[i]
-        out[n + MEKF_STATE_DIM + 2 * MEKF_ERROR_DIM] = mekf_nees(P, e, ws) if code == 1 and params[23] > 0 else 0.0
+            out[j + i] = e[i]
+        out[j + MEKF_ERROR_DIM] = mekf_nees(P, e, ws) if code == 1 and params[23] > 0 else 0.0
 
 
 def _register():

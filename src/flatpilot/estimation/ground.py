@@ -57,6 +57,8 @@ class GroundEstimator:
 
     Attributes
     ----------
+    times : numpy.ndarray, shape (K,)
+        Seconds since the start, at each call (and the start).
     truth, estimates : numpy.ndarray, shape (K, 3)
         At each call (and the start).
     covariances : numpy.ndarray, shape (K, 3, 3)
@@ -87,6 +89,7 @@ class GroundEstimator:
             range_bearing=RangeBearing(max(rb.range_noise, floor), max(rb.bearing_noise, floor), rb.max_range, rb.rate))
         self._k = 0
         self._truth, self._est, self._cov = [start.copy()], [self.filter.x[0].copy()], [self.filter.P[0].copy()]
+        self._t = [0.0]
 
     def estimate(self, pose, inputs, dt):
         """Advance one control step and return the estimated pose (3,).
@@ -121,10 +124,16 @@ class GroundEstimator:
                      * self.rng.standard_normal(len(r)))
             z = np.column_stack([r + self.range_bearing.range_noise * self.rng.standard_normal(len(r)), b])
             self.filter.update_landmarks(z[None], (r <= self.range_bearing.max_range)[None])
+        self._t.append(self._t[-1] + dt)
         self._truth.append(pose.copy())
         self._est.append(self.filter.x[0].copy())
         self._cov.append(self.filter.P[0].copy())
         return self.filter.x[0].copy()
+
+    @property
+    def times(self) -> np.ndarray:
+        """Times (K,) (s)."""
+        return np.array(self._t)
 
     @property
     def truth(self) -> np.ndarray:

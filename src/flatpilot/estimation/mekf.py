@@ -20,11 +20,20 @@ Prediction over ``dt`` with ``w = gyro - b_g``, ``f = accel - b_a``, ``a = R f -
              dtheta/dtheta: Exp(w dt)^T - I;  dtheta/db_g: -I dt]
     P = F P F^T + diag(0, sigma_a^2 dt, sigma_g^2 dt, sigma_bg^2 dt, sigma_ba^2 dt)
 
+``F`` is block-sparse (3 x 3 blocks), and the covariance is propagated by its closed-form blocks
+rather than by dense products: the rows of ``Y = F P`` are ``Y_v = P_v + A P_theta - B P_ba``,
+``Y_p = P_p + T / 2 (P_v + Y_v)``, ``Y_theta = E P_theta - T P_bg`` (bias rows unchanged), and the
+same column operations on ``Y`` give the upper triangle of ``F P F^T``, mirrored (exactly
+symmetric); the bias-bias block is untouched. About 900 multiply-adds instead of two dense
+15 x 15 products.
+
 Updates are sequential scalar updates in Joseph form (for a scalar measurement with row ``h``,
 innovation variance ``s = h P h^T + r`` and any gain ``k``,
 ``(I - k h) P (I - k h)^T + r k k^T = P - k (P h)^T - (P h) k^T + s k k^T``, symmetric by
-construction and O(n^2)); after the updates the error is injected into the nominal state and the
-covariance reset with ``G = I - [dtheta / 2]x`` on the attitude block (Sola eq. 287).
+construction and O(n^2)); each row has at most two non-zeros (a position axis; the heading's two
+attitude components), so ``P h`` is two columns of ``P``. After the updates the error is injected
+into the nominal state and the covariance reset with ``G = I - [dtheta / 2]x`` on the attitude
+block (Sola eq. 287): only the attitude rows and columns change.
 
 Kernel signatures (all float64, C-contiguous; ``ws`` from :func:`mekf_workspace`):
 
@@ -100,26 +109,47 @@ def initial_covariance(position_std, velocity_std, attitude_std, gyro_bias_std, 
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _apply_transition(X, transpose, A, Rdt, E, dt, out):
-    """``out = F X`` (or ``F X^T``) for the sparse transition ``F`` over ``dt`` (module docstring).
+def _transition_rows(P, A, B, E, T, Y):
+    """Rows 0:9 of ``Y = F P`` for the block-sparse transition ``F`` over ``T`` (module docstring).
 
-    ``A = -R [f]x dt`` (3, 3), ``Rdt = R dt`` (sums over the interval), ``E = Exp(w dt)^T``;
-    the position rows get the second-order terms ``dt / 2 (A dtheta - Rdt db_a)``.
+    With ``A = sum -R [f]x dt``, ``B = sum R dt`` and ``E = Exp(w T)^T`` (3, 3) the rows are
+    ``Y_v = P_v + A P_theta - B P_ba``, ``Y_p = P_p + T / 2 (P_v + Y_v)`` (that is
+    ``P_p + T P_v + T / 2 (A P_theta - B P_ba)``) and ``Y_theta = E P_theta - T P_bg``; the bias rows
+    of ``F P`` are those of ``P``.
     """
-    for c in range(_N):
-        for r in range(_N):
-            out[r, c] = X[c, r] if transpose else X[r, c]
-    for c in range(_N):
-        t6, t7, t8 = out[6, c], out[7, c], out[8, c]
+    for i in range(3):  # column index innermost: contiguous rows, vectorizable
+        a0, a1, a2 = A[i, 0], A[i, 1], A[i, 2]
+        b0, b1, b2 = B[i, 0], B[i, 1], B[i, 2]
+        e0, e1, e2 = E[i, 0], E[i, 1], E[i, 2]
+        for c in range(_N):
+            yv = P[3 + i, c] + a0 * P[6, c] + a1 * P[7, c] + a2 * P[8, c] - b0 * P[12, c] - b1 * P[13, c] - b2 * P[14, c]
+            Y[3 + i, c] = yv
+            Y[i, c] = P[i, c] + 0.5 * T * (P[3 + i, c] + yv)
+            Y[6 + i, c] = e0 * P[6, c] + e1 * P[7, c] + e2 * P[8, c] - T * P[9 + i, c]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _transition_columns(P, Y, A, B, E, T, q_block, row):
+    """``P = Y F^T + Q`` from the rows :func:`_transition_rows` left in ``Y`` (in place, exactly symmetric).
+
+    Only the upper triangle of rows 0:9 is computed (the same closed form on the columns) and
+    mirrored; the bias-bias block of ``F P F^T`` is the old one. ``row`` is scratch (15,).
+    """
+    for r in range(9):
+        for c in range(_N):
+            row[c] = Y[r, c]
+        t0, t1, t2 = row[6], row[7], row[8]
+        a0, a1, a2 = row[12], row[13], row[14]
         for i in range(3):
-            out[i, c] += dt * out[3 + i, c] + 0.5 * dt * (A[i, 0] * t6 + A[i, 1] * t7 + A[i, 2] * t8
-                                                         - Rdt[i, 0] * out[12, c] - Rdt[i, 1] * out[13, c]
-                                                         - Rdt[i, 2] * out[14, c])
-        for i in range(3):
-            out[3 + i, c] = (out[3 + i, c] + A[i, 0] * t6 + A[i, 1] * t7 + A[i, 2] * t8
-                             - Rdt[i, 0] * out[12, c] - Rdt[i, 1] * out[13, c] - Rdt[i, 2] * out[14, c])
-        for i in range(3):
-            out[6 + i, c] = E[i, 0] * t6 + E[i, 1] * t7 + E[i, 2] * t8 - dt * out[9 + i, c]
+            zv = row[3 + i] + A[i, 0] * t0 + A[i, 1] * t1 + A[i, 2] * t2 - B[i, 0] * a0 - B[i, 1] * a1 - B[i, 2] * a2
+            row[i] = row[i] + 0.5 * T * (row[3 + i] + zv)
+            row[3 + i] = zv
+            row[6 + i] = E[i, 0] * t0 + E[i, 1] * t1 + E[i, 2] * t2 - T * row[9 + i]
+        for c in range(r, _N):
+            P[r, c] = row[c]
+            P[c, r] = row[c]
+    for r in range(3, _N):
+        P[r, r] += q_block[r // 3]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -191,60 +221,38 @@ def mekf_propagate_covariance(x, P, noise, ws):
     for i in range(3):  # E = (R0^T R1)^T = R1^T R0
         for j in range(3):
             E[i, j] = R1[0, i] * R0[0, j] + R1[1, i] * R0[1, j] + R1[2, i] * R0[2, j]
-    _apply_transition(P, False, A, Rdt, E, T, ws[0])
-    _apply_transition(ws[0], True, A, Rdt, E, T, ws[1])
     q_block = (0.0, noise[1] * T, noise[0] * T, noise[2] * T, noise[3] * T)
-    for r in range(_N):
-        for c in range(r, _N):
-            v = 0.5 * (ws[1, r, c] + ws[1, c, r])
-            P[r, c] = v
-            P[c, r] = v
-        P[r, r] += q_block[r // 3]
+    _transition_rows(P, A, Rdt, E, T, ws[0])
+    _transition_columns(P, ws[0], A, Rdt, E, T, q_block, ws[3, 10])
     acc[4] = 0.0
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _scalar_update(P, dx, h, residual, variance, ph):
-    """One Joseph-form scalar update of ``P`` and the error estimate ``dx``; returns ``innov^2 / s``."""
-    s = variance
-    innov = residual
+def _scalar_update(P, dx, i, h_i, j, h_j, residual, variance, scratch):
+    """One Joseph-form scalar update of ``P`` and the error estimate ``dx`` for the row ``h`` with
+    the two non-zeros ``h_i`` at ``i`` and ``h_j`` at ``j`` (``h_j = 0`` for a single one); returns
+    ``innov^2 / s``.
+
+    ``P h`` is two columns of ``P``; with ``k = P h / s`` the Joseph product is
+    ``P_rc - k_r (P h)_c - (P h)_r k_c + s k_r k_c = P_rc + k_r w_c - (P h)_r k_c`` with
+    ``w = s k - P h`` (the rounding error of the gain), computed on the upper triangle and mirrored.
+    ``scratch`` (3, 15) holds ``P h``, ``k`` and ``w``.
+    """
+    ph, k, w = scratch[0], scratch[1], scratch[2]
     for r in range(_N):
-        acc = 0.0
-        for c in range(_N):
-            acc += P[r, c] * h[c]
-        ph[r] = acc
-        innov -= h[r] * dx[r]
-    for r in range(_N):
-        s += h[r] * ph[r]
+        ph[r] = h_i * P[r, i] + h_j * P[r, j]
+    s = variance + h_i * ph[i] + h_j * ph[j]
+    innov = residual - h_i * dx[i] - h_j * dx[j]
     inv_s = 1.0 / s
     for r in range(_N):
-        dx[r] += ph[r] * inv_s * innov
-    # k = ph / s:  P - k ph^T - ph k^T + s k k^T
+        k[r] = ph[r] * inv_s
+        dx[r] += k[r] * innov
+    for c in range(_N):
+        w[c] = s * k[c] - ph[c]
     for r in range(_N):
-        kr = ph[r] * inv_s
+        kr, pr = k[r], ph[r]
         for c in range(r, _N):
-            kc = ph[c] * inv_s
-            v = P[r, c] - kr * ph[c] - ph[r] * kc + s * kr * kc
-            P[r, c] = v
-            P[c, r] = v
-    return innov * innov * inv_s
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _unit_update(P, dx, i, residual, variance, ph):
-    """:func:`_scalar_update` for the row ``h = e_i`` (a directly measured component): ``P h`` is column i."""
-    for r in range(_N):
-        ph[r] = P[r, i]
-    s = P[i, i] + variance
-    innov = residual - dx[i]
-    inv_s = 1.0 / s
-    for r in range(_N):
-        dx[r] += ph[r] * inv_s * innov
-    for r in range(_N):
-        kr = ph[r] * inv_s
-        for c in range(r, _N):
-            kc = ph[c] * inv_s
-            v = P[r, c] - kr * ph[c] - ph[r] * kc + s * kr * kc
+            v = P[r, c] + kr * w[c] - pr * k[c]
             P[r, c] = v
             P[c, r] = v
     return innov * innov * inv_s
@@ -270,26 +278,25 @@ def mekf_inject(x, P, dx, ws):
     G[0, 0], G[0, 1], G[0, 2] = 1.0, h2, -h1
     G[1, 0], G[1, 1], G[1, 2] = -h2, 1.0, h0
     G[2, 0], G[2, 1], G[2, 2] = h1, -h0, 1.0
-    T = ws[0]
-    for c in range(_N):  # rows 6:9 <- G P[6:9, :]
+    for c in range(_N):  # the attitude rows and columns outside the attitude block: G P[6:9, c]
+        if 6 <= c < 9:
+            continue
         a, b, d = P[6, c], P[7, c], P[8, c]
         for i in range(3):
-            T[i, c] = G[i, 0] * a + G[i, 1] * b + G[i, 2] * d
-    for c in range(_N):
-        for i in range(3):
-            P[6 + i, c] = T[i, c]
-    for r in range(_N):  # columns 6:9 <- P[:, 6:9] G^T
-        a, b, d = P[r, 6], P[r, 7], P[r, 8]
-        for i in range(3):
-            T[r, i] = G[i, 0] * a + G[i, 1] * b + G[i, 2] * d
+            v = G[i, 0] * a + G[i, 1] * b + G[i, 2] * d
+            P[6 + i, c] = v
+            P[c, 6 + i] = v
+    M = ws[1, 0:3, 0:3]  # the attitude block: G P[6:9, 6:9] G^T
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = G[i, 0] * P[6, 6 + j] + G[i, 1] * P[7, 6 + j] + G[i, 2] * P[8, 6 + j]
+    for i in range(3):
+        for j in range(i, 3):
+            v = 0.5 * (M[i, 0] * G[j, 0] + M[i, 1] * G[j, 1] + M[i, 2] * G[j, 2]
+                       + M[j, 0] * G[i, 0] + M[j, 1] * G[i, 1] + M[j, 2] * G[i, 2])
+            P[6 + i, 6 + j] = v
+            P[6 + j, 6 + i] = v
     for r in range(_N):
-        for i in range(3):
-            P[r, 6 + i] = T[r, i]
-    for r in range(_N):
-        for c in range(r + 1, _N):
-            v = 0.5 * (P[r, c] + P[c, r])
-            P[r, c] = v
-            P[c, r] = v
         dx[r] = 0.0
 
 
@@ -297,12 +304,11 @@ def mekf_inject(x, P, dx, ws):
 def mekf_update_position(x, P, z, variance, ws):
     """Fuse a position fix ``z`` (3,) (m, world) with per-axis noise ``variance`` (m^2); returns its NIS."""
     dx = ws[3, 4]
-    ph = ws[3, 5]
     nis = 0.0
     for r in range(_N):
         dx[r] = 0.0
     for i in range(3):
-        nis += _unit_update(P, dx, i, z[i] - x[i], variance, ph)
+        nis += _scalar_update(P, dx, i, 1.0, i, 0.0, z[i] - x[i], variance, ws[3, 11:14])
     mekf_inject(x, P, dx, ws)
     return nis
 
@@ -315,20 +321,16 @@ def mekf_update_heading(x, P, z, variance, ws):
     the body y axis by ``R (dtheta x e2)``, so ``dpsi/dtheta = [a R12 - b R02, 0, b R00 - a R10] / (a^2 + b^2)``.
     """
     R = ws[2, 0:3, 0:3]
-    h = ws[3, 3]
     dx = ws[3, 4]
-    ph = ws[3, 5]
     quat_rotmat(x[6:10], R)
     a, b = R[0, 1], R[1, 1]
     n2 = a * a + b * b
     for r in range(_N):
-        h[r] = 0.0
         dx[r] = 0.0
-    h[6] = (a * R[1, 2] - b * R[0, 2]) / n2
-    h[8] = (b * R[0, 0] - a * R[1, 0]) / n2
     residual = z - yaw_zxy(R)
     residual = (residual + np.pi) % (2.0 * np.pi) - np.pi
-    nis = _scalar_update(P, dx, h, residual, variance, ph)
+    nis = _scalar_update(P, dx, 6, (a * R[1, 2] - b * R[0, 2]) / n2, 8, (b * R[0, 0] - a * R[1, 0]) / n2,
+                         residual, variance, ws[3, 11:14])
     mekf_inject(x, P, dx, ws)
     return nis
 

@@ -47,7 +47,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.estimation._random import normal
+from flatpilot.estimation._random import normal_pair
 
 __all__ = [
     "Imu", "PositionFix", "HeadingFix", "Odometry", "RangeBearing", "imu_for_preset", "IMU_PRESETS",
@@ -435,18 +435,22 @@ BIAS_WALK_STEPS = 8
 def imu_step(rng, rate_mean, force_mean, bias, imu, dt, k, gyro, accel):
     """In-loop IMU sample ``k`` (compiled); the biases take a random-walk step every 8th sample.
 
-    ``rng`` a splitmix64 state (1,) uint64 (:mod:`flatpilot.estimation._random`); ``rate_mean``, ``force_mean`` (3,) body frame; ``bias`` (6,)
-    ``[b_g, b_a]`` updated in place (every :data:`BIAS_WALK_STEPS` samples by the walk over that
-    span, ``sigma sqrt(8 dt)``: the same random walk seen at a coarser grid, a sixth of the draws);
-    ``imu`` (4,) ``[sigma_g, sigma_a, sigma_bg, sigma_ba]``; outputs ``gyro``, ``accel`` (3,).
+    ``rng`` a splitmix64 state (1,) uint64 (:mod:`flatpilot.estimation._random`); ``rate_mean``,
+    ``force_mean`` (3,) body frame; ``bias`` (6,) ``[b_g, b_a]`` updated in place (every
+    :data:`BIAS_WALK_STEPS` samples by the walk over that span, ``sigma sqrt(8 dt)``: the same
+    random walk seen at a coarser grid, an eighth of the draws); ``imu`` (4,)
+    ``[sigma_g, sigma_a, sigma_bg, sigma_ba]``; outputs ``gyro``, ``accel`` (3,). The normals are
+    drawn in pairs, one pair per axis: (gyro, accelerometer) noise, then (gyro, accelerometer) walk.
     """
     sg = imu[0] / np.sqrt(dt)
     sa = imu[1] / np.sqrt(dt)
     for i in range(3):
-        gyro[i] = rate_mean[i] + bias[i] + sg * normal(rng)
-        accel[i] = force_mean[i] + bias[3 + i] + sa * normal(rng)
+        n_g, n_a = normal_pair(rng)
+        gyro[i] = rate_mean[i] + bias[i] + sg * n_g
+        accel[i] = force_mean[i] + bias[3 + i] + sa * n_a
     if k % BIAS_WALK_STEPS == 0:
         span = np.sqrt(BIAS_WALK_STEPS * dt)
         for i in range(3):
-            bias[i] += imu[2] * span * normal(rng)
-            bias[3 + i] += imu[3] * span * normal(rng)
+            n_g, n_a = normal_pair(rng)
+            bias[i] += imu[2] * span * n_g
+            bias[3 + i] += imu[3] * span * n_a

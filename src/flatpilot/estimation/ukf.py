@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.estimation.ekf import UnicycleEKF, motion_jacobians, unicycle_motion, wrap
+from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.estimation.ekf import UnicycleEKF, motion_jacobians, residual, unicycle_motion, wrap
 
 __all__ = ["UnicycleUKF", "sigma_points"]
 
@@ -70,13 +70,6 @@ def _mean(points, angle_index):
     return m
 
 
-def _residual(a, b, angle_index):
-    d = a - b
-    for i in angle_index:
-        d[..., i] = wrap(d[..., i])
-    return d
-
-
 class UnicycleUKF(UnicycleEKF):
     """UKF localization of N unicycles (parameters as :class:`~flatpilot.estimation.ekf.UnicycleEKF`)."""
 
@@ -101,18 +94,30 @@ class UnicycleUKF(UnicycleEKF):
         mean[:, 2] = wrap(mean[:, 2])
         self.x = mean
 
-    def _unscented_update(self, h, z, R, angles, mask):
+    def _fuse(self, model, z, R, angles, mask):
+        """Unscented update of the robots in ``mask`` through ``model`` (its Jacobian unused); returns the NIS.
+
+        Parameters
+        ----------
+        model : callable
+            ``model(points) -> (h, H)`` on poses (..., 3), as :func:`~flatpilot.estimation.ekf.position_model`.
+        z : numpy.ndarray, shape (N, m)
+            Measurements.
+        R : numpy.ndarray, shape (m, m)
+            Their noise covariance.
+        angles : tuple of int
+            Components of ``z`` that are angles.
+        mask : numpy.ndarray of bool, shape (N,)
+            Robots with a measurement.
+        """
         pts = sigma_points(self.x, self.P)
-        zp = h(pts)
+        zp = model(pts)[0]
         zm = _mean(zp, angles)
-        dz = _residual(zp, zm[:, None], angles)
+        dz = residual(zp, zm[:, None], angles)
         dx = pts - self.x[:, None]
         S = np.einsum("k,nki,nkj->nij", _WC, dz, dz) + R
         C = np.einsum("k,nki,nkj->nij", _WC, dx, dz)
         K = np.linalg.solve(S, C.swapaxes(1, 2)).swapaxes(1, 2)
-        r = _residual(z, zm, angles)
-        x_new = self.x + np.einsum("nij,nj->ni", K, r)
-        x_new[:, 2] = wrap(x_new[:, 2])
         # P - K S K^T in Joseph form with the statistical linearization H = C^T P^-1:
         # (I - K H) P (I - K H)^T + K (S - H P H^T) K^T, equal in exact arithmetic, PSD in floating point
         H = np.linalg.solve(self.P, C).swapaxes(1, 2)
@@ -120,49 +125,4 @@ class UnicycleUKF(UnicycleEKF):
         N = 0.5 * (N + N.swapaxes(1, 2))
         IKH = np.eye(3) - K @ H
         P_new = IKH @ self.P @ IKH.swapaxes(1, 2) + K @ N @ K.swapaxes(1, 2)
-        P_new = 0.5 * (P_new + P_new.swapaxes(1, 2))
-        nis = np.einsum("ni,ni->n", r, np.linalg.solve(S, r[..., None])[..., 0])
-        self.x = np.where(mask[:, None], x_new, self.x)
-        self.P = np.where(mask[:, None, None], P_new, self.P)
-        return np.where(mask, nis, 0.0)
-
-    def update_position(self, z, mask=None):
-        """Fuse position fixes ``z`` (N, 2) (m) for the robots in ``mask`` (N,); returns the NIS (N,).
-
-        Parameters
-        ----------
-        z : array_like, shape (N, 2)
-            Fixes.
-        mask : array_like of bool, shape (N,), optional
-            Which robots have a fix (default all).
-        """
-        if self.position_noise is None:
-            raise InvalidInput("position_noise: the filter was built without position fixes")
-        z = check_array("z", z).reshape(self.n, -1)[:, :2]
-        mask = np.ones(self.n, bool) if mask is None else np.asarray(mask, bool).reshape(self.n)
-        return self._unscented_update(lambda p: p[..., :2], z, np.eye(2) * self.position_noise ** 2, (), mask)
-
-    def update_landmarks(self, z, visible=None):
-        """Fuse range-bearing measurements ``z`` (N, L, 2), one landmark after the other; returns the NIS (N,).
-
-        Parameters
-        ----------
-        z : array_like, shape (N, L, 2)
-            ``[range, bearing]`` to each landmark.
-        visible : array_like of bool, shape (N, L), optional
-            Which were measured (default all).
-        """
-        if self.landmarks is None:
-            raise InvalidInput("landmarks: the filter was built without landmarks")
-        L = len(self.landmarks)
-        z = check_array("z", z).reshape(self.n, L, 2)
-        visible = np.ones((self.n, L), bool) if visible is None else np.asarray(visible, bool).reshape(self.n, L)
-        R = np.diag([self.range_bearing.range_noise ** 2, self.range_bearing.bearing_noise ** 2])
-        nis = np.zeros(self.n)
-        for j, lm in enumerate(self.landmarks):
-            def h(p, lm=lm):
-                d = lm - p[..., :2]
-                return np.stack([np.hypot(d[..., 0], d[..., 1]), wrap(np.arctan2(d[..., 1], d[..., 0]) - p[..., 2])],
-                                axis=-1)
-            nis += self._unscented_update(h, z[:, j], R, (1,), visible[:, j])
-        return nis
+        return self._commit(K, residual(z, zm, angles), S, P_new, mask)

@@ -73,8 +73,10 @@ class FlightReport:
         Seconds per stage.
     report_dir : Path or None
         Set by :func:`flatpilot.scenario.report.write_report`.
-    estimation : EstimatedFlight or None
-        Truth, estimate and covariance when the scenario flies on a filter (``[estimation]``);
+    estimation : EstimatedFlight, GroundEstimator or None
+        Truth, estimate and covariance when the scenario flies on a filter (``[estimation]``: a
+        quadrotor's :class:`~flatpilot.estimation.flight.EstimatedFlight`, a ground robot's
+        :class:`~flatpilot.estimation.ground.GroundEstimator`);
         ``metrics`` then also holds ``estimation_rmse`` (m), ``nees_mean`` and ``tracking_rmse`` (m).
 
     comparison : Trajectory or None

@@ -9,6 +9,11 @@ path, planned and flown trajectories), ``views.png`` (top and side views), ``tra
 ``[trajectory] method = "time-optimal"``: speed and rotor thrusts of minimum snap and time-optimal
 against the limits), and ``index.html``, the interactive viewer,
 self-contained and offline, and the marker :data:`~flatpilot.scenario.output.MARKER` listing them.
+A flight on estimates (``[estimation]``) adds ``estimation.png`` (estimate vs truth, errors in
+their 3-sigma bands, NEES in its 95 % chi-square bounds), ``estimation.npz`` (times, truth,
+estimate, covariance, error, NEES), for ground robots ``ellipses.png`` (the paths on the map with
+the 3-sigma position ellipses), the estimate and its uncertainty outlines in the scene, and the
+summary's ``estimation_rmse``, ``nees_mean`` and ``tracking_rmse`` (see :func:`summary_of`).
 
 A failed mission still gets its report, with whatever stages produced.
 """
@@ -43,14 +48,98 @@ def _versions() -> dict:
 
 
 def summary_of(report) -> dict:
-    """The machine-readable summary of a :class:`FlightReport` (what ``--json`` prints)."""
+    """The machine-readable summary of a :class:`FlightReport` (what ``--json`` prints).
+
+    A flight on estimates adds ``estimation_rmse`` (m), ``nees_mean``, ``tracking_rmse`` (m) and
+    ``estimation`` (``filter``, ``nees_dof``, the one-run 95 % chi-square ``nees_bounds`` and the
+    fraction ``nees_inside`` of samples inside them).
+
+    Parameters
+    ----------
+    report : FlightReport
+        The flight.
+    """
     s = report.scenario
     return jsonable({
         "scenario": s.name, "source": s.source, "seed": s.seed, "status": report.status.name,
         "success": bool(report.status), "message": report.message, "metrics": report.metrics,
         "timings": report.timings, "waypoints": report.waypoints, "target": report.target,
         "report_dir": str(report.report_dir) if report.report_dir else None, "versions": _versions(),
+        **_estimation_summary(report),
     })
+
+
+def _estimation_summary(report) -> dict:
+    """The summary's estimation fields (none for a flight on the true state)."""
+    if report.estimation is None:
+        return {}
+    from flatpilot.viz.estimation import nees_bounds
+
+    data = _estimation_data(report)
+    lo, hi = nees_bounds(int(data["dof"]))
+    inside = float(np.mean((data["nees"] >= lo) & (data["nees"] <= hi)))
+    m = report.metrics
+    return {"estimation_rmse": m["estimation_rmse"], "nees_mean": m["nees_mean"], "tracking_rmse": m["tracking_rmse"],
+            "estimation": {"filter": report.scenario.estimation.filter, "nees_dof": int(data["dof"]),
+                           "nees_bounds": [lo, hi], "nees_inside": inside}}
+
+
+def _estimation_data(report) -> dict:
+    """Times, truth, estimate, covariance, error and NEES of a flight on estimates (``estimation.npz``)."""
+    est = report.estimation
+    if report.scenario.robot in ("unicycle", "car"):
+        return {"t": est.times, "truth": est.truth, "estimate": est.estimates, "covariance": est.covariances,
+                "error": est.errors(), "nees": est.nees(), "dof": 3}
+    return {"t": est.simulation.time, "truth": est.simulation.states[:, 0:10], "estimate": est.estimates,
+            "covariance": est.covariances, "error": est.errors, "nees": est.nees, "dof": est.errors.shape[-1]}
+
+
+def _write_estimation(report, folder: Path, scene: dict) -> None:
+    """``estimation.npz``, ``estimation.png`` and (ground robots) ``ellipses.png`` of a flight on estimates."""
+    if report.estimation is None:
+        return
+    from flatpilot.viz.estimation import plot_ellipses, plot_estimate, plot_ground_estimate
+
+    np.savez_compressed(folder / "estimation.npz", **_estimation_data(report))
+    est = report.estimation
+    if report.scenario.robot in ("unicycle", "car"):
+        plot_ground_estimate(est, folder / "estimation.png")
+        plot_ellipses(est.truth, est.estimates, est.covariances, folder / "ellipses.png",
+                      every=max(1, len(est.truth) // 25), obstacles=scene["boxes"],
+                      scale=_ellipse_scale(est.covariances[:, :2, :2], scene))
+    else:
+        plot_estimate(est, folder / "estimation.png")
+
+
+def _ellipse_scale(covariances, scene) -> float:
+    """How much the uncertainty ellipses are magnified to be seen in the scene's world."""
+    from flatpilot.viz.estimation import magnification
+
+    b = np.asarray(scene["bounds"], float)
+    return magnification(covariances, float(np.linalg.norm(b[1::2] - b[0::2])))
+
+
+def _estimate_in_scene(report, robot: dict, bounds, height: float | None = None) -> dict:
+    """``robot`` with the filter's estimated path and its 3-sigma uncertainty outlines (ground robots
+    at ``height``: 2-D ellipses; quadrotors: the principal sections of the 3-D ellipsoids)."""
+    if report.estimation is None:
+        return robot
+    from flatpilot.viz import scene as build
+    from flatpilot.viz.estimation import uncertainty_outlines
+
+    est = report.estimation
+    if height is not None:
+        t, p, P = est.times, np.column_stack([est.estimates[:, :2], np.full(len(est.times), height)]), est.covariances
+        scale = _ellipse_scale(P[:, :2, :2], {"bounds": bounds})
+        outlines = uncertainty_outlines(p[:, :2], P[:, :2, :2], height=height, scale=scale)
+    else:
+        t, p, P = est.simulation.time, est.estimates[:, 0:3], est.covariances[:, 0:3, 0:3]
+        scale = _ellipse_scale(P, {"bounds": bounds})
+        outlines = uncertainty_outlines(p, P, scale=scale)
+    if not np.any(P):  # a filter without covariance (the complementary filter): no outlines
+        outlines = []
+    keep = build.downsample_indices(t, 600)
+    return build.robot_estimate(robot, t[keep], p[keep], outlines, scale=scale)
 
 
 def scene_of(report, max_samples: int = 4000) -> dict:
@@ -80,6 +169,7 @@ def scene_of(report, max_samples: int = 4000) -> dict:
             flown = (res.time[keep], lift(res.states[keep, :2]), quat)
         robot = build.robot(s.robot, report.radius, "ground", planned=planned, flown=flown,
                             path=None if report.waypoints is None else lift(report.waypoints))
+        robot = _estimate_in_scene(report, robot, [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0], height=0.1)
         return build.build_scene(
             f"flatpilot - {s.name}", [lo[0], hi[0], lo[1], hi[1], 0.0, 2.0],
             boxes=build.occupancy_boxes(grid.occupied, lo, grid.resolution, _GROUND_HEIGHT),
@@ -99,6 +189,7 @@ def scene_of(report, max_samples: int = 4000) -> dict:
     params = preset(s.vehicle.preset)
     robot = build.robot(s.vehicle.preset, params.arm_length, params.frame, path=report.waypoints, planned=planned,
                         flown=None if res is None else (res.time[keep], res.positions[keep], res.states[keep, 6:10]))
+    robot = _estimate_in_scene(report, robot, [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]])
     return build.build_scene(
         f"flatpilot - {s.name}", [b.lower[0], b.upper[0], b.lower[1], b.upper[1], b.lower[2], b.upper[2]],
         boxes=build.box_extents(world.boxes()), polytopes=[build.polytope_mesh(p.vertices) for p in world.polytopes()],
@@ -150,6 +241,7 @@ def _write_contents(report, folder: Path, scenario_text: str | None, animation: 
             report.result.save(folder / "flight.npz")
             _flight_csv(report.result, folder / "flight.csv")
         report.result.plot(folder / "tracking.png")
+        _write_estimation(report, folder, scene)
         if animation:
             animate_scene(scene, folder / "flight.gif")
             if shutil.which("ffmpeg"):

@@ -20,13 +20,17 @@ Format
           "path": [[x, y, z], ...],
           "planned": {"t": [...], "p": [[x, y, z], ...]},
           "flown": {"t": [...], "p": [[x, y, z], ...], "q": [[qx, qy, qz, qw], ...]},
+          "estimate": {"t": [...], "p": [[x, y, z], ...]},
+          "ellipses": [[[x, y, z], ...], ...], "ellipse_scale": float,
       }, ...],
       "status": str,
     }
 
 Required: ``bounds``. Optional with defaults: ``title`` (``"flatpilot"``), ``boxes``,
 ``polytopes``, ``markers`` and ``robots`` (empty), ``status`` (``""``). In a robot, ``name``,
-``arm_length`` and ``frame`` are required; ``path``, ``planned`` and ``flown`` are optional. A
+``arm_length`` and ``frame`` are required; ``path``, ``planned``, ``flown``, ``estimate`` (the
+position a filter estimated) and ``ellipses`` (closed outlines of its position uncertainty, each
+at least two points, drawn ``ellipse_scale`` times their true size: default 1) are optional. A
 ``"ground"`` robot (unicycle, car) is drawn as a chassis of half-length ``arm_length`` pointing
 along its body x axis; a quadrotor (``"+"`` or ``"x"``, rotor layout as in the vehicle
 conventions) as its arms and rotors. Markers' ``radius`` (m) defaults to 0.1; a marker's optional ``robot`` (index)
@@ -41,7 +45,7 @@ Building a scene
 Every producer of scenes (the scenario report, team and swarm plans) builds them with the same
 functions: :func:`box_extents` (axis-aligned boxes), :func:`polytope_mesh` (convex polytopes),
 :func:`occupancy_boxes` (a 2-D occupancy map as boxes of a given height), :func:`marker`,
-:func:`robot`, and :func:`build_scene` to assemble them into a JSON-friendly dict (plain lists,
+:func:`robot` (and :func:`robot_estimate` for a filter's estimate and uncertainty), and :func:`build_scene` to assemble them into a JSON-friendly dict (plain lists,
 floats, non-finite numbers as ``None``). This module reads only numbers, so any layer may use it.
 
 Examples
@@ -70,10 +74,10 @@ from flatpilot.errors import InvalidInput, check_array
 
 __all__ = ["validate_scene", "downsample_indices", "downsample_scene", "scene_time_range",
            "build_scene", "box_extents", "polytope_mesh", "occupancy_boxes", "occupancy_rectangles", "marker", "robot",
-           "jsonable"]
+           "robot_estimate", "jsonable"]
 
 _SCENE_KEYS = {"title", "bounds", "boxes", "polytopes", "markers", "robots", "status"}
-_ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown"}
+_ROBOT_KEYS = {"name", "arm_length", "frame", "path", "planned", "flown", "estimate", "ellipses", "ellipse_scale"}
 _FRAMES = ("+", "x", "ground")
 
 
@@ -164,7 +168,7 @@ def downsample_scene(scene, max_samples: int = 4000) -> dict:
     """
     scene = validate_scene(scene)
     for robot in scene["robots"]:
-        for key in ("planned", "flown"):
+        for key in ("planned", "flown", "estimate"):
             series = robot[key]
             if series is not None:
                 idx = downsample_indices(series["t"], max_samples)
@@ -345,7 +349,24 @@ def _check_robot(name, value):
         "path": path,
         "planned": _check_series(f'{name}["planned"]', value.get("planned"), {"t": None, "p": 3}),
         "flown": _check_series(f'{name}["flown"]', value.get("flown"), {"t": None, "p": 3, "q": 4}),
+        **_check_estimate(name, value),
     }
+
+
+def _check_estimate(name, value):
+    """A robot's optional ``estimate`` series, uncertainty ``ellipses`` (list of (M, 3), M >= 2) and their scale."""
+    scale = value.get("ellipse_scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.floating, np.integer)) \
+            or not np.isfinite(scale) or scale <= 0:
+        raise InvalidInput(f'{name}["ellipse_scale"]: expected a finite positive number, got {scale!r}')
+    outlines = []
+    for i, outline in enumerate(_check_list(f'{name}["ellipses"]', value.get("ellipses", []))):
+        outline = check_array(f'{name}["ellipses"][{i}]', outline, shape=(None, 3))
+        if len(outline) < 2:
+            raise InvalidInput(f'{name}["ellipses"][{i}]: expected at least 2 points, got {len(outline)}')
+        outlines.append(outline)
+    return {"estimate": _check_series(f'{name}["estimate"]', value.get("estimate"), {"t": None, "p": 3}),
+            "ellipses": outlines, "ellipse_scale": float(scale)}
 
 
 def _check_series(name, value, columns):
@@ -547,6 +568,31 @@ def robot(name: str, arm_length: float, frame: str, *, path=None, planned=None, 
     if flown is not None:
         out["flown"] = dict(zip(("t", "p", "q"), flown))
     return out
+
+
+def robot_estimate(robot_dict: dict, t, positions, outlines=(), scale: float = 1.0) -> dict:
+    """``robot_dict`` (from :func:`robot`) with a filter's estimated positions and uncertainty outlines.
+
+    Parameters
+    ----------
+    robot_dict : dict
+        The robot.
+    t : array_like, shape (K,)
+        Times of the estimates (s).
+    positions : array_like, shape (K, 3)
+        Estimated positions (m).
+    outlines : sequence of array_like, shape (M, 3)
+        Closed outlines of the position uncertainty (m), e.g. ellipses or ellipsoid sections.
+    scale : float, optional
+        How many times their true size the outlines are drawn (shown in the legend).
+
+    Returns
+    -------
+    dict
+        A new robot dict with ``estimate``, ``ellipses`` and ``ellipse_scale``.
+    """
+    return {**robot_dict, "estimate": {"t": t, "p": positions}, "ellipses": list(outlines),
+            "ellipse_scale": float(scale)}
 
 
 def jsonable(value):

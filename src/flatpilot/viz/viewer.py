@@ -183,7 +183,8 @@ def _robot_jsonable(robot: dict) -> dict:
     out = dict(robot)
     if robot["path"] is not None:
         out["path"] = np.round(robot["path"], 6).tolist()
-    for key in ("planned", "flown"):
+    for key in ("planned", "flown", "estimate"):
         if robot[key] is not None:
             out[key] = {k: np.round(v, _DECIMALS[k]).tolist() for k, v in robot[key].items()}
+    out["ellipses"] = [np.round(e, _DECIMALS["p"] + 2).tolist() for e in robot["ellipses"]]
     return out

@@ -17,6 +17,8 @@
     { planned: "#5f3dc4", flown: "#e67700" }
   ];
   var PATH_COLOR = "#6c757d";
+  var ESTIMATE_COLOR = "#364fc7";
+  var ELLIPSE_COLOR = "#d6336c";
   var MARKER_COLORS = ["#2f9e44", "#f08c00", "#1098ad", "#ae3ec9", "#d6336c"];
   var FOV_Y = 40 * Math.PI / 180;
   var CHUNK = 24;
@@ -223,6 +225,8 @@
       planned: r.planned ? makeLine(r.planned.p, r.planned.t) : null,
       flown: r.flown ? makeLine(r.flown.p, r.flown.t) : null,
       quat: r.flown ? r.flown.q : null,
+      estimate: r.estimate ? makeLine(r.estimate.p, r.estimate.t) : null,
+      ellipses: (r.ellipses || []).map(function (e) { return makeLine(e, null); }),
       motion: motion ? (r.flown ? "flown" : "planned") : null,
       rest: r.path ? r.path[0] : null
     };
@@ -693,6 +697,15 @@
       waypointItems(items, robot.waypoints);
       lineItems(items, robot.planned, { color: c.planned, width: 1.75, alpha: 0.95, dash: [7, 5], bias: -bias }, null);
       lineItems(items, robot.flown, { color: c.flown, width: 2.75, alpha: 1, bias: 0 }, flownSplit(robot));
+      estimateLineItems(items, robot, bias);
+    });
+  }
+
+  /* A filter's estimated path (dotted) and its position-uncertainty outlines. */
+  function estimateLineItems(items, robot, bias) {
+    lineItems(items, robot.estimate, { color: ESTIMATE_COLOR, width: 1.5, alpha: 0.9, dash: [2, 4], bias: -2 * bias }, null);
+    robot.ellipses.forEach(function (e) {
+      lineItems(items, e, { color: ELLIPSE_COLOR, width: 1.25, alpha: 0.85, bias: -3 * bias }, null);
     });
   }
 
@@ -825,6 +838,11 @@
       if (r.path) { rows.push(legendRow(lineSwatch(PATH_COLOR, true, 2), who + "search path")); }
       if (r.planned) { rows.push(legendRow(lineSwatch(c.planned, true, 2), who + "planned")); }
       if (r.flown) { rows.push(legendRow(lineSwatch(c.flown, false, 3), who + "flown")); }
+      if (r.estimate) { rows.push(legendRow(lineSwatch(ESTIMATE_COLOR, true, 2), who + "estimate")); }
+      if (r.ellipses && r.ellipses.length) {
+        var drawn = r.ellipse_scale && r.ellipse_scale !== 1 ? " (drawn \u00d7" + r.ellipse_scale + ")" : "";
+        rows.push(legendRow(lineSwatch(ELLIPSE_COLOR, false, 2), who + "3-sigma uncertainty" + drawn));
+      }
       if (robots[i].current) {
         var scale = robots[i].scale > 1 ? " (drawn \u00d7" + robots[i].scale + ")" : "";
         var icon = r.frame === "ground" ? "fp-ground" : "fp-quad";
