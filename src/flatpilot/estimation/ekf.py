@@ -226,8 +226,10 @@ class UnicycleEKF:
         dt : float
             Step (s).
         """
-        u = self._inputs(u)
-        dt = check_positive("dt", dt)
+        self._propagate(self._inputs(u), check_positive("dt", dt))
+
+    def _propagate(self, u, dt):
+        """The prediction proper, for checked inputs ``u`` (N, 2) and step ``dt``."""
         F, L = motion_jacobians(self.x, u, dt)
         self.x = unicycle_motion(self.x, u, dt)
         self.x[:, 2] = wrap(self.x[:, 2])

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flatpilot.errors import InvalidInput, check_positive
+from flatpilot.errors import InvalidInput
 from flatpilot.estimation.ekf import UnicycleEKF, motion_jacobians, residual, unicycle_motion, wrap
 
 __all__ = ["UnicycleUKF", "sigma_points"]
@@ -73,18 +73,8 @@ def _mean(points, angle_index):
 class UnicycleUKF(UnicycleEKF):
     """UKF localization of N unicycles (parameters as :class:`~flatpilot.estimation.ekf.UnicycleEKF`)."""
 
-    def predict(self, u, dt):
-        """Propagate with measured odometry ``u`` (2,) or (N, 2) over ``dt`` (s).
-
-        Parameters
-        ----------
-        u : array_like
-            ``[v, w]`` (m/s, rad/s).
-        dt : float
-            Step (s).
-        """
-        u = self._inputs(u)
-        dt = check_positive("dt", dt)
+    def _propagate(self, u, dt):
+        """The unscented prediction for checked inputs ``u`` (N, 2) and step ``dt``."""
         pts = unicycle_motion(sigma_points(self.x, self.P), u[:, None], dt)
         _, L = motion_jacobians(self.x, u, dt)
         mean = _mean(pts, ())
