@@ -45,7 +45,6 @@ PARAMETERS_NOT_YET_DOCUMENTED = {
     "flatpilot.scenario.ground.fly_ground",
     "flatpilot.scenario.pipeline.FlightReport",
     "flatpilot.scenario.pipeline.plan",
-    "flatpilot.scenario.report.summary_of",
     "flatpilot.scenario.schema.EstimationSpec",
     "flatpilot.scenario.schema.Scenario",
     "flatpilot.scenario.schema.WorldSpec",

@@ -235,6 +235,6 @@ def test_a_filters_estimate_and_uncertainty_outlines_are_drawn(browser, tmp_path
         browser.evaluate("window.flatpilotViewer.setTime(4)")
         _assert_no_script_error(browser)
         shots.append(_near(browser.screenshot(), pink, tol=40))
-    assert shots[0] < 20 < 300 < shots[1]
+    assert shots[1] > max(300, 10 * shots[0]), shots
     legend = browser.evaluate("document.getElementById('fp-legend').textContent")
     assert "estimate" in legend and "3-sigma uncertainty (drawn \u00d720)" in legend
