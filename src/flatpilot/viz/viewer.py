@@ -185,7 +185,8 @@ def _robot_jsonable(robot: dict) -> dict:
         del out["load"], out["load_radius"]
     if robot["path"] is not None:
         out["path"] = np.round(robot["path"], 6).tolist()
-    for key in ("planned", "flown", "load"):
+    for key in ("planned", "flown", "load", "estimate"):
         if robot[key] is not None:
             out[key] = {k: np.round(v, _DECIMALS[k]).tolist() for k, v in robot[key].items()}
+    out["ellipses"] = [np.round(e, _DECIMALS["p"] + 2).tolist() for e in robot["ellipses"]]
     return out

@@ -19,6 +19,8 @@
   var PATH_COLOR = "#6c757d";
   var LOAD_COLOR = "#f59f00";
   var CABLE_COLOR = "#343a40";
+  var ESTIMATE_COLOR = "#364fc7";
+  var ELLIPSE_COLOR = "#d6336c";
   var MARKER_COLORS = ["#2f9e44", "#f08c00", "#1098ad", "#ae3ec9", "#d6336c"];
   var FOV_Y = 40 * Math.PI / 180;
   var CHUNK = 24;
@@ -227,6 +229,8 @@
       quat: r.flown ? r.flown.q : null,
       load: r.load ? makeLine(r.load.p, r.load.t) : null,
       loadRadius: r.load_radius || 0.05,
+      estimate: r.estimate ? makeLine(r.estimate.p, r.estimate.t) : null,
+      ellipses: (r.ellipses || []).map(function (e) { return makeLine(e, null); }),
       motion: motion ? (r.flown ? "flown" : "planned") : null,
       rest: r.path ? r.path[0] : null
     };
@@ -727,6 +731,15 @@
       lineItems(items, robot.planned, { color: c.planned, width: 1.75, alpha: 0.95, dash: [7, 5], bias: -bias }, null);
       lineItems(items, robot.flown, { color: c.flown, width: 2.75, alpha: 1, bias: 0 }, flownSplit(robot));
       lineItems(items, robot.load, { color: LOAD_COLOR, width: 2, alpha: 0.9, bias: 0 }, null);
+      estimateLineItems(items, robot, bias);
+    });
+  }
+
+  /* A filter's estimated path (dotted) and its position-uncertainty outlines. */
+  function estimateLineItems(items, robot, bias) {
+    lineItems(items, robot.estimate, { color: ESTIMATE_COLOR, width: 1.5, alpha: 0.9, dash: [2, 4], bias: -2 * bias }, null);
+    robot.ellipses.forEach(function (e) {
+      lineItems(items, e, { color: ELLIPSE_COLOR, width: 1.25, alpha: 0.85, bias: -3 * bias }, null);
     });
   }
 
@@ -862,6 +875,11 @@
       if (r.load) {
         rows.push(legendRow(lineSwatch(LOAD_COLOR, false, 2), who + "load (flown)"));
         rows.push(legendRow(lineSwatch(CABLE_COLOR, false, 1.5), who + "cable"));
+      }
+      if (r.estimate) { rows.push(legendRow(lineSwatch(ESTIMATE_COLOR, true, 2), who + "estimate")); }
+      if (r.ellipses && r.ellipses.length) {
+        var drawn = r.ellipse_scale && r.ellipse_scale !== 1 ? " (drawn \u00d7" + r.ellipse_scale + ")" : "";
+        rows.push(legendRow(lineSwatch(ELLIPSE_COLOR, false, 2), who + "3-sigma uncertainty" + drawn));
       }
       if (robots[i].current) {
         var scale = robots[i].scale > 1 ? " (drawn \u00d7" + robots[i].scale + ")" : "";
