@@ -12,7 +12,9 @@ corridors, the exact ellipsoid check) swaps 8, 16, 32, 64 and 100 robots across 
 world (8 x 8 x 3 m, 20 pillars); ``--fly`` also flies each team in one batched simulation.
 
 Run: ``python benchmarks/bench_teams.py [--time-limit S] [--json FILE] [--corridor-only] [--fly]``
-(about 15 minutes for the MIQP cases).
+(about 15 minutes for the MIQP cases); ``--progress`` for the incumbent and bound over time of
+window_swap 4 and 6 x 20 with and without the cost floors and the warm start, ``--ingredients``
+for each strengthening's effect on 4 x 20.
 """
 
 from __future__ import annotations
@@ -45,31 +47,37 @@ def row(case: dict) -> str:
 SWARM_SIZES = (8, 16, 32, 64, 100)
 #: Times (s) at which the incumbent and bound of a search are reported.
 CHECKPOINTS = (5, 10, 20, 30, 45, 60)
+#: (solver, cost floors, warm start) of the ``--progress`` runs: each ingredient's effect.
+PROGRESS_VARIANTS = (("highs", False, False), ("highs", True, False), ("highs", True, True),
+                     ("scip", False, False), ("scip", True, True))
 
 
-def run_progress(n_robots: int, warm: bool, time_limit: float) -> dict:
-    """One SCIP solve of window_swap n x 20 (no refinement), its incumbent and bound over time.
+def run_progress(n_robots: int, solver: str, floors: bool, warm: bool, time_limit: float) -> dict:
+    """One solve of window_swap n x 20 (no refinement), its incumbent and bound over time.
 
-    With ``warm`` the prioritized start takes up to half of ``time_limit`` and its time counts:
-    the search's clock is shifted by it.
+    With ``floors`` each robot is first solved alone (up to a quarter of ``time_limit``) and its
+    bound added as a floor of its cost; with ``warm`` the prioritized start takes up to another
+    quarter. Their time counts: the search's clock is shifted by it.
     """
     import time
 
     from flatpilot.teams.formulation import build_program, default_samples
-    from flatpilot.teams.planner import complete_start, prioritized_start
+    from flatpilot.teams.planner import COST_OF_SOLVER, complete_start, prioritized_start, robot_cost_floors
     from flatpilot.teams.solvers import solve_program
 
     problem = team_scenario("window_swap", n_robots=n_robots, n_steps=20)
-    program = build_program(problem, default_samples(problem), "snap_squared")
     begin = time.perf_counter()
+    cost_floors = robot_cost_floors(problem, solver, time_limit / 4) if floors else None
+    program = build_program(problem, default_samples(problem), COST_OF_SOLVER[solver], cost_floors)
     start = None
     if warm:
-        states = prioritized_start(problem, time_limit / 2)
+        states = prioritized_start(problem, time_limit / 4)
         start = complete_start(program, states) if states is not None else None
     offset = time.perf_counter() - begin
     progress = []
-    outcome = solve_program(program, "scip", max(time_limit - offset, 1.0), 0.01, start=start, progress=progress)
-    return {"robots": n_robots, "warm": warm, "start_seconds": offset, "had_start": start is not None,
+    outcome = solve_program(program, solver, max(time_limit - offset, 1.0), 0.01, start=start, progress=progress)
+    return {"robots": n_robots, "solver": solver, "floors": floors, "warm": warm, "start_seconds": offset,
+            "had_start": start is not None, "floor_sum": None if cost_floors is None else float(sum(cost_floors)),
             "status": outcome.status.value, "objective": outcome.objective, "bound": outcome.bound,
             "gap": outcome.gap, "progress": [(t + offset, inc, bound) for t, inc, bound in progress]}
 
@@ -84,14 +92,58 @@ def progress_row(case: dict) -> str:
         _, incumbent, bound = seen[-1]
         gap = (incumbent - bound) / abs(incumbent) if incumbent < 1e19 else float("inf")
         cells.append(f"{incumbent:.4g} / {bound:.4g} ({min(gap, 1.0):.0%})" if incumbent < 1e19 else f"none / {bound:.4g}")
-    start = f"yes, {case['start_seconds']:.0f} s" if case["had_start"] else ("failed" if case["warm"] else "no")
+    start = "yes" if case["had_start"] else ("failed" if case["warm"] else "no")
+    before = f"{case['start_seconds']:.0f} s" if case["floors"] or case["warm"] else "-"
     end = case["progress"][-1] if case["progress"] else (float("nan"), float("inf"), float("nan"))
     final = (f"{end[1]:.4g} / {end[2]:.4g} at {end[0]:.0f} s ({min(case['gap'], 1.0):.1%})" if end[1] < 1e19
              else f"none / {end[2]:.4g} at {end[0]:.0f} s")
-    return f"| {case['robots']} x 20 | {start} | " + " | ".join(cells) + f" | {final} |"
+    floors = f"{case['floor_sum']:.4g}" if case["floors"] else "no"
+    return (f"| {case['robots']} x 20 | {case['solver']} | {floors} | {start} | {before} | " + " | ".join(cells)
+            + f" | {final} |")
 
 
 
+
+
+def run_ingredients(time_limit: float) -> None:
+    """Each strengthening's effect on window_swap 4 x 20 (HiGHS, L1 cost), printed as it goes.
+
+    The root relaxation with and without the cost floors; each robot alone with and without the
+    conflict cuts (``linking``); the head-on pair q0 / q2 alone with its floors, for 15 times
+    ``time_limit``.
+    """
+    import dataclasses
+    import time
+
+    import numpy as np
+
+    from flatpilot.teams.formulation import build_program, default_samples
+    from flatpilot.teams.planner import robot_cost_floors
+    from flatpilot.teams.solvers import solve_program
+
+    def relaxed(program):
+        return dataclasses.replace(program, integrality=np.zeros_like(program.integrality))
+
+    problem = team_scenario("window_swap", n_robots=4, n_steps=20)
+    begin = time.perf_counter()
+    floors = robot_cost_floors(problem, "highs", 4 * time_limit)
+    print(f"floors {np.round(floors, 4).tolist()} in {time.perf_counter() - begin:.1f} s")
+    for label, cost_floors in (("without floors", None), ("with floors", floors)):
+        program = build_program(problem, default_samples(problem), "snap_l1", cost_floors)
+        print(f"root relaxation {label}: {solve_program(relaxed(program), 'highs', time_limit).objective:.4g}")
+    for r, robot in enumerate(problem.robots):
+        alone = dataclasses.replace(problem, robots=(robot,))
+        for linking in (False, True):
+            program = build_program(alone, default_samples(alone), "snap_l1", linking=linking)
+            root = solve_program(relaxed(program), "highs", time_limit).objective
+            outcome = solve_program(program, "highs", time_limit)
+            print(f"robot {robot.name} alone, linking {linking}: root {root:.4g}, {outcome.status.value} "
+                  f"{outcome.objective:.4g} / {outcome.bound:.4g} in {outcome.seconds:.1f} s", flush=True)
+    pair = dataclasses.replace(problem, robots=(problem.robots[0], problem.robots[2]))
+    program = build_program(pair, default_samples(pair), "snap_l1", floors[[0, 2]])
+    outcome = solve_program(program, "highs", 15 * time_limit)
+    print(f"pair q0 / q2 with floors {floors[0] + floors[2]:.4g}: {outcome.status.value} {outcome.objective:.4g} / "
+          f"{outcome.bound:.4g} (gap {outcome.gap:.1%}) in {outcome.seconds:.0f} s")
 
 
 def run_swarm(n_robots: int, fly: bool) -> dict:
@@ -126,16 +178,22 @@ def main() -> None:
     parser.add_argument("--corridor-only", action="store_true", help="only the corridor planner's cases")
     parser.add_argument("--fly", action="store_true", help="also fly every corridor plan")
     parser.add_argument("--progress", action="store_true",
-                        help="only SCIP's incumbent / bound over time on window_swap 4 and 6 x 20, cold and warm")
+                        help="only the incumbent / bound over time on window_swap 4 and 6 x 20, per ingredient")
+    parser.add_argument("--ingredients", action="store_true",
+                        help="only each strengthening's effect on window_swap 4 x 20 (about 20 x the time limit)")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}")
+    if args.ingredients:
+        run_ingredients(args.time_limit)
+        return
     if args.progress:
-        print("| team | warm start | " + " | ".join(f"{t} s: incumbent / bound (gap)" for t in CHECKPOINTS)
-              + " | at the end: incumbent / bound (gap) |")
-        print("|---|---|" + "---|" * (len(CHECKPOINTS) + 1))
-        for n_robots, warm in ((4, False), (4, True), (6, False), (6, True)):
-            print(progress_row(run_progress(n_robots, warm, args.time_limit)), flush=True)
+        print("| team | solver | floors (sum) | warm start | before the search | "
+              + " | ".join(f"{t} s: incumbent / bound (gap)" for t in CHECKPOINTS) + " | at the end: incumbent / bound (gap) |")
+        print("|---|---|---|---|---|" + "---|" * (len(CHECKPOINTS) + 1))
+        for n_robots in (4, 6):
+            for solver, floors, warm in PROGRESS_VARIANTS:
+                print(progress_row(run_progress(n_robots, solver, floors, warm, args.time_limit)), flush=True)
         return
     print("| robots | status | paths s | smoothing s | check s | total s | sum of costs / bound | makespan s | "
           "min pair m | min scaled | min clearance m | flown clear (scaled, RMSE) |")

@@ -134,6 +134,10 @@ class MixedIntegerProgram:
         1 for binaries, 0 for continuous variables.
     n_states : int
         Variables ``[0, n_states)`` hold the robots' knot states and crackles (see :func:`layout`).
+    cost_floors : tuple of (numpy.ndarray of int, float)
+        Quadratic programs only: ``(terms, lower)`` pairs, the indices into ``quadratic`` of one
+        robot's terms and a proven lower bound of their sum (a linear program carries its floors
+        as rows of ``A``); empty when none was given.
     """
 
     c: np.ndarray
@@ -145,6 +149,7 @@ class MixedIntegerProgram:
     upper: np.ndarray
     integrality: np.ndarray
     n_states: int
+    cost_floors: tuple = ()
 
     @property
     def n_binaries(self) -> int:
@@ -174,7 +179,8 @@ def default_samples(problem, chords: bool = True) -> Samples:
                    {(i, j): list(times) for i in range(R) for j in range(i + 1, R)}, chords=chords)
 
 
-def build_program(problem, samples: Samples, cost: str = "snap_squared") -> MixedIntegerProgram:
+def build_program(problem, samples: Samples, cost: str = "snap_squared", cost_floors=None,
+                  linking: bool = False) -> MixedIntegerProgram:
     """The mixed-integer program of ``problem`` with avoidance imposed on the ``samples`` grids.
 
     Parameters
@@ -184,6 +190,19 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
     cost : {"snap_squared", "snap_l1"}
         Integral of ``|snap|^2`` (a convex quadratic: MIQP) or ``h sum_k |s_k|_1`` (linear:
         MILP, through one extra variable per knot snap component).
+    cost_floors : array_like, shape (R,), optional
+        A proven lower bound of each robot's own cost (in the form ``cost``), e.g. from
+        :func:`flatpilot.teams.planner.robot_cost_floors`: the program then holds
+        ``cost_r >= floor_r`` for every robot, which removes no solution of the team (a robot's
+        cost in a team plan is at least its cost alone) and lifts the relaxation's bound from the
+        obstacle-free cost to at least the sum of the floors. ``-inf`` entries are left out.
+    linking : bool, optional
+        Add the conflict cuts between binaries that hold at one time: two faces (of one or two
+        obstacles, in the same sample or in two samples sharing that time, such as consecutive
+        steps with chords) whose offset half-spaces ``a . p >= b'_f`` and ``-a . p >= b'_g``
+        cannot both hold (``b'_f + b'_g > 0``) are not both on, ``beta_f + beta_g >= 1``
+        (``beta = 1`` switches a face off); likewise ``+-(p_i - p_j)_d`` of one pair. They
+        remove no solution, only fractional points.
 
     Returns
     -------
@@ -191,6 +210,7 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
     """
     if cost not in COSTS:
         raise InvalidInput(f"cost: expected one of {COSTS}, got {cost!r}")
+    floors = _check_floors(problem, cost_floors)
     builder = _Builder(problem)
     builder.add_dynamics()
     for (r, o), grid in samples.obstacle.items():
@@ -202,7 +222,19 @@ def build_program(problem, samples: Samples, cost: str = "snap_squared") -> Mixe
     for r, times in samples.bounds.items():
         for t in times:
             builder.add_position_bounds(r, t)
-    return builder.finish(cost)
+    if linking:
+        builder.add_conflict_cuts()
+    return builder.finish(cost, floors)
+
+
+def _check_floors(problem, cost_floors) -> np.ndarray:
+    if cost_floors is None:
+        return np.full(problem.n_robots, -np.inf)
+    floors = np.asarray(cost_floors, dtype=float)
+    if floors.shape != (problem.n_robots,) or np.isnan(floors).any() or np.isposinf(floors).any():
+        raise InvalidInput(f"cost_floors: expected {problem.n_robots} finite numbers or -inf (one per robot), "
+                           f"got {np.asarray(cost_floors).tolist()}")
+    return floors
 
 
 def layout(problem) -> tuple[int, int]:
@@ -246,6 +278,8 @@ class _Builder:
         self.n_states = self.n
         self.lower, self.upper, self.integer = [], [], []
         self.rows, self.cols, self.vals, self.row_lower, self.row_upper = [], [], [], [], []
+        # Per robot (obstacles) or pair: (times, normals (F, 3), offsets (F,), binaries (F,)) of each sample.
+        self.switches = {}
 
     # ---- indices -------------------------------------------------------------------------
     def state(self, r, k, c):
@@ -341,6 +375,7 @@ class _Builder:
             self.bound_if_between_knots(r, t)
         if faces.size > 1:
             self.add_row(binaries, np.ones(faces.size), -np.inf, faces.size - 1.0)
+            self.switches.setdefault(("robot", r), []).append((times, A[faces], b[faces], binaries))
 
     def add_pair_sample(self, i, j, times) -> None:
         p = self.problem
@@ -362,6 +397,21 @@ class _Builder:
             self.bound_if_between_knots(i, t)
             self.bound_if_between_knots(j, t)
         self.add_row(binaries, np.ones(6), -np.inf, 5.0)
+        normals = np.concatenate([np.eye(3), -np.eye(3)])                 # on p_i - p_j
+        self.switches.setdefault(("pair", i, j), []).append((times, normals, gap[[0, 1, 2, 0, 1, 2]], binaries))
+
+    def add_conflict_cuts(self) -> None:
+        """``beta_f + beta_g >= 1`` for faces that cannot both hold at a time their samples share."""
+        for samples in self.switches.values():
+            for a, (times_a, A_a, b_a, beta_a) in enumerate(samples):
+                for times_b, A_b, b_b, beta_b in samples[a:]:
+                    if not any(abs(s - t) <= 1e-9 for s in times_a for t in times_b):
+                        continue
+                    opposite = np.all(np.abs(A_a[:, None, :] + A_b[None, :, :]) <= 1e-12, axis=2)
+                    clash = opposite & (b_a[:, None] + b_b[None, :] > 1e-9)
+                    for f, g in zip(*np.nonzero(clash)):
+                        if beta_a[f] != beta_b[g]:
+                            self.add_row([beta_a[f], beta_b[g]], [1.0, 1.0], 1.0, np.inf)
 
     def bound_if_between_knots(self, r, t) -> None:
         if not self.is_knot(t):
@@ -375,18 +425,27 @@ class _Builder:
             self.add_row(cols, vals, -np.inf, hi[d])
 
     # ---- assembly ------------------------------------------------------------------------
-    def finish(self, cost) -> MixedIntegerProgram:
+    def finish(self, cost, floors) -> MixedIntegerProgram:
+        R = self.problem.n_robots
         snaps = np.array([[[self.state(r, k, 12 + d) for d in range(3)] for k in range(self.K + 1)]
-                          for r in range(self.problem.n_robots)])                 # (R, K + 1, 3)
+                          for r in range(R)])                                       # (R, K + 1, 3)
+        cost_floors = ()
         if cost == "snap_squared":
             c, quadratic = np.zeros(self.n), self.snap_squared(snaps)
+            per_robot = len(quadratic) // R                                        # terms are robot-major
+            cost_floors = tuple((np.arange(r * per_robot, (r + 1) * per_robot), float(floors[r]))
+                                for r in range(R) if np.isfinite(floors[r]))
         else:
             c, quadratic = self.add_l1_cost(snaps[:, 1:-1].ravel()), ()
+            per_robot = 3 * (self.K - 1)
+            first = self.n - R * per_robot
+            for r in np.flatnonzero(np.isfinite(floors)):                          # h sum |s| >= floor
+                self.add_row(first + r * per_robot + np.arange(per_robot), np.full(per_robot, self.h), floors[r], np.inf)
         lower, upper, integer = (np.concatenate(v) for v in (self.lower, self.upper, self.integer))
         A = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
                           shape=(len(self.row_lower), self.n))
         return MixedIntegerProgram(c, quadratic, A, np.array(self.row_lower), np.array(self.row_upper),
-                                   lower, upper, integer, self.n_states)
+                                   lower, upper, integer, self.n_states, cost_floors)
 
     def snap_squared(self, snaps) -> tuple:
         """``h/3 (s_k^2 + s_k s_{k+1} + s_{k+1}^2)`` per robot, step and axis: the exact integral."""

@@ -34,8 +34,10 @@ from flatpilot.teams.checking import find_violations
 from flatpilot.teams.formulation import Samples, build_program, default_samples, layout, split_solution
 from flatpilot.teams.solvers import OPTIMAL_GAP, TeamStatus, solve_program
 
-__all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "COST_OF_SOLVER"]
+__all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "robot_cost_floors", "COST_OF_SOLVER"]
 
+#: Relative amount by which :func:`robot_cost_floors` lowers each proven bound (solver tolerance).
+FLOOR_MARGIN = 1e-6
 #: The cost each back end minimizes: SCIP the squared snap (MIQP), HiGHS its L1 norm (MILP).
 COST_OF_SOLVER = {"scip": "snap_squared", "highs": "snap_l1"}
 
@@ -112,7 +114,7 @@ class TeamPlan:
 
 def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
               max_refinements: int = 6, chords: bool = True, verbose: bool = False,
-              warm_start: bool = False) -> TeamPlan:
+              warm_start: bool = False, floors: bool = False) -> TeamPlan:
     """Mixed-integer trajectories for every robot of ``problem``, checked between the samples.
 
     Parameters
@@ -136,8 +138,12 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         Print the solver's log.
     warm_start : bool
         Before the team's solve, plan the robots one at a time in order, each around the ones
-        before it (:func:`prioritized_start`), and give that plan to SCIP as a start. Its time
-        counts against ``time_limit``.
+        before it (:func:`prioritized_start`), and give that plan to the solver as a start. Its
+        time (at most a quarter of ``time_limit``) counts against ``time_limit``.
+    floors : bool
+        Before the team's solve, bound each robot's cost from below by solving it alone
+        (:func:`robot_cost_floors`, at most a quarter of ``time_limit``) and add
+        ``cost_r >= floor_r`` to the team's program: the same optimum, a far better bound.
 
     Returns
     -------
@@ -150,14 +156,15 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
     if not isinstance(max_refinements, (int, np.integer)) or max_refinements < 0:
         raise InvalidInput(f"max_refinements: expected a non-negative integer, got {max_refinements!r}")
     deadline = time.perf_counter() + time_limit
-    samples, spent, round_ = default_samples(problem, chords), 0.0, 1
-    start = None
-    if warm_start and solver == "scip":
-        begin = time.perf_counter()
-        start = prioritized_start(problem, time_limit / 2, chords)
-        spent += time.perf_counter() - begin
+    samples, round_, begin = default_samples(problem, chords), 1, time.perf_counter()
+    cost_floors = robot_cost_floors(problem, solver, time_limit / 4, chords) if floors else None
+    if cost_floors is not None and np.isposinf(cost_floors).any():         # a robot alone has no plan
+        return TeamPlan(problem, TeamStatus.INFEASIBLE, None, None, None, np.inf, np.inf, np.inf, solver,
+                        time.perf_counter() - begin, 0, 0)
+    start = prioritized_start(problem, time_limit / 4, chords) if warm_start else None
+    spent = time.perf_counter() - begin
     while True:
-        program = build_program(problem, samples, COST_OF_SOLVER[solver])
+        program = build_program(problem, samples, COST_OF_SOLVER[solver], cost_floors)
         initial = complete_start(program, start) if start is not None and round_ == 1 else None
         outcome = solve_program(program, solver, max(deadline - time.perf_counter(), 1e-3), mip_gap, verbose, initial)
         spent += outcome.seconds
@@ -203,6 +210,44 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
             return None
         fixed = np.concatenate([fixed, outcome.x[r * per_robot:(r + 1) * per_robot]])
     return fixed
+
+
+def robot_cost_floors(problem, solver: str = "highs", time_limit: float = 20.0, chords: bool = True) -> np.ndarray:
+    """A proven lower bound of each robot's cost in any plan of the team: its cost planned alone.
+
+    Robot ``r``'s part of a team solution is a solution of ``r``'s program alone (the same
+    dynamics, bounds and obstacle samples, without the other robots), so its cost is at least
+    that program's optimum, and at least the solver's proven (dual) bound of it, reached or not.
+
+    Parameters
+    ----------
+    problem : TeamProblem
+    solver : {"scip", "highs"}
+        The back end, and with it the cost form (:data:`COST_OF_SOLVER`).
+    time_limit : float
+        Seconds for all the robots together, shared equally.
+    chords : bool
+        As :func:`plan_team`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (R,)
+        Each robot's floor; ``inf`` for a robot that has no plan even alone (the team has none),
+        ``-inf`` where the search proved no bound in its share. Each bound is lowered by
+        :data:`FLOOR_MARGIN` relative, below the solvers' tolerances, so that it cannot cut the
+        team's optimum by a rounding error.
+    """
+    from dataclasses import replace
+
+    floors = np.full(problem.n_robots, -np.inf)
+    deadline = time.perf_counter() + check_positive("time_limit", time_limit)
+    for r, robot in enumerate(problem.robots):
+        alone = replace(problem, robots=(robot,))
+        share = max((deadline - time.perf_counter()) / (problem.n_robots - r), 1e-3)
+        outcome = solve_program(build_program(alone, default_samples(alone, chords), COST_OF_SOLVER[solver]),
+                                solver, share, OPTIMAL_GAP)
+        floors[r] = np.inf if outcome.status is TeamStatus.INFEASIBLE else outcome.bound
+    return floors - FLOOR_MARGIN * np.abs(np.where(np.isfinite(floors), floors, 0.0))
 
 
 def complete_start(program, states) -> np.ndarray | None:

@@ -1,4 +1,4 @@
-"""Mixed-integer back ends: SCIP through PySCIPOpt (MIQP) and HiGHS through ``scipy.optimize.milp`` (MILP).
+"""Mixed-integer back ends: SCIP through PySCIPOpt (MIQP) and HiGHS through highspy (MILP).
 
 Both take a :class:`~flatpilot.teams.formulation.MixedIntegerProgram`, a time limit (s) and a
 relative MIP gap, and return a :class:`SolverOutcome` whose :class:`TeamStatus` says how the
@@ -6,8 +6,10 @@ search ended. On a time limit the best solution found so far (the incumbent) is 
 there is one.
 
 SCIP handles the quadratic cost through one epigraph variable per term, ``z_g >= x_g' Q_g x_g``
-(its objective must be linear), with its NLP-based heuristics off (:data:`NLP_HEURISTICS`); HiGHS's MIP solver is
-linear only, so it takes programs without quadratic terms.
+(its objective must be linear), with its NLP-based heuristics off (:data:`NLP_HEURISTICS`); a
+program's cost floors become rows on those epigraphs. HiGHS's MIP solver is linear only, so it
+takes programs without quadratic terms. Both accept a start (an incumbent before the search) and
+record their incumbent and bound over time.
 
 Examples
 --------
@@ -17,8 +19,8 @@ Examples
 ...     A=sp.csr_matrix([[1.0, 1.0]]), row_lower=np.array([1.0]), row_upper=np.array([np.inf]),
 ...     lower=np.zeros(2), upper=np.ones(2), integrality=np.array([1, 1]), n_states=0)
 >>> outcome = solve_program(one_of_two, "highs")
->>> outcome.status.name, outcome.x.round().tolist(), outcome.objective
-('OPTIMAL', [1.0, 0.0], 1.0)
+>>> outcome.status.name, outcome.x.round().astype(int).tolist(), outcome.objective
+('OPTIMAL', [1, 0], 1.0)
 """
 
 from __future__ import annotations
@@ -107,11 +109,12 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
     start : numpy.ndarray, shape (n,), optional
         A feasible solution (a warm start, e.g. from
         :func:`~flatpilot.teams.planner.complete_start`): SCIP receives it as a partial solution
-        and completes its own auxiliary variables (the cost epigraphs); HiGHS through
-        ``scipy.optimize.milp`` takes no start and ignores it.
+        and completes its own auxiliary variables (the cost epigraphs); HiGHS as its first
+        incumbent (``Highs.setSolution``). Either keeps it when the limit comes first.
     progress : list, optional
-        SCIP only: ``(seconds, incumbent, bound)`` tuples are appended to it as the search goes
-        (at every new incumbent and at most every :data:`PROGRESS_EVERY` seconds otherwise).
+        ``(seconds, incumbent, bound)`` tuples are appended to it as the search goes (at every
+        new incumbent and at most every :data:`PROGRESS_EVERY` seconds otherwise; SCIP from its
+        events, HiGHS from its MIP callbacks).
 
     Returns
     -------
@@ -122,7 +125,7 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
     InvalidInput
         Unknown solver, non-positive limits, or a quadratic cost given to HiGHS.
     MissingDependency
-        When PySCIPOpt is not installed.
+        When PySCIPOpt (SCIP) or highspy (HiGHS) is not installed.
     SolverError
         When the solver stops for another reason (unbounded, numerical trouble).
     """
@@ -134,7 +137,7 @@ def solve_program(program, solver: str = "scip", time_limit: float = 60.0, mip_g
         raise InvalidInput("solver: HiGHS solves linear costs only; use cost='snap_l1' or solver='scip'")
     if solver == "scip":
         return _solve_scip(program, time_limit, mip_gap, verbose, start, progress)
-    return _solve_highs(program, time_limit, mip_gap, verbose)
+    return _solve_highs(program, time_limit, mip_gap, verbose, start, progress)
 
 
 def _status_with_solution(gap: float) -> TeamStatus:
@@ -145,26 +148,72 @@ def _relative_gap(objective: float, bound: float) -> float:
     return max(0.0, objective - bound) / max(abs(objective), 1e-9)
 
 
-def _solve_highs(program, time_limit, mip_gap, verbose) -> SolverOutcome:
-    from scipy.optimize import Bounds, LinearConstraint, milp
-
+def _solve_highs(program, time_limit, mip_gap, verbose, initial=None, progress=None) -> SolverOutcome:
+    try:
+        import highspy
+    except ImportError:
+        raise MissingDependency("solver 'highs' needs highspy: pip install highspy") from None
     start = time.perf_counter()
-    res = milp(program.c, integrality=program.integrality, bounds=Bounds(program.lower, program.upper),
-               constraints=LinearConstraint(program.A, program.row_lower, program.row_upper),
-               options={"time_limit": time_limit, "mip_rel_gap": mip_gap, "disp": verbose})
+    highs = highspy.Highs()
+    highs.setOptionValue("output_flag", bool(verbose))
+    highs.setOptionValue("time_limit", float(time_limit))
+    highs.setOptionValue("mip_rel_gap", float(mip_gap))
+    highs.passModel(_highs_model(highspy, program))
+    if initial is not None:
+        highs.setSolution(program.n_variables, np.arange(program.n_variables, dtype=np.int32),
+                          np.asarray(initial, dtype=float))
+    if progress is not None:
+        _record_highs_progress(highs, highspy, progress, start)
+    highs.run()
     seconds = time.perf_counter() - start
-    if res.status == 2:
+    status, info = highs.getModelStatus(), highs.getInfo()
+    if progress is not None:
+        progress.append((seconds, float(info.objective_function_value), float(info.mip_dual_bound)))
+    if status == highspy.HighsModelStatus.kInfeasible:
         return SolverOutcome(TeamStatus.INFEASIBLE, None, np.inf, np.inf, np.inf, seconds, "highs")
-    if res.status not in (0, 1):
-        raise SolverError(f"HiGHS stopped without an answer: {res.message}")
-    if res.x is None:
-        return SolverOutcome(TeamStatus.TIMED_OUT, None, np.inf, -np.inf, np.inf, seconds, "highs")
-    objective = float(res.fun)
-    dual = getattr(res, "mip_dual_bound", None)
-    bound = objective if dual is None else float(dual)            # None: no binaries, an LP
+    if status not in (highspy.HighsModelStatus.kOptimal, highspy.HighsModelStatus.kTimeLimit,
+                      highspy.HighsModelStatus.kInterrupt):
+        raise SolverError(f"HiGHS stopped without an answer: {highs.modelStatusToString(status)}")
+    bound = float(info.mip_dual_bound) if program.n_binaries else float(info.objective_function_value)
+    if info.primal_solution_status != 2:                          # 2: a feasible solution
+        return SolverOutcome(TeamStatus.TIMED_OUT, None, np.inf, bound, np.inf, seconds, "highs")
+    x = np.array(highs.getSolution().col_value)
+    objective = float(info.objective_function_value)
     gap = _relative_gap(objective, bound)
-    status = _status_with_solution(gap) if res.status == 0 else TeamStatus.TIMED_OUT
-    return SolverOutcome(status, np.asarray(res.x), objective, bound, gap, seconds, "highs")
+    finished = status == highspy.HighsModelStatus.kOptimal
+    return SolverOutcome(_status_with_solution(gap) if finished else TeamStatus.TIMED_OUT,
+                         x, objective, bound, gap, seconds, "highs")
+
+
+def _highs_model(highspy, program):
+    """The program as a ``highspy.HighsLp`` (column-wise matrix, infinite bounds as HiGHS's infinity)."""
+    def finite(v):
+        return np.clip(np.asarray(v, dtype=float), -highspy.kHighsInf, highspy.kHighsInf)
+
+    A = program.A.tocsc()
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_cost_ = np.asarray(program.c, dtype=float)
+    lp.col_lower_, lp.col_upper_ = finite(program.lower), finite(program.upper)
+    lp.row_lower_, lp.row_upper_ = finite(program.row_lower), finite(program.row_upper)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+    kinds = (highspy.HighsVarType.kContinuous, highspy.HighsVarType.kInteger)
+    lp.integrality_ = [kinds[int(k)] for k in program.integrality]
+    return lp
+
+
+def _record_highs_progress(highs, highspy, progress, start) -> None:
+    """Append ``(seconds, incumbent, bound)`` from HiGHS's MIP callbacks (throttled as SCIP's)."""
+    def record(callback_type, message, data_out, data_in, user_data):
+        now = time.perf_counter() - start
+        new_best = callback_type == highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution
+        if new_best or not progress or now - progress[-1][0] >= PROGRESS_EVERY:
+            progress.append((now, float(data_out.objective_function_value), float(data_out.mip_dual_bound)))
+
+    highs.setCallback(record, None)
+    highs.startCallback(highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution)
+    highs.startCallback(highspy.cb.HighsCallbackType.kCallbackMipInterrupt)
 
 
 def _solve_scip(program, time_limit, mip_gap, verbose, initial=None, progress=None) -> SolverOutcome:
@@ -251,12 +300,15 @@ def _scip_rows(model, program, x, quicksum) -> None:
 
 def _scip_objective(model, program, x, quicksum) -> None:
     terms = [float(c) * x[i] for i, c in enumerate(program.c) if c]
+    epigraphs = []
     for cols, weight in program.quadratic:
         epigraph = model.addVar(vtype="C", lb=0.0)
         model.addCons(quicksum(float(weight[a, b]) * x[cols[a]] * x[cols[b]]
                                for a in range(len(cols)) for b in range(len(cols)) if weight[a, b]) <= epigraph)
-        terms.append(epigraph)
-    model.setObjective(quicksum(terms), "minimize")
+        epigraphs.append(epigraph)
+    for indices, lower in program.cost_floors:                    # one robot's cost >= its proven floor
+        model.addCons(quicksum(epigraphs[i] for i in indices) >= float(lower))
+    model.setObjective(quicksum(terms + epigraphs), "minimize")
 
 
 @contextlib.contextmanager
