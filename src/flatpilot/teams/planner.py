@@ -7,6 +7,10 @@ step into the time grid of that robot and obstacle (or pair, or the bounds), whi
 step's interval in two, and solves again, until the trajectories are clear or
 ``max_refinements`` rounds were added (then the plan is returned with its ``violations``).
 
+With ``floors`` each robot is first planned alone and its proven cost bound added to the team's
+program (:func:`robot_cost_floors`); with ``warm_start`` the prioritized plan is the search's
+first incumbent (both back ends).
+
 ``INFEASIBLE`` means the program has no solution; since it keeps chords clear and limits
 velocity and acceleration at the knots, that can happen slightly before the continuous problem
 becomes impossible.
