@@ -42,6 +42,8 @@ __all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "robo
 
 #: Relative amount by which :func:`robot_cost_floors` lowers each proven bound (solver tolerance).
 FLOOR_MARGIN = 1e-6
+#: A bound at or below ``-NO_BOUND`` is a solver's "no bound proven yet" (SCIP's infinity).
+NO_BOUND = 1e19
 #: The cost each back end minimizes: SCIP the squared snap (MIQP), HiGHS its L1 norm (MILP).
 COST_OF_SOLVER = {"scip": "snap_squared", "highs": "snap_l1"}
 
@@ -250,7 +252,10 @@ def robot_cost_floors(problem, solver: str = "highs", time_limit: float = 20.0, 
         share = max((deadline - time.perf_counter()) / (problem.n_robots - r), 1e-3)
         outcome = solve_program(build_program(alone, default_samples(alone, chords), COST_OF_SOLVER[solver]),
                                 solver, share, OPTIMAL_GAP)
-        floors[r] = np.inf if outcome.status is TeamStatus.INFEASIBLE else outcome.bound
+        if outcome.status is TeamStatus.INFEASIBLE:
+            floors[r] = np.inf
+        elif outcome.bound > -NO_BOUND:                           # SCIP reports "none yet" as -1e20
+            floors[r] = outcome.bound
     return floors - FLOOR_MARGIN * np.abs(np.where(np.isfinite(floors), floors, 0.0))
 
 
