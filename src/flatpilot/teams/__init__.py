@@ -3,8 +3,8 @@
 After Mellinger, Kushleyev & Kumar, "Mixed-integer quadratic program trajectory generation for
 heterogeneous quadrotor teams" (ICRA 2012). Each robot is an axis-aligned box; each obstacle a
 convex polyhedron known by its faces. On every time step a binary per robot, obstacle and face
-switches that face's separating inequality off (big-M from the bounds), and at least one face
-must separate; every pair of robots keeps one of six separating half-spaces. The crackle (fifth
+switches that face's separating inequality off (big-M from the robot's reachable box), and at
+least one face must separate; every pair of robots keeps one of six separating half-spaces. The crackle (fifth
 derivative) is piecewise constant, so the trajectories are piecewise quintics continuous up to
 snap (what SE(3) control feeds forward), with an exact snap cost.
 
@@ -12,7 +12,8 @@ snap (what SE(3) control feeds forward), with an exact snap cost.
 - :func:`plan_team` -> :class:`TeamPlan` with a :class:`TeamStatus`: MIQP by SCIP (PySCIPOpt) or
   MILP with an L1 cost by HiGHS, time limit, MIP gap, refinement between the samples;
 - :func:`team_scenario` (window swap, cluttered field), :func:`fly_team` (one batched simulation),
-  :func:`team_scene` (the viewer's scene dictionary); :func:`prioritized_start`, a warm start.
+  :func:`team_scene` (the viewer's scene dictionary); :func:`prioritized_start`, a warm start;
+  :func:`robot_cost_floors`, each robot's cost alone, a lower bound that lifts the relaxation.
 
 Swarms of dozens (Hönig et al., IEEE T-RO 2018): robots as ellipsoids elongated in z,
 :func:`swarm_problem` / :class:`SwarmProblem` (checked before any search), :func:`plan_swarm`
@@ -32,7 +33,7 @@ Examples
 from flatpilot.teams.checking import Violation, find_violations, separations
 from flatpilot.teams.flight import SwarmFlight, TeamFlight, fly_swarm, fly_team
 from flatpilot.teams.formulation import MixedIntegerProgram, Samples, build_program, default_samples
-from flatpilot.teams.planner import TeamPlan, plan_team, prioritized_start
+from flatpilot.teams.planner import TeamPlan, plan_team, prioritized_start, robot_cost_floors
 from flatpilot.teams.polyhedra import ConvexPolyhedron, as_polyhedra
 from flatpilot.teams.problem import DEFAULT_HALF_SIZE, TeamProblem, TeamRobot
 from flatpilot.teams.scenarios import team_scenario, team_scenario_names
@@ -47,5 +48,5 @@ __all__ = [
     "as_polyhedra", "build_program", "default_samples", "find_violations", "fly_team", "plan_team",
     "separations", "solve_program", "team_scenario", "team_scenario_names", "team_scene",
     "SwarmFlight", "SwarmPlan", "SwarmProblem", "SwarmStatus", "fly_swarm", "plan_swarm", "prioritized_start",
-    "swarm_problem", "swarm_scene",
+    "robot_cost_floors", "swarm_problem", "swarm_scene",
 ]
