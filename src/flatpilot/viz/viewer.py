@@ -181,12 +181,18 @@ def _jsonable(scene: dict) -> dict:
 
 def _robot_jsonable(robot: dict) -> dict:
     out = dict(robot)
-    if robot["load"] is None:  # a robot without a load is written as before
+    # optional parts a robot does not have are left out: such a robot is written as before
+    if robot["load"] is None:
         del out["load"], out["load_radius"]
+    if robot["estimate"] is None:
+        del out["estimate"]
+    if not robot["ellipses"]:
+        del out["ellipses"], out["ellipse_scale"]
     if robot["path"] is not None:
         out["path"] = np.round(robot["path"], 6).tolist()
     for key in ("planned", "flown", "load", "estimate"):
         if robot[key] is not None:
             out[key] = {k: np.round(v, _DECIMALS[k]).tolist() for k, v in robot[key].items()}
-    out["ellipses"] = [np.round(e, _DECIMALS["p"] + 2).tolist() for e in robot["ellipses"]]
+    if robot["ellipses"]:
+        out["ellipses"] = [np.round(e, _DECIMALS["p"] + 2).tolist() for e in robot["ellipses"]]
     return out
