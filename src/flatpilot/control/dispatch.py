@@ -3,9 +3,11 @@
 A *controller kind* is a class (a :class:`~flatpilot.control.QuadController` subclass, or any
 class following the contract in ``docs/develop.md``) with a compiled kernel::
 
-    kernel(state (n,), ref (18,), gains (G,), model (P,), out (CONTROL_OUT_DIM,)) -> None
+    kernel(state (n,), ref (D,), gains (G,), model (P,), out (CONTROL_OUT_DIM,)) -> None
 
-writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`). It is registered with one
+writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`); ``ref`` is one row of the
+kind's reference layout, the flat reference ``(18,)`` unless the kind declares its own width
+and the sampler that builds its rows from a reference object. It is registered with one
 line, :func:`register_controller`; the simulator's compiled loop is specialized per kind at
 compile time (:func:`call_controller` resolves the kernel from the registry, by the kind's
 integer-literal key, while numba types the loop, so there is no run-time branch and numba's
@@ -18,6 +20,10 @@ kind        class                                      kernel
 ``so3``     :class:`~flatpilot.control.SO3Controller`  :func:`~flatpilot.control.so3.so3_kernel`
 ``se3``     :class:`~flatpilot.control.SE3Controller`  :func:`~flatpilot.control.se3.se3_kernel`
 =========== ========================================== ==============================
+
+and, reading the suspended-load state and its control rows ``(37,)``
+(:mod:`flatpilot.control.payload`): ``payload_cable`` (``CableController``) and ``payload_se3``
+(``PayloadSE3Controller``).
 
 The specialization key is a digest of the kind's name and its kernel's source, so editing a
 registered kernel compiles a new loop instead of loading a stale one (kernels it calls in turn
@@ -56,6 +62,7 @@ from numba import literally, types
 from numba.extending import overload
 
 from flatpilot.errors import InvalidInput
+from flatpilot.vehicles.layout import FLAT_DIM
 
 __all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
            "call_controller", "controller_batch", "specialized", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
@@ -83,6 +90,12 @@ class ControllerKind:
         ``"quadrotor"`` is the 13-entry layout of :mod:`flatpilot.vehicles.layout`.
     key : int
         The compiled loop's specialization key (digest of the name and the kernel's source).
+    width : int
+        Width of a reference row the kernel reads (18, the flat reference, by default).
+    rows : callable ``(controller, reference, t (K,)) -> ndarray (K, width)``, optional
+        Builds the rows from a reference object, checking it (:class:`InvalidInput` when it does
+        not fit); ``None``: the flat reference ``reference.flat_outputs(t)``, checked by
+        :func:`check_reference`.
     """
 
     name: str
@@ -90,6 +103,8 @@ class ControllerKind:
     kernel: object
     reads: str
     key: int
+    width: int = FLAT_DIM
+    rows: object = None
 
 
 _BY_CLASS: dict[type, ControllerKind] = {}
@@ -119,7 +134,7 @@ def kernel_key(name: str, *kernels) -> int:
     return int(digest.hexdigest()[:15], 16) >> 2
 
 
-def register_controller(cls, kernel, *, reads: str = "quadrotor") -> ControllerKind:
+def register_controller(cls, kernel, *, reads: str = "quadrotor", width: int = FLAT_DIM, rows=None) -> ControllerKind:
     """Register ``cls`` (named by its ``kind`` attribute) with its compiled ``kernel``.
 
     Parameters
@@ -130,6 +145,11 @@ def register_controller(cls, kernel, *, reads: str = "quadrotor") -> ControllerK
         ``kernel(state, ref, gains, model, out)`` (module docstring).
     reads : str
         State layout the kernel reads (default ``"quadrotor"``).
+    width : int
+        Width of its reference rows (default 18, the flat reference).
+    rows : callable, optional
+        ``rows(controller, reference, t) -> (K, width)``, the sampler of its rows
+        (:class:`ControllerKind`); default the flat reference.
 
     Returns
     -------
@@ -149,7 +169,7 @@ def register_controller(cls, kernel, *, reads: str = "quadrotor") -> ControllerK
     for other in _BY_CLASS.values():
         if other.name == name and other.cls is not cls:
             raise InvalidInput(f"kind: {name!r} is already registered for {other.cls.__name__}")
-    kind = ControllerKind(name, cls, kernel, reads, kernel_key(name, kernel))
+    kind = ControllerKind(name, cls, kernel, reads, kernel_key(name, kernel), int(width), rows)
     _BY_CLASS[cls] = kind
     _BY_KEY[kind.key] = kind
     return kind
@@ -225,7 +245,7 @@ def _call_controller(key, x, ref, gains, model, out):
 
 @nb.njit(cache=True, error_model="numpy")
 def controller_batch(key, states, refs, gains, models, out):
-    """The kernel of ``key`` over a batch: ``states`` (N, n), ``refs`` (N, 18), ``gains`` (N, G), ``models`` (N, P)."""
+    """The kernel of ``key`` over a batch: ``states`` (N, n), ``refs`` (N, D), ``gains`` (N, G), ``models`` (N, P)."""
     literally(key)
     for n in range(states.shape[0]):
         call_controller(key, states[n], refs[n], gains[n], models[n], out[n])
@@ -317,6 +337,17 @@ def _register_builtin():
     register_controller(HoverPD, hover_pd_kernel)
     register_controller(SO3Controller, so3_kernel)
     register_controller(SE3Controller, se3_kernel)
+    _register_payload()
+
+
+def _register_payload():
+    from flatpilot.control import payload as pc
+    from flatpilot.vehicles.payload import CONTROL_REF_DIM
+
+    register_controller(pc.CableController, pc.cable_kernel, reads="payload", width=CONTROL_REF_DIM,
+                        rows=pc.controller_rows)
+    register_controller(pc.PayloadSE3Controller, pc.payload_se3_kernel, reads="payload", width=CONTROL_REF_DIM,
+                        rows=pc.controller_rows)
 
 
 _register_builtin()

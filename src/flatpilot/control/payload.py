@@ -34,9 +34,12 @@ includes the cable tension) as feed-forward::
 It does not see the load: a swing the reference does not plan is neither damped nor corrected.
 
 Both kernels read a state ``(19,)`` (or ``(23,)``), a control reference row ``(37,)``
-(:data:`flatpilot.vehicles.payload.CONTROL_REF_DIM`; built by
-:meth:`flatpilot.trajectory.payload_flatness.PayloadFlatState.control_rows`), the gains and the
-packed payload plant, and write ``[F, Mx, My, Mz, Psi]``; they never write a non-finite number.
+(:data:`flatpilot.vehicles.payload.CONTROL_REF_DIM`; built by :func:`controller_rows`), the
+gains and the packed payload plant, and write ``[F, Mx, My, Mz, Psi]``; they never write a
+non-finite number. Both are registered controller kinds (``payload_cable``, ``payload_se3``,
+:mod:`flatpilot.control.dispatch`) reading the ``payload`` state, so
+:func:`flatpilot.sim.simulate` flies them on a :class:`~flatpilot.vehicles.payload.SuspendedLoad`
+with a load reference (anything with ``duration`` and ``load_outputs(t) -> (K, 24)``).
 
 Stability conditions (:func:`stability_conditions`): the paper proves exponential stability of
 the zero tracking error by a cascade of three Lyapunov functions of Lee's type, with conditions on
@@ -73,6 +76,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
+from flatpilot.control.dispatch import controller_batch, controller_kind, specialized
 from flatpilot.control.se3 import _cross, _dot, _lin, _lin3, _unit, attitude_moment, desired_attitude
 from flatpilot.errors import InvalidInput, check_array
 from flatpilot.vehicles.payload import (
@@ -81,7 +85,7 @@ from flatpilot.vehicles.payload import (
 
 __all__ = [
     "CableController", "PayloadSE3Controller", "StabilityConditions", "stability_conditions",
-    "cable_kernel", "payload_se3_kernel", "controller_batch", "hover_row",
+    "cable_kernel", "payload_se3_kernel", "controller_rows", "hover_row",
 ]
 
 _L, _ML = PAYLOAD_PLANT_DIM - 2, PAYLOAD_PLANT_DIM - 3
@@ -94,8 +98,10 @@ class _PayloadController:
     """Common part: the model the controller believes in and positive scalar gains."""
 
     model: PayloadParams
-    kind: ClassVar[int] = -1
+    kind: ClassVar[str] = ""
     gain_names: ClassVar[tuple[str, ...]] = ()
+    #: The highest load-position derivative the law reads from its rows (snap, through the flatness map).
+    needs: ClassVar[int] = 4
 
     def __post_init__(self):
         if not isinstance(self.model, PayloadParams):
@@ -151,13 +157,15 @@ class _PayloadController:
         n = x.shape[0]
         r = np.ascontiguousarray(np.broadcast_to(r, (n, CONTROL_REF_DIM)))
         out = np.empty((n, 5))
-        controller_batch(self.kind, x, r, self.gains_vector(), self.packed_model(), out)
+        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, len(self.gain_names))))
+        models = np.ascontiguousarray(np.broadcast_to(self.packed_model(), (n, PAYLOAD_PLANT_DIM)))
+        specialized(controller_batch, (controller_kind(self).key,), x, r, gains, models, out)
         return out[0] if single else out
 
 
 @dataclass(frozen=True, eq=False)
 class CableController(_PayloadController):
-    """The CDC 2013 geometric controller: load position -> cable direction -> attitude (kind 0).
+    """The CDC 2013 geometric controller: load position -> cable direction -> attitude (kind ``payload_cable``).
 
     Parameters
     ----------
@@ -180,7 +188,7 @@ class CableController(_PayloadController):
     k_R: float | None = None
     k_Omega: float | None = None
 
-    kind: ClassVar[int] = 0
+    kind: ClassVar[str] = "payload_cable"
     gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_q", "k_w", "k_R", "k_Omega")
 
     @staticmethod
@@ -199,7 +207,7 @@ class CableController(_PayloadController):
 
 @dataclass(frozen=True, eq=False)
 class PayloadSE3Controller(_PayloadController):
-    """Lee's SE(3) law on the quadrotor, fed the load flatness map's thrust vector (kind 1).
+    """Lee's SE(3) law on the quadrotor, fed the load flatness map's thrust vector (kind ``payload_se3``).
 
     Parameters
     ----------
@@ -216,7 +224,7 @@ class PayloadSE3Controller(_PayloadController):
     k_R: float | None = None
     k_Omega: float | None = None
 
-    kind: ClassVar[int] = 1
+    kind: ClassVar[str] = "payload_se3"
     gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega")
 
     @staticmethod
@@ -292,6 +300,36 @@ def stability_conditions(controller: CableController, state, row) -> StabilityCo
             break
     return StabilityConditions(float(psi_q), float(psi_R), float(cable[0]), float(cable[1]),
                                float(att[0]), float(att[1]), failed)
+
+
+def controller_rows(controller, reference, times) -> np.ndarray:
+    """The control reference rows of a load reference for ``controller``'s model, shape (K, 37).
+
+    The reference sampler of the payload controller kinds (:mod:`flatpilot.control.dispatch`):
+    the load's flat outputs through the flatness map of the model the controller believes in
+    (:func:`flatpilot.trajectory.payload_flatness.payload_flat_state`).
+
+    Parameters
+    ----------
+    controller : CableController or PayloadSE3Controller
+    reference : object
+        A load reference: ``load_outputs(t) -> (K, 24)`` (:mod:`flatpilot.trajectory.payload_flatness`).
+    times : array_like, shape (K,)
+        Times (s).
+
+    Raises
+    ------
+    InvalidInput
+        When ``reference`` has no ``load_outputs`` or gives rows of another shape or non-finite ones.
+    """
+    from flatpilot.trajectory.payload_flatness import LOAD_REF_DIM, payload_flat_state
+
+    if not callable(getattr(reference, "load_outputs", None)):
+        raise InvalidInput(f"reference: {type(controller).__name__} follows a load reference with "
+                           f"load_outputs(t); {type(reference).__name__} has none")
+    t = check_array("times", times, ndim=1)
+    outputs = check_array("reference.load_outputs(t)", reference.load_outputs(t), shape=(t.size, LOAD_REF_DIM))
+    return payload_flat_state(outputs, controller.model).control_rows()
 
 
 def hover_row(params: PayloadParams, load_position, yaw: float = 0.0) -> np.ndarray:
@@ -400,22 +438,6 @@ def payload_se3_kernel(x, r, gains, plant, out):
     out[0] = _dot(A, b3)
     attitude_moment(R, w, d1, d2, d3, d1, d2, d3, W, W1, (gains[2], gains[2], gains[2]),
                     (gains[3], gains[3], gains[3]), plant[2:11], False, out)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def control_kernel(kind, x, r, gains, plant, out):
-    """Dispatch on the controller kind: 0 :class:`CableController`, 1 :class:`PayloadSE3Controller`."""
-    if kind == 0:
-        cable_kernel(x, r, gains, plant, out)
-    else:
-        payload_se3_kernel(x, r, gains, plant, out)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def controller_batch(kind, x, r, gains, plant, out):
-    """:func:`control_kernel` over a batch: ``x`` (N, n), ``r`` (N, 37), ``out`` (N, 5)."""
-    for k in range(x.shape[0]):
-        control_kernel(kind, x[k], r[k], gains, plant, out[k])
 
 
 @nb.njit(cache=True, error_model="numpy")

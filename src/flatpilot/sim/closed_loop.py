@@ -19,10 +19,12 @@ next state leaves the finite range (``DIVERGED``: the last valid state is kept);
 repeat the last recorded ones (never NaN).
 
 Array arguments (N vehicles, n state entries, ``M = steps // stride + 1`` recorded rows):
-``x0 (N, n)``; ``refs (R, steps + 1, 18)`` with ``ref_index (N,)``; ``gains (N, G)``;
+``x0 (N, n)``; ``refs (R, steps + 1, D)`` with ``ref_index (N,)`` (``D`` the controller kind's
+reference width: 18 for the flat reference); ``gains (N, G)``;
 ``models (N, P)``; ``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
-place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)``; ``limits (N, 3)``
-``[floor z, tracking limit, body radius]``; the packed world (:func:`flatpilot.sim.guards.pack_world`).
+place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)`` (force: the plant
+kind's ``force_dim``); ``limits (N, 3 + K)`` ``[floor z, tracking limit, body radius]`` then the
+plant kind's guard row (its ``collides`` reads it); the packed world (:func:`flatpilot.sim.guards.pack_world`).
 Outputs, vehicle-major so each vehicle writes its own memory: ``states_out (N, M, n)``,
 ``control_out (N, M, 5)``, ``applied_out (N, M, A)``, ``estimates_out (N, M or 1, m)`` (recorded
 only when it has ``M`` rows), ``status``, ``end_step``, ``saturated_steps`` ``(N,)``,
@@ -36,8 +38,8 @@ import numpy as np
 from numba import literally
 
 from flatpilot.control.dispatch import call_controller
-from flatpilot.sim.guards import touches
-from flatpilot.sim.kinds import call_actuate, call_estimate, call_kinematics, call_state_ok, call_step
+from flatpilot.sim.kinds import (call_actuate, call_collides, call_estimate, call_kinematics, call_state_ok,
+                                 call_step)
 from flatpilot.sim.result import ExitStatus
 
 __all__ = ["run_closed_loop", "before_control_batch", "after_control_batch"]
@@ -62,7 +64,7 @@ def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds):
     ex, ey, ez = px - ref[0], py - ref[1], pz - ref[2]
     if ex * ex + ey * ey + ez * ez > limits[1] * limits[1]:
         return _LOST
-    if touches(px, py, pz, limits[2], boxes, planes, faces, hulls, bounds):
+    if call_collides(plant_key, x, limits, boxes, planes, faces, hulls, bounds):
         return _COLLIDED
     return _GOING
 

@@ -15,6 +15,8 @@ plant kind            vehicle
 ====================  =====================================================================
 ``quadrotor``         :class:`~flatpilot.vehicles.Quadrotor` with rotor thrusts held over a step
 ``quadrotor_motors``  :class:`~flatpilot.vehicles.Quadrotor` with ``motor_dynamics=True``
+``payload``           :class:`~flatpilot.vehicles.payload.SuspendedLoad` (:mod:`flatpilot.sim.payload_plant`)
+``payload_motors``    :class:`~flatpilot.vehicles.payload.SuspendedLoad` with ``motor_dynamics=True``
 ====================  =====================================================================
 
 ====================  =====================================================================
@@ -35,7 +37,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
@@ -44,10 +46,13 @@ from numba.extending import overload
 
 from flatpilot.control.dispatch import kernel_key
 from flatpilot.errors import InvalidInput
+from flatpilot.sim.guards import touches
+from flatpilot.vehicles.layout import QUAT
 
 __all__ = ["PlantKind", "EstimatorKind", "Measured", "register_plant", "register_estimator", "plant_kind",
            "estimator_kind", "registered_plants", "registered_estimators", "call_actuate", "call_step",
-           "call_state_ok", "call_kinematics", "call_estimate", "NOISE_DIM"]
+           "call_state_ok", "call_kinematics", "call_collides", "call_estimate", "centre_sphere_collides",
+           "NOISE_DIM"]
 
 #: Width of a sensor-noise row (:meth:`flatpilot.sim.Disturbances.sample`): the first 13 state entries.
 NOISE_DIM = 13
@@ -80,6 +85,18 @@ class PlantKind:
         ``step(x (n,), inputs (U,), plant (Q,), wind (3,), force (3,), torque (3,), dt, out (n,), work (5, n))``;
         ``state_ok(x (n,)) -> bool`` (within the finite range);
         ``kinematics(x (n,)) -> (px, py, pz, vx, vy, vz)`` of the tracked point (m, m/s, world).
+    collides : numba dispatcher, optional
+        ``collides(x (n,), limits (3 + K,), boxes, planes, faces, hulls, bounds) -> bool``: whether
+        the vehicle's bodies touch the packed world (:mod:`flatpilot.sim.guards`); ``limits`` is
+        ``[floor, tracking limit, body radius]`` then :attr:`guard_row`. Default
+        :func:`centre_sphere_collides` (the body sphere at the state's first three entries).
+    guard_row : callable ``(vehicle) -> ndarray (K,)``, optional
+        Constants ``collides`` reads after the three (default none).
+    quaternion : slice
+        Where the state holds its unit quaternion (normalized in initial states).
+    force_dim : int
+        Width of the external-force row ``step`` reads (3; more when the plant has more bodies,
+        zero-padded from :class:`~flatpilot.sim.Disturbances`' force on the first).
     """
 
     name: str
@@ -95,6 +112,10 @@ class PlantKind:
     step: object
     state_ok: object
     kinematics: object
+    collides: object = None
+    guard_row: Callable | None = None
+    quaternion: slice = field(default_factory=lambda: QUAT)
+    force_dim: int = 3
     key: int = 0
 
 
@@ -147,8 +168,10 @@ def register_plant(kind: PlantKind) -> PlantKind:
     """
     if kind.name in _PLANTS:
         raise InvalidInput(f"plant kind: {kind.name!r} is already registered")
-    key = kernel_key(kind.name, kind.actuate, kind.step, kind.state_ok, kind.kinematics)
-    kind = PlantKind(**{**kind.__dict__, "key": key})
+    collides = centre_sphere_collides if kind.collides is None else kind.collides
+    guard_row = kind.guard_row or (lambda vehicle: np.zeros(0))
+    key = kernel_key(kind.name, kind.actuate, kind.step, kind.state_ok, kind.kinematics, collides)
+    kind = PlantKind(**{**kind.__dict__, "collides": collides, "guard_row": guard_row, "key": key})
     _PLANTS[kind.name] = _BY_KEY[kind.key] = kind
     return kind
 
@@ -243,6 +266,11 @@ def call_kinematics(key, x):
     raise NotImplementedError("compiled code only")
 
 
+def call_collides(key, x, limits, boxes, planes, faces, hulls, bounds):
+    """Compiled-code entry: the plant kind ``key``'s ``collides``."""
+    raise NotImplementedError("compiled code only")
+
+
 def call_estimate(key, k, dt, x, noise, params, memory, inputs, out):
     """Compiled-code entry: the estimator kind ``key``'s kernel."""
     raise NotImplementedError("compiled code only")
@@ -290,6 +318,15 @@ def _kinematics(key, x):
     return lambda key, x: kernel(x)
 
 
+@overload(call_collides)
+def _collides(key, x, limits, boxes, planes, faces, hulls, bounds):
+    kernel = _kernel(key, "collides")
+    if kernel is None:
+        return None
+    return lambda key, x, limits, boxes, planes, faces, hulls, bounds: kernel(x, limits, boxes, planes, faces,
+                                                                             hulls, bounds)
+
+
 @overload(call_estimate)
 def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
     kernel = _kernel(key, "kernel")
@@ -303,6 +340,12 @@ def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
 
 
 # ---- the built-in kinds ------------------------------------------------------------------------
+
+@nb.njit(cache=True, error_model="numpy")
+def centre_sphere_collides(x, limits, boxes, planes, faces, hulls, bounds):
+    """The default ``collides``: the sphere of radius ``limits[2]`` at ``x[0:3]`` touches the world."""
+    return touches(x[0], x[1], x[2], limits[2], boxes, planes, faces, hulls, bounds)
+
 
 class Measured:
     """The controller sees the true state plus the sampled sensor noise (no filter).
@@ -333,9 +376,26 @@ def _register_builtin():
         name="quadrotor_motors", accepts=lambda v: isinstance(v, Quadrotor) and v.motor_dynamics,
         lag=lambda v: float(v.params.motor_time_constant), actuate=qp.actuate_speeds, step=qp.step_speeds,
         **common))
+    _register_payload()
     register_estimator(EstimatorKind(
         name="measured", cls=Measured, memory=lambda est, x0: np.zeros((x0.shape[0], 1)),
         params=lambda est: np.zeros(1), output_dim=lambda est, n: n, kernel=measured_kernel))
+
+
+def _register_payload():
+    from flatpilot.sim import payload_plant as pp
+    from flatpilot.vehicles.payload import QUAT, SuspendedLoad
+
+    common = dict(pack=pp.plant_row, actuator=pp.actuator_matrix, size=pp.body_radius, provides="payload",
+                  input_dim=4, applied_dim=4, state_ok=pp.state_ok, kinematics=pp.kinematics, collides=pp.collides,
+                  guard_row=pp.guard_row, quaternion=QUAT, force_dim=pp.FORCE_DIM)
+    register_plant(PlantKind(
+        name="payload", accepts=lambda v: isinstance(v, SuspendedLoad) and not v.motor_dynamics,
+        lag=lambda v: 0.0, actuate=pp.actuate_thrusts, step=pp.step_thrusts, **common))
+    register_plant(PlantKind(
+        name="payload_motors", accepts=lambda v: isinstance(v, SuspendedLoad) and v.motor_dynamics,
+        lag=lambda v: float(v.params.quad.motor_time_constant), actuate=pp.actuate_speeds, step=pp.step_speeds,
+        **common))
 
 
 _register_builtin()

@@ -1,11 +1,17 @@
-"""Compiled, batched closed loop of the quadrotor with a cable-suspended load.
+"""Closed loop of the quadrotor with a cable-suspended load on precomputed control rows.
 
-Per step of ``dt``: the controller (:mod:`flatpilot.control.payload`) reads the state and the
-control reference row of that time, its wrench is allocated to rotor thrusts within limits
-(:func:`flatpilot.vehicles.mixing.allocate_one`; with motor dynamics the commanded rotor speeds
-are ``sqrt(f_i / k_thrust)``), and the hybrid model (:func:`flatpilot.vehicles.payload.step_kernel`)
-advances one RK4 step with the thrusts held, wind and drag acting on both bodies. A vehicle whose
-state or command stops being finite stops with ``DIVERGED`` / ``NONFINITE_COMMAND``.
+:func:`simulate_payload` and :func:`fly_kernel` fly the pair through the generic compiled
+closed loop (:mod:`flatpilot.sim.closed_loop`) as the ``payload`` / ``payload_motors`` plant
+kinds (:mod:`flatpilot.sim.payload_plant`) with the payload controller kinds
+(:mod:`flatpilot.control.payload`), from control reference rows given directly, without the
+loop's guards (no ground plane, tracking limit or world; :func:`flatpilot.sim.simulate` flies the
+same kinds with them, from a load reference). Per step of ``dt``: the controller reads the state
+and the control row of that time, its wrench is allocated to rotor thrusts within limits (with
+motor dynamics the commanded rotor speeds are ``sqrt(f_i / k_thrust)``), and the hybrid model
+(:func:`flatpilot.vehicles.payload.step_kernel`) advances one RK4 step with the thrusts held,
+wind and drag acting on both bodies. A vehicle whose state or command stops being finite stops
+with ``DIVERGED`` / ``NONFINITE_COMMAND``; its later records repeat its last recorded state and
+command, with zero tension.
 
 Examples
 --------
@@ -28,14 +34,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
-from flatpilot.control.payload import CableController, PayloadSE3Controller, control_kernel
+from flatpilot.control.dispatch import registered_controllers, specialized
+from flatpilot.control.payload import CableController, PayloadSE3Controller, controller_rows
 from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.sim.closed_loop import run_closed_loop
+from flatpilot.sim.guards import empty_world
+from flatpilot.sim.kinds import Measured, estimator_kind, registered_plants
+from flatpilot.sim.payload_plant import FORCE_DIM, tension_history
 from flatpilot.sim.result import ExitStatus
-from flatpilot.vehicles.mixing import allocate_one
-from flatpilot.vehicles.payload import CONTROL_REF_DIM, SuspendedLoad, step_kernel
+from flatpilot.vehicles.layout import CONTROL_OUT_DIM
+from flatpilot.vehicles.payload import (
+    CONTROL_REF_DIM, LOOP_K_THRUST, LOOP_PAYLOAD_PLANT_DIM, LOOP_SPEED_MAX, LOOP_SPEED_MIN, LOOP_THRUST_MAX,
+    LOOP_THRUST_MIN, PAYLOAD_PLANT_DIM, SuspendedLoad,
+)
 
 __all__ = ["PayloadFlight", "simulate_payload", "fly_kernel", "reference_rows"]
 
@@ -104,10 +117,7 @@ def reference_rows(reference, params, times) -> np.ndarray:
         The model whose flatness map turns the load trajectory into quadrotor feed-forward.
     times : array_like, shape (K,)
     """
-    from flatpilot.trajectory.payload_flatness import payload_flat_state
-
-    t = check_array("times", times, ndim=1)
-    return payload_flat_state(reference.load_outputs(t), params).control_rows()
+    return controller_rows(CableController(params), reference, times)
 
 
 def simulate_payload(system: SuspendedLoad, controller, rows, initial_state, dt: float, *, every: int = 1,
@@ -160,7 +170,7 @@ def simulate_payload(system: SuspendedLoad, controller, rows, initial_state, dt:
     K = steps // every + 1
     states = np.empty((K, n, x0.shape[1]))
     tension = np.empty((K, n))
-    control = np.empty((K, n, 5))
+    control = np.empty((K, n, CONTROL_OUT_DIM))
     status = np.zeros(n, dtype=np.int64)
     fly_kernel(controller.kind, x0, r, g, controller.packed_model(), system.plant,
                np.ascontiguousarray(np.linalg.inv(quad.mixing_matrix)), quad.rotor_thrust_min, quad.rotor_thrust_max,
@@ -174,73 +184,89 @@ def simulate_payload(system: SuspendedLoad, controller, rows, initial_state, dt:
     return PayloadFlight(time, states, tension, control, rec, np.array(stat, dtype=object), system.params.cable_length)
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
 def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
                wind, fq, tq, fl, dt, every, states, tension, control, status):
-    """The compiled loop of :func:`simulate_payload` (argument meanings there); fills the histories.
+    """The loop of :func:`simulate_payload` on prepared arrays; fills the histories in place.
 
-    Vehicles run in parallel; each has its own scratch arrays (allocated once per vehicle, not
-    per step). A vehicle that stops keeps its last state in the remaining records, with zero
-    tension and control.
+    Parameters
+    ----------
+    kind : str or int
+        The controller kind (``CableController.kind`` or ``PayloadSE3Controller.kind``; the
+        integers 0 and 1 name them too).
+    x0 : ndarray (N, n)
+        Initial states.
+    rows : ndarray (S + 1, 37)
+        Control reference rows: ``S`` steps are flown.
+    gains : ndarray (N, G)
+        Per-vehicle controller gains.
+    model : ndarray (PAYLOAD_PLANT_DIM,)
+        The controller's packed model.
+    plant : ndarray (PAYLOAD_PLANT_DIM,)
+        The packed plant (:func:`flatpilot.vehicles.payload.pack_payload_plant`).
+    A_inv : ndarray (4, 4)
+        Inverse mixing matrix.
+    f_min, f_max : float
+        Rotor thrust limits (N).
+    k_thrust : float
+        Rotor thrust coefficient (N s^2/rad^2): commanded speeds ``sqrt(f / k_thrust)`` with motors.
+    motors : bool
+        Motor dynamics (the state holds rotor speeds).
+    wind, fq, tq, fl : ndarray (N, 3)
+        World wind (m/s), force on the quadrotor (N, world), torque (N m, body), force on the load (N).
+    dt : float
+        Step (s).
+    every : int
+        Record every ``every``-th step.
+    states : ndarray (K, N, n)
+        Out: the recorded states.
+    tension : ndarray (K, N)
+        Out: cable tension at the start of the step from each recorded time (the last record:
+        of the final state under the last command).
+    control : ndarray (K, N, 5)
+        Out: controller output ``[F, Mx, My, Mz, Psi]``.
+    status : ndarray (N,) of int
+        Out: :class:`~flatpilot.sim.ExitStatus` codes.
     """
-    for v in nb.prange(x0.shape[0]):
-        _fly_one(v, kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
-                 wind, fq, tq, fl, dt, every, states, tension, control, status)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _fly_one(v, kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrust, motors,
-             wind, fq, tq, fl, dt, every, states, tension, control, status):
-    """One vehicle of :func:`fly_kernel`."""
-    n = x0.shape[1]
+    control_kind = _payload_controller_kind(kind)
+    plant_kind = registered_plants()["payload_motors" if motors else "payload"]
+    measured = estimator_kind(Measured())
+    n, dim = x0.shape
     steps = rows.shape[0] - 1
-    scratch = np.empty((6, n))
-    x = np.empty(n)
-    nxt = np.empty(n)
-    out = np.empty(5)
-    f = np.empty(4)
-    u = np.empty(4)
-    for i in range(n):
-        x[i] = x0[v, i]
-    status[v] = 0
-    j = 0
-    T = 0.0
-    for k in range(steps + 1):
-        control_kernel(kind, x, rows[k], gains[v], model, out)
-        finite = True
-        for i in range(5):
-            finite = finite and np.isfinite(out[i])
-        if not finite:
-            status[v] = 3
-        if finite and k < steps:
-            allocate_one(out, A_inv, f_min, f_max, f)
-            if motors:
-                for i in range(4):
-                    u[i] = np.sqrt(f[i] / k_thrust)
-            else:
-                for i in range(4):
-                    u[i] = f[i]
-            T = step_kernel(x, u, plant, wind[v], fq[v], tq[v], fl[v], motors, dt, scratch, nxt)
-        if k % every == 0:
-            for i in range(n):
-                states[j, v, i] = x[i]
-            for i in range(5):
-                control[j, v, i] = out[i] if finite else 0.0
-            tension[j, v] = T
-            j += 1
-        if not finite or k == steps:
-            break
-        for i in range(n):
-            if not np.isfinite(nxt[i]) or abs(nxt[i]) > 1e9:
-                status[v] = 2
-        if status[v] != 0:
-            break
-        for i in range(n):
-            x[i] = nxt[i]
-    while j < states.shape[0]:
-        for i in range(n):
-            states[j, v, i] = x[i]
-        for i in range(5):
-            control[j, v, i] = 0.0
-        tension[j, v] = 0.0
-        j += 1
+    loop_plant = np.zeros(LOOP_PAYLOAD_PLANT_DIM)
+    loop_plant[:PAYLOAD_PLANT_DIM] = plant
+    loop_plant[LOOP_THRUST_MIN], loop_plant[LOOP_THRUST_MAX], loop_plant[LOOP_K_THRUST] = f_min, f_max, k_thrust
+    loop_plant[LOOP_SPEED_MIN], loop_plant[LOOP_SPEED_MAX] = 0.0, np.inf
+    each = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + np.shape(a)))  # noqa: E731
+    force = np.ascontiguousarray(np.concatenate([fq, fl], axis=1).reshape(n, 1, FORCE_DIM))
+    index = np.arange(n, dtype=np.int64)
+    limits = np.tile([-np.inf, np.inf, 0.0, 0.0, 0.0], (n, 1))
+    M = steps // every + 1
+    states_v = np.empty((n, M, dim))
+    control_v = np.empty((n, M, CONTROL_OUT_DIM))
+    applied = np.empty((n, M, 4))
+    end_step = np.empty(n, dtype=np.int64)
+    specialized(run_closed_loop, (plant_kind.key, measured.key, control_kind.key),
+                np.ascontiguousarray(x0), np.ascontiguousarray(rows)[None], np.zeros(n, dtype=np.int64),
+                np.ascontiguousarray(gains), each(model), each(loop_plant), each(A_inv), np.zeros((n, 1)),
+                np.zeros((n, 1)), np.ascontiguousarray(wind.reshape(n, 1, 3)), index, force, index,
+                np.ascontiguousarray(tq.reshape(n, 1, 3)), index, np.zeros((1, 1, 13)), np.zeros(n, dtype=np.int64),
+                limits, *empty_world(), dt, steps, every, states_v, control_v, applied, np.empty((n, 1, dim)),
+                status, end_step, np.empty(n, dtype=np.int64), np.empty((n, 6)))
+    states[:] = states_v.swapaxes(0, 1)
+    control[:] = control_v.swapaxes(0, 1)
+    for v in range(n):
+        tension_history(states_v[v], applied[v], plant, wind[v], force[v, 0], motors, tension[:, v])
+        if status[v] != ExitStatus.COMPLETE:  # no command or tension after the stop
+            stop = end_step[v] // every + (status[v] == ExitStatus.DIVERGED or end_step[v] % every != 0)
+            control[stop:, v] = 0.0
+            tension[stop:, v] = 0.0
+
+
+def _payload_controller_kind(kind):
+    """The registered payload controller kind named by ``kind`` (its name, or 0 / 1)."""
+    names = {0: CableController.kind, 1: PayloadSE3Controller.kind}
+    name = names.get(kind, kind) if not isinstance(kind, bool) else kind
+    found = registered_controllers().get(name) if isinstance(name, str) else None
+    if found is None or found.reads != "payload":
+        raise InvalidInput(f"kind: expected a payload controller kind ({', '.join(names.values())}), got {kind!r}")
+    return found

@@ -61,7 +61,7 @@ def _batch_size(**lengths):
     return n
 
 
-def _initial_states(initial_state, vehicles, ref_starts, n):
+def _initial_states(initial_state, vehicles, ref_starts, n, quat=QUAT):
     if initial_state is None:
         return np.stack([vehicles[i % len(vehicles)].hover_state(ref_starts[i % len(ref_starts)][FLAT_POS],
                                                                  ref_starts[i % len(ref_starts)][FLAT_YAW])
@@ -71,11 +71,11 @@ def _initial_states(initial_state, vehicles, ref_starts, n):
     x0 = np.atleast_2d(x0)
     if x0.ndim != 2 or x0.shape[1] != dim:
         raise InvalidInput(f"initial_state: expected shape ({dim},) or (N, {dim}), got {np.shape(initial_state)}")
-    q = np.linalg.norm(x0[:, QUAT], axis=1)
+    q = np.linalg.norm(x0[:, quat], axis=1)
     if np.any(q < 1e-9):
         raise InvalidInput("initial_state: quaternion part is zero")
     x0 = np.broadcast_to(x0, (n, dim)).copy()
-    x0[:, QUAT] /= np.linalg.norm(x0[:, QUAT], axis=1, keepdims=True)
+    x0[:, quat] /= np.linalg.norm(x0[:, quat], axis=1, keepdims=True)
     return x0
 
 
@@ -154,8 +154,10 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
             raise InvalidInput(f"controller: {control.cls.__name__} reads a {control.reads!r} state; "
                                f"the plant kind {plant.name!r} provides {plant.provides!r}")
     references = _as_list("reference", reference)
+    sampler = None if python_law else control.rows
     for ref in references:
-        check_reference(controllers[0], ref)
+        if sampler is None:
+            check_reference(controllers[0], ref)
     dt = check_positive("dt", dt)
     if not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise InvalidInput(f"record_every: expected a positive integer, got {record_every!r}")
@@ -173,10 +175,10 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
     limits = _limits(plant, vehicles, world, floor, track_limit, n)
     if check_step and not python_law:
         refuse_unstable_step(vehicles, controllers, dt)
-    refs, ref_index = _distinct_references(references, t, n)
-    x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n)
+    refs, ref_index = _distinct_references(references, t, n, _rows_of(sampler, controllers[0], t))
+    x0 = _initial_states(initial_state, vehicles, refs[ref_index, 0], n, plant.quaternion)
     single = n == 1 and (initial_state is None or np.ndim(initial_state) == 1)
-    dist = (disturbances or Disturbances()).sample(t, n)
+    dist = _plant_disturbances(plant, (disturbances or Disturbances()).sample(t, n))
     flight = _Flight(plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, packed_world, dt,
                      steps, int(record_every))
     if python_law:
@@ -209,7 +211,7 @@ def _duration(duration, references):
 
 
 def _limits(plant, vehicles, world, floor, track_limit, n):
-    """``(N, 3)`` ``[floor z, tracking limit, body radius]`` per vehicle."""
+    """``(N, 3 + K)`` ``[floor z, tracking limit, body radius]`` then the plant kind's guard row, per vehicle."""
     radius = np.array([plant.size(v) for v in vehicles], dtype=float)
     if isinstance(floor, str) and floor == "auto":
         floor = float(world.bounds.lower[2]) if world is not None else 0.0
@@ -220,19 +222,40 @@ def _limits(plant, vehicles, world, floor, track_limit, n):
         track = np.full(radius.shape, np.inf)
     else:
         track = np.full(radius.shape, check_positive("track_limit", track_limit))
-    out = np.empty((n, 3))
+    extra = np.stack([np.atleast_1d(plant.guard_row(v)) for v in vehicles])
+    out = np.empty((n, 3 + extra.shape[1]))
     out[:, 0] = floor
     out[:, 1] = np.broadcast_to(track, (n,)) if track.size in (1, n) else track[0]
     out[:, 2] = np.broadcast_to(radius, (n,)) if radius.size in (1, n) else radius[0]
+    out[:, 3:] = extra if len(extra) in (1, n) else extra[:1]
     return out
 
 
-def _distinct_references(references, t, n):
-    """Each distinct reference object evaluated once on ``t``: ``(R, K, 18)`` and an index (N,)."""
+def _rows_of(sampler, controller, t):
+    """The reference sampler ``reference -> (K, D)`` rows: the controller kind's, or the flat reference."""
+    if sampler is None:
+        return lambda reference: evaluate_reference(reference, t)
+    return lambda reference: sampler(controller, reference, t)
+
+
+def _plant_disturbances(plant, dist):
+    """The sampled disturbances as the plant kind reads them: force zero-padded to ``force_dim``."""
+    if plant.provides != "quadrotor" and np.any(dist["noise"]):
+        raise InvalidInput(f"disturbances: sensor noise is defined on the quadrotor state; the plant kind "
+                           f"{plant.name!r} has another layout")
+    force = dist["force"]
+    if force.shape[2] < plant.force_dim:
+        pad = np.zeros(force.shape[:2] + (plant.force_dim - force.shape[2],))
+        dist = {**dist, "force": np.ascontiguousarray(np.concatenate([force, pad], axis=2))}
+    return dist
+
+
+def _distinct_references(references, t, n, rows_of):
+    """Each distinct reference object sampled once on ``t``: ``(R, K, D)`` and an index (N,)."""
     slot = {}
     for r in references:
         slot.setdefault(id(r), (len(slot), r))
-    refs = np.stack([evaluate_reference(r, t) for _, r in slot.values()])
+    refs = np.stack([rows_of(r) for _, r in slot.values()])
     index = np.array([slot[id(r)][0] for r in references], dtype=np.int64)
     return refs, np.broadcast_to(index, (n,)).copy() if len(index) == 1 else index
 

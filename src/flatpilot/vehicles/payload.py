@@ -76,6 +76,8 @@ from flatpilot.vehicles.quadrotor import PLANT_DIM, pack_plant
 
 __all__ = [
     "PayloadParams", "SuspendedLoad", "pack_payload_plant", "PAYLOAD_PLANT_DIM",
+    "LOOP_THRUST_MIN", "LOOP_THRUST_MAX", "LOOP_K_THRUST", "LOOP_SPEED_MIN", "LOOP_SPEED_MAX",
+    "LOOP_PAYLOAD_PLANT_DIM", "GUARD_CABLE_LENGTH", "GUARD_LOAD_RADIUS", "TAUT_TOL",
     "LOAD_POS", "LOAD_VEL", "CABLE", "CABLE_RATE", "QUAT", "OMEGA", "ROTOR_SPEEDS",
     "PAYLOAD_STATE_DIM", "PAYLOAD_STATE_DIM_WITH_MOTORS",
     "derivative_kernel", "step_kernel", "step_batch", "impact", "quad_position_velocity",
@@ -96,6 +98,16 @@ PAYLOAD_STATE_DIM_WITH_MOTORS = 23
 _M, _G, _J, _JINV, _MIX, _DRAG, _KT, _TAU = 0, 1, 2, 11, 20, 36, 39, 40
 _ML, _L, _CL = PLANT_DIM, PLANT_DIM + 1, PLANT_DIM + 2
 PAYLOAD_PLANT_DIM = PLANT_DIM + 3
+
+#: The closed loop's plant row (:mod:`flatpilot.sim.payload_plant`): the packed payload plant,
+#: then the actuation constants: rotor thrust limits (N), ``k_thrust`` (N s^2/rad^2) and rotor
+#: speed limits (rad/s) that commanded speeds are clipped to with motor dynamics.
+LOOP_THRUST_MIN, LOOP_THRUST_MAX, LOOP_K_THRUST = PAYLOAD_PLANT_DIM, PAYLOAD_PLANT_DIM + 1, PAYLOAD_PLANT_DIM + 2
+LOOP_SPEED_MIN, LOOP_SPEED_MAX = PAYLOAD_PLANT_DIM + 3, PAYLOAD_PLANT_DIM + 4
+LOOP_PAYLOAD_PLANT_DIM = PAYLOAD_PLANT_DIM + 5
+#: The loop's guard row after ``[floor, tracking limit, quadrotor radius]``: cable length (m),
+#: load radius (m).
+GUARD_CABLE_LENGTH, GUARD_LOAD_RADIUS = 3, 4
 
 #: ``|q|`` within this of 1 counts as a taut cable.
 TAUT_TOL = 1e-9
@@ -322,11 +334,11 @@ def _normalize(x, taut):
 def step_kernel(x, u, plant, wind, fq, tq, fl, motors, dt, scratch, out):
     """One hybrid RK4 step of ``dt`` (s) for one vehicle; returns the tension (N, 0 when slack).
 
-    ``scratch`` is a (6, n) work array (no allocation). Inputs are held over the step. The mode
+    ``scratch`` is a (5, n) work array (no allocation). Inputs are held over the step. The mode
     rule and the impact law are in the module docstring; ``out`` (like ``x``) gets the new state,
     with a unit quaternion and, when taut, ``|q| = 1`` and ``q . q' = 0``.
     """
-    k1, k2, k3, k4, tmp, mid = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
+    k1, k2, k3, k4, tmp = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
     qq = x[6] * x[6] + x[7] * x[7] + x[8] * x[8]
     taut = qq >= 1.0 - TAUT_TOL
     have_k1 = False
@@ -347,12 +359,13 @@ def step_kernel(x, u, plant, wind, fq, tq, fl, motors, dt, scratch, out):
     c = qq - 1.0
     s = (-b + np.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a) if a > 0.0 else 1.0
     s = min(max(s, 0.0), 1.0)
-    _rk4(x, u, plant, wind, fq, tq, fl, motors, False, s * dt, k1, k2, k3, k4, tmp, mid)
-    _normalize(mid, False)
-    c = 1.0 / np.sqrt(mid[6] ** 2 + mid[7] ** 2 + mid[8] ** 2)  # onto |q| = 1 (interpolation error only)
-    mid[6], mid[7], mid[8] = mid[6] * c, mid[7] * c, mid[8] * c
-    impact(mid, plant)
-    _rk4(mid, u, plant, wind, fq, tq, fl, motors, True, (1.0 - s) * dt, k1, k2, k3, k4, tmp, out)
+    # ``out`` holds the state at the crossing, then (each entry read before it is written) the end
+    _rk4(x, u, plant, wind, fq, tq, fl, motors, False, s * dt, k1, k2, k3, k4, tmp, out)
+    _normalize(out, False)
+    c = 1.0 / np.sqrt(out[6] ** 2 + out[7] ** 2 + out[8] ** 2)  # onto |q| = 1 (interpolation error only)
+    out[6], out[7], out[8] = out[6] * c, out[7] * c, out[8] * c
+    impact(out, plant)
+    _rk4(out, u, plant, wind, fq, tq, fl, motors, True, (1.0 - s) * dt, k1, k2, k3, k4, tmp, out)
     _normalize(out, True)
     return T
 
@@ -364,7 +377,7 @@ def step_batch(x, u, plant, wind, fq, tq, fl, motors, dt, steps, out, tension):
     ``u`` (N, 4), disturbances (N, 3); ``tension`` (N,) gets the tension of the last step.
     """
     n = x.shape[1]
-    scratch = np.empty((6, n))
+    scratch = np.empty((5, n))
     cur = np.empty(n)
     for k in range(x.shape[0]):
         for i in range(n):
