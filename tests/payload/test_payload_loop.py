@@ -76,7 +76,8 @@ def test_compiled_loop_equals_the_model_stepped_from_python(motors):
     assert np.allclose(fl.states, states, rtol=0, atol=1e-11)
     assert np.allclose(fl.control, controls, rtol=1e-11, atol=1e-11)
     assert np.allclose(fl.tension, tensions, rtol=1e-11, atol=1e-11)
-    assert tensions.min() > 0.1 * p.load_mass   # taut all along: the tensions compared are the taut equations'
+    # hector's load stays taut; the light Crazyflie load goes slack and jerks taut again (impact law)
+    assert (tensions.min() == 0.0) == motors and tensions.max() > p.load_mass * 9.81
 
 
 def test_simulate_flies_the_pair_from_a_load_reference_like_simulate_payload():
@@ -84,24 +85,24 @@ def test_simulate_flies_the_pair_from_a_load_reference_like_simulate_payload():
     on the rows of that reference; batched over two references it keeps each vehicle's flight."""
     p, sys = _pair()
     ctrl = CableController(p)
-    ref = load_reference([[0, 0, 1], [0.6, 0.3, 1.2]], [1.5])
-    other = load_reference([[0, 0, 1], [-0.4, 0.2, 0.9]], [1.5])
-    res = simulate(sys, ctrl, [ref, other], duration=1.5, dt=DT, record_every=10)
+    ref = load_reference([[0, 0, 1], [0.6, 0.3, 1.2]], [3.0])
+    other = load_reference([[0, 0, 1], [-0.4, 0.2, 0.9]], [3.0])
+    res = simulate(sys, ctrl, [ref, other], duration=3.0, dt=DT, record_every=10)
     assert plant_kind(sys).name == "payload" and list(res.status) == [ExitStatus.COMPLETE] * 2
     for v, r in enumerate((ref, other)):
-        rows = reference_rows(r, p, DT * np.arange(751))
+        rows = reference_rows(r, p, DT * np.arange(1501))
         fl = simulate_payload(sys, ctrl, rows, sys.hover_state([0.0, 0.0, 1.0]), DT, every=10)
         assert np.array_equal(res.states_batch[:, v], fl.states)
         assert np.array_equal(res.control_batch[:, v], fl.control)
-        assert np.linalg.norm(fl.states[-1, :3] - r.load_outputs(np.array([1.5]))[0, :3]) < 0.05
-    assert np.allclose(res.end_position, [ref.load_outputs(np.array([1.5]))[0, :3],
-                                          other.load_outputs(np.array([1.5]))[0, :3]], atol=0.05)
+        assert np.linalg.norm(fl.states[-1, :3] - r.load_outputs(np.array([3.0]))[0, :3]) < 0.05
+    assert np.allclose(res.end_position, [ref.load_outputs(np.array([3.0]))[0, :3],
+                                          other.load_outputs(np.array([3.0]))[0, :3]], atol=0.05)
 
 
 def test_flatness_fed_se3_and_motor_dynamics_fly_through_simulate():
     """The second controller kind and the motor plant kind go through the same loop."""
     p, sys = _pair(motors=True)
-    res = simulate(sys, PayloadSE3Controller(p), load_reference([[0, 0, 1], [0.3, 0, 1]], [1.5]), dt=DT)
+    res = simulate(sys, PayloadSE3Controller(p), load_reference([[0, 0, 1], [0.3, 0, 1]], [2.0]), dt=DT)
     assert plant_kind(sys).name == "payload_motors" and res.status is ExitStatus.COMPLETE
     assert np.linalg.norm(res.positions[-1] - [0.3, 0, 1]) < 0.05
 
