@@ -6,8 +6,10 @@ machine absolute rates move with the load, the ratio much less.
 
 Every payload run tracks a rest-to-rest minimum-derivative load trajectory (4 m, 6 s) with the
 CDC 2013 cable controller and with the flatness-fed SE(3) law, hector parameters, 0.3 kg on 1 m,
-1 kHz, rotor limits on, the control reference rows precomputed. Targets: >= 1 M steps/s for one
-vehicle, >= 3 M vehicle-steps/s in batches.
+1 kHz, rotor limits on, the control reference rows precomputed. The pair flies in the same
+generic compiled loop as the quadrotor (plant kind ``payload``), through ``simulate_payload``;
+each run is checked to complete, and its load to end within 0.5 m of the trajectory's end (the
+flatness-fed SE(3) law leaves the swing undamped). Targets: >= 1 M steps/s for one vehicle, >= 3 M vehicle-steps/s in batches.
 
 Run: ``python benchmarks/bench_payload.py``; the numbers go to ``benchmarks/RESULTS.md``
 (section Payload).
@@ -23,7 +25,7 @@ import numpy as np
 
 from flatpilot.control import SE3Controller
 from flatpilot.control.payload import CableController, PayloadSE3Controller
-from flatpilot.sim import simulate
+from flatpilot.sim import ExitStatus, simulate
 from flatpilot.sim.payload import reference_rows, simulate_payload
 from flatpilot.trajectory import min_snap_trajectory
 from flatpilot.trajectory.payload_flatness import load_reference, payload_flat_state
@@ -53,7 +55,11 @@ def payload_rate(n_vehicles, steps, controller_class):
     x = x0 if n_vehicles == 1 else np.tile(x0, (n_vehicles, 1))
     ctrl = controller_class(p)
     run = lambda: simulate_payload(sys, ctrl, rows, x, DT, every=steps)  # noqa: E731
-    run()
+    flight = run()
+    end = ref.load_outputs(np.array([t[-1]]))[0, :3]
+    assert np.all(np.atleast_1d(flight.status) == ExitStatus.COMPLETE), "a payload flight did not complete"
+    if t[-1] >= ref.duration:
+        assert np.all(np.linalg.norm(flight.states[-1][..., :3] - end, axis=-1) < 0.5), "the load missed the end"
     return n_vehicles * steps / best_of(run)
 
 
@@ -65,11 +71,12 @@ def quad_rate(n_vehicles, steps):
     x = x0 if n_vehicles == 1 else np.tile(x0, (n_vehicles, 1))
     run = lambda: simulate(quad, SE3Controller(p), traj, duration=steps * DT, dt=DT,  # noqa: E731
                            initial_state=x, record_every=steps)
-    run()
+    assert np.all(run().status_codes == ExitStatus.COMPLETE), "a quadrotor flight did not complete"
     return n_vehicles * steps / best_of(run)
 
 
-def main():
+def loop_speed():
+    """The closed-loop part: payload (both laws) beside the quadrotor SE(3) loop, rates and ratios."""
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}")
     cases = [("one vehicle", 1, 200_000), ("batch of 1,000", 1000, 2000), ("batch of 10,000", 10_000, 500)]
@@ -79,6 +86,10 @@ def main():
         se3 = payload_rate(n, steps, PayloadSE3Controller)
         quad = quad_rate(n, steps)
         print(f"{name:<18} {cable / 1e6:>11.2f} M/s {se3 / 1e6:>11.2f} M/s {quad / 1e6:>11.2f} M/s {cable / quad:>10.2f}x")
+
+
+def main():
+    loop_speed()
 
 
 if __name__ == "__main__":

@@ -18,8 +18,8 @@ from flatpilot.trajectory.payload_flatness import load_reference
 from flatpilot.vehicles import Quadrotor, preset
 from flatpilot.vehicles.mixing import allocate_one
 from flatpilot.vehicles.payload import CABLE, PayloadParams, SuspendedLoad
-from flatpilot.world import Bounds, Box, World
-from flatpilot.world.collision import segments_collide
+from flatpilot.world import Bounds, Box, Polytope, World
+from flatpilot.world.collision import segment_box_distance
 
 DT = 2e-3
 
@@ -178,15 +178,26 @@ def test_ground_guard_judges_the_load():
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-2.0, 2.0), min_size=6, max_size=6), st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
        st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3))
-def test_segment_guard_agrees_with_the_world_segment_query(ends, corner, size):
-    """Cable-segment clipping against a box: the world module's exact segment-box distance agrees."""
+def test_segment_guard_agrees_with_the_world_segment_distance(ends, corner, size):
+    """Cable-segment clipping against a box: a miss wherever the world module's exact segment-box
+    distance exceeds 1e-9 m, a hit wherever a point of the segment lies 1e-9 m inside the box
+    (between, a graze may go either way)."""
     lo = np.array(corner)
     hi = lo + np.array(size)
-    world = World(Bounds([-5, -5, -5], [5, 5, 5]), [Box(lo, hi)])
+    packed = pack_world(World(Bounds([-5, -5, -5], [5, 5, 5]), [Box(lo, hi)]))
     a, b = np.array(ends[:3]), np.array(ends[3:])
-    packed = pack_world(world)
-    expected = bool(segments_collide(world, a[None], b[None])[0])
-    assert segment_touches(*a, *b, packed[0], packed[1], packed[2], packed[3]) == expected
+    distance = segment_box_distance(a[None], b[None], lo[None], hi[None])[0, 0]
+    hit = segment_touches(*a, *b, packed[0], packed[1], packed[2], packed[3])
+    points = a + np.linspace(0.0, 1.0, 201)[:, None] * (b - a)
+    inside = np.all((points > lo + 1e-9) & (points < hi - 1e-9), axis=1).any()
+    if distance > 1e-9:
+        assert not hit
+    if inside:
+        assert hit
+    # the same box as a polytope (six half-spaces): the polytope branch answers alike
+    as_polytope = Polytope(np.vstack([-np.eye(3), np.eye(3)]), np.concatenate([-lo, hi]))
+    packed = pack_world(World(Bounds([-5, -5, -5], [5, 5, 5]), [as_polytope]))
+    assert segment_touches(*a, *b, packed[0], packed[1], packed[2], packed[3]) == hit
 
 
 # ---- wind on both bodies ---------------------------------------------------------------------------

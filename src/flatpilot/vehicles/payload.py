@@ -35,8 +35,15 @@ Impact law (inelastic cable jerk): an impulse ``P q`` along the cable (``-P q`` 
 Total momentum and each body's velocity orthogonal to the cable are unchanged; the kinetic energy
 drops by ``mu w^2 / 2``; attitude and body rates are untouched (the cable acts at the centre of mass).
 
-Drag and wind: the quadrotor's linear body-frame drag ``-R D R^T (v_Q - v_wind)`` as in
-:mod:`flatpilot.vehicles.quadrotor`, and on the load an isotropic ``-c_L (v_L - v_wind)``.
+Drag and wind act on both bodies, each on its own airspeed (the world wind ``v_wind`` is the same
+at both): the quadrotor's linear body-frame drag ``-R D R^T (v_Q - v_wind)`` with
+``D = diag(drag_coefficients)`` of its parameter set (N s/m per body axis, as the linear drag of
+:mod:`flatpilot.vehicles.quadrotor`; the rotor-drag and lift terms of the quadrotor's full
+aerodynamic model are not part of this model), and on the load an isotropic
+``-c_L (v_L - v_wind)`` with ``c_L = PayloadParams.load_drag`` (N s/m, default 0). A load of
+radius ``r`` moving at airspeeds near ``v0`` has ``c_L ~ rho C_d pi r^2 v0`` (the quadratic drag
+``rho C_d pi r^2 |v| v / 2`` linearized in slope at ``v0``; a sphere: ``C_d ~ 0.47``, air
+``rho = 1.225 kg/m^3``).
 
 State layout, shape ``(19,)`` (``(23,)`` with motor dynamics; a batch axis first), SI units::
 
