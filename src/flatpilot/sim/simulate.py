@@ -96,8 +96,9 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
         quadrotor) is flown for the whole batch through the slower Python path; its optional
         attribute ``needs`` (0..4) is checked against the references.
     reference : reference or sequence of references
-        Objects with ``duration`` and ``flat_outputs(t) -> (K, 18)``; each distinct object is
-        evaluated once and shared through an index.
+        Objects with ``duration`` and ``flat_outputs(t) -> (K, 18)``, or what the controller
+        kind's own sampler reads (the payload controllers: a load reference with
+        ``load_outputs(t)``); each distinct object is evaluated once and shared through an index.
     duration : float, optional
         Simulated time (s); defaults to the longest finite reference duration.
     dt : float
