@@ -101,10 +101,13 @@ def test_simulate_flies_the_pair_from_a_load_reference_like_simulate_payload():
 
 def test_flatness_fed_se3_and_motor_dynamics_fly_through_simulate():
     """The second controller kind and the motor plant kind go through the same loop."""
-    p, sys = _pair(motors=True)
-    res = simulate(sys, PayloadSE3Controller(p), load_reference([[0, 0, 1], [0.3, 0, 1]], [2.0]), dt=DT)
-    assert plant_kind(sys).name == "payload_motors" and res.status is ExitStatus.COMPLETE
-    assert np.linalg.norm(res.positions[-1] - [0.3, 0, 1]) < 0.05
+    ref = load_reference([[0, 0, 1], [0.3, 0, 1]], [2.0])
+    for motors, controller in ((True, CableController), (False, PayloadSE3Controller)):
+        p, sys = _pair(motors=motors)
+        res = simulate(sys, controller(p), ref, dt=DT)
+        assert plant_kind(sys).name == ("payload_motors" if motors else "payload")
+        assert res.status is ExitStatus.COMPLETE
+        assert np.linalg.norm(res.positions[-1] - [0.3, 0, 1]) < 0.05
 
 
 def test_fly_kernel_keeps_its_signature_and_names_kinds_by_the_old_integers():
