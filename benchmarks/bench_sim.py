@@ -99,13 +99,21 @@ def check_flight(result, steps, single=None):
     return float(error.max())
 
 
-def step_breakdown(n_vehicles: int = 10_000, repeats: int = 20):
-    """Nanoseconds per vehicle-step of each part of the loop, one thread, ``n_vehicles`` states."""
+def step_breakdown(n_vehicles: int = 2_000, repeats: int = 20):
+    """CPU nanoseconds per vehicle-step of each part of the loop, one numba thread.
+
+    Process CPU time, not wall time: on a shared machine it moves far less with the load. The
+    parts run as batch kernels over ``n_vehicles`` states near the benchmark's start; "loop
+    overhead" is the whole loop (500 vehicles x 400 steps, one thread) minus the parts: guards,
+    estimator, range check, reference and disturbance rows, records and the calls between them.
+    """
     import numba
 
-    from flatpilot.control.dispatch import controller_batch, controller_kind
+    from flatpilot.control.dispatch import controller_batch, controller_kind, specialized
     from flatpilot.sim.integrate import quad_rk4_batch
+    from flatpilot.vehicles.layout import PLANT_AERO
     from flatpilot.vehicles.mixing import allocate_batch
+    from flatpilot.vehicles.quadrotor import derivative_batch
 
     p = preset(PRESET)
     quad = Quadrotor(p, motor_dynamics=True)
@@ -123,22 +131,40 @@ def step_breakdown(n_vehicles: int = 10_000, repeats: int = 20):
     zeros = np.zeros((n_vehicles, 3))
     u = np.full((n_vehicles, 4), 1800.0)
     x_next = np.empty_like(x)
+    rigid = quad.plant.copy()
+    rigid[PLANT_AERO] = 0.0
     key = controller_kind(ctrl).key
     parts = {
-        "SE(3) controller": lambda: controller_batch(key, x, refs, gains, models, out),
+        "SE(3) controller (drag feed-forward on)": lambda: specialized(controller_batch, (key,), x, refs, gains, models,
+                                                                       out),
         "allocation": lambda: allocate_batch(out[:, :4], A_inv, p.rotor_thrust_min, p.rotor_thrust_max, f, sat),
-        "RK4 step (4 derivatives, motors on)": lambda: quad_rk4_batch(x, u, quad.plant, zeros, zeros, zeros, True,
-                                                                       DT, x_next),
+        "RK4 step (4 derivatives, motors and aerodynamics on)": lambda: quad_rk4_batch(
+            x, u, quad.plant, zeros, zeros, zeros, True, DT, x_next),
+        "  one derivative, aerodynamics on": lambda: derivative_batch(x, u, quad.plant, zeros, zeros, zeros, True,
+                                                                      x_next),
+        "  one derivative, aerodynamics off": lambda: derivative_batch(x, u, rigid, zeros, zeros, zeros, True, x_next),
     }
+
+    def cpu_ns(fn, reps, count):
+        fn()
+        best = float("inf")
+        for _ in range(5):
+            t0 = time.process_time()
+            for _ in range(reps):
+                fn()
+            best = min(best, time.process_time() - t0)
+        return best / (reps * count) * 1e9
+
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        timings = {}
-        for name, fn in parts.items():
-            fn()
-            timings[name] = best_of(lambda: [fn() for _ in range(repeats)]) / (repeats * n_vehicles) * 1e9
-        whole, _ = flatpilot_flight(n_vehicles // 10, 200)
-        timings["whole loop, one thread (guards, records, estimator included)"] = 1e9 / whole
+        timings = {name: cpu_ns(fn, repeats, n_vehicles) for name, fn in parts.items()}
+        quad_x0 = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (500, 1))
+        whole = cpu_ns(lambda: simulate(quad, ctrl, Circle(), duration=400 * DT, dt=DT, initial_state=quad_x0,
+                                        record_every=400), 1, 500 * 400)
+        kernels = sum(timings[k] for k in list(parts)[:3])
+        timings["loop overhead (guards, estimator, range check, rows, records)"] = whole - kernels
+        timings["whole loop, one thread"] = whole
     finally:
         numba.set_num_threads(threads)
     return timings
@@ -238,9 +264,12 @@ def main():
         if peer:
             print(f"  RotorPy    {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x "
                   f"(hover PD {hover / peer:,.0f}x; target >= 100x)")
-    print("per vehicle-step cost, one thread, 10,000 vehicles (ns)")
-    for name, ns in step_breakdown().items():
-        print(f"  {name:60s} {ns:8.1f}")
+    print("per vehicle-step cost, one thread, CPU time (ns)")
+    timings = step_breakdown()
+    for name, ns in timings.items():
+        print(f"  {name:62s} {ns:8.1f}")
+    print(f"  => {2e3 / timings['whole loop, one thread']:.1f} M vehicle-steps/s on 2 cores at this cost "
+          f"(10 M needs <= 200 ns per vehicle-step per core)")
 
 
 if __name__ == "__main__":

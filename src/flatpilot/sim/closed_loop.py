@@ -176,7 +176,8 @@ def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_inde
     literally(plant_key)
     literally(estimator_key)
     literally(controller_key)
-    for v in nb.prange(x0.shape[0]):
+    for vehicle in nb.prange(x0.shape[0]):
+        v = np.int64(vehicle)  # one integer type: the prange index is uint64 in the parallel body only
         _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v], plants[v],
                  actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
                  noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,

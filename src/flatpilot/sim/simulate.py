@@ -28,6 +28,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from flatpilot.control.base import QuadController
 from flatpilot.control.dispatch import check_reference, controller_kind, specialized
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, run_closed_loop,
@@ -273,7 +274,7 @@ class _Flight:
     def fly_compiled(self, control, controllers):
         """The whole flight in the compiled loop."""
         gains = self.take(np.stack([c.gains_vector() for c in controllers]))
-        models = self.take(np.stack([c.packed_model() for c in controllers]))
+        models = self.take(np.stack(_packed_models(controllers)))
         specialized(
             run_closed_loop, (self.plant.key, self.estimate.key, control.key), self.x0, self.refs, self.ref_index, gains, models,
             self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
@@ -319,6 +320,19 @@ class _Flight:
             estimates_batch=self.estimates.swapaxes(0, 1) if self.estimates.shape[1] == rows else None,
             single=single,
         )
+
+
+def _packed_models(controllers):
+    """Each controller's ``packed_model()``; packed once per distinct ``model`` object (a swarm shares one)
+    when the class packs its model alone (:meth:`QuadController.packed_model`)."""
+    packed = {}
+    rows = []
+    for c in controllers:
+        key = id(c.model) if type(c).packed_model is QuadController.packed_model else id(c)
+        if key not in packed:
+            packed[key] = c.packed_model()
+        rows.append(packed[key])
+    return rows
 
 
 def _law_output(law, states, refs):

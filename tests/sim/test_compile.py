@@ -1,0 +1,22 @@
+"""The closed loop compiles one body per kind combination, not one per argument spelling.
+
+Each needless specialization costs seconds of a first run: the vehicle index reached the
+per-vehicle loop as ``uint64`` from the parallel body and as ``int64`` from the sequential typing
+pass, which compiled the whole per-vehicle loop twice.
+"""
+
+from numba import types
+
+from flatpilot.control import SE3Controller
+from flatpilot.sim import Hover, closed_loop, simulate
+from flatpilot.vehicles import Quadrotor, preset
+
+
+def test_the_per_vehicle_loop_takes_one_index_type():
+    p = preset("crazyflie")
+    quad, law = Quadrotor(p), SE3Controller(p)
+    simulate(quad, law, Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
+    simulate(quad, [law, law], Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
+    index_types = {sig[3] for sig in closed_loop._fly_one.signatures}
+    assert index_types == {types.int64}
+
