@@ -1,6 +1,7 @@
 """The plant / estimator / controller contract: registered kinds, the worked example of
 docs/develop.md, a controller written in Python, and the on-disk cache of the specialized loop."""
 
+import importlib.util
 import re
 import subprocess
 import sys
@@ -27,7 +28,7 @@ def _develop_example() -> str:
     return re.search(r"```python\n(.*?)```", text[start:], re.S).group(1)
 
 
-def test_develop_example_adds_a_controller():
+def test_develop_example_adds_a_controller(tmp_path):
     """The docs' example registers a new kind; the compiled loop flies it exactly as its law says.
 
     With no moments at a level attitude the vehicle stays level, and the held thrust
@@ -35,9 +36,14 @@ def test_develop_example_adds_a_controller():
     constant acceleration over the step). The rigid body: the preset's rotor drag would add a
     velocity-dependent force the recursion does not have.
     """
-    namespace = {}
-    exec(compile(_develop_example(), str(DEVELOP), "exec"), namespace)
-    LevelPD = namespace["LevelPD"]
+    # imported as a module of its own, as a user's file would be (numba caches its kernel by file)
+    source = tmp_path / "level_pd_example.py"
+    source.write_text(_develop_example())
+    spec = importlib.util.spec_from_file_location("level_pd_example", source)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    LevelPD = module.LevelPD
     assert registered_controllers()["level_pd"].cls is LevelPD
     p = preset("hummingbird").without_aerodynamics()
     quad = Quadrotor(p)
