@@ -9,7 +9,12 @@ CDC 2013 cable controller and with the flatness-fed SE(3) law, hector parameters
 1 kHz, rotor limits on, the control reference rows precomputed. Targets: >= 1 M steps/s for one
 vehicle, >= 3 M vehicle-steps/s in batches.
 
-Run: ``python benchmarks/bench_payload.py``; the numbers go to ``benchmarks/RESULTS.md``
+Planner (``--planner``): the window planner (IPOPT, exact derivatives) through a tall opening
+(hummingbird, 0.1 kg on 0.5 m) and, by lowering the opening, with 0.1 kg on a 1 m cable through
+openings of 1.3 m, 1.0 m and 0.9 m (the last lower than the cable): wall time per solve, IPOPT
+iterations, status and certified clearances.
+
+Run: ``python benchmarks/bench_payload.py [--planner]``; the numbers go to ``benchmarks/RESULTS.md``
 (section Payload).
 """
 
@@ -69,6 +74,34 @@ def quad_rate(n_vehicles, steps):
     return n_vehicles * steps / best_of(run)
 
 
+def planner():
+    from flatpilot.trajectory.payload_window import plan_through_window, window_world
+
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    short = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=0.5, load_radius=0.05)
+    plan = plan_through_window(short, window_world((-0.8, 0.6), (0.8, 2.2)), [-2.0, 0, 1.0], [2.0, 0, 1.0],
+                               duration=5.0, quad_radius=0.25, vias=3, dt=0.05)
+    _report("1.6 m opening, 0.5 m cable", plan)
+    pair = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=1.0, load_radius=0.05)
+    start, goal = np.array([-0.9, 0, 1.3]), np.array([3.5, 0, 1.3])
+    from flatpilot.trajectory.spline import min_derivative
+    guess = min_derivative(np.vstack([start, goal]), [3.0], order=7).evaluate(np.linspace(0, 3.0, 8)[1:-1])
+    for top, iterations in ((2.5, 150), (2.2, 150), (2.1, 400)):
+        world = window_world((-0.6, 1.2), (0.6, top), room_lower=(-3.5, -2.0, 0.0), room_upper=(4.5, 2.0, 3.5))
+        plan = plan_through_window(pair, world, start, goal, duration=3.0, quad_radius=0.2, vias=6, dt=0.03,
+                                   initial=guess, max_iter=iterations)
+        _report(f"{top - 1.2:.1f} m opening, 1 m cable (warm start)", plan)
+        if not plan:
+            break
+        guess = plan.vias
+
+
+def _report(name, plan):
+    cl = ", ".join(f"{k} {v:.3f}" for k, v in plan.clearance.items())
+    print(f"{name:<40} {plan.status.name:<10} {plan.solve_time:7.1f} s {plan.iterations:4d} it  {cl}  {plan.reason}")
+
+
 def main():
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}")
@@ -82,4 +115,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    planner() if "--planner" in sys.argv else main()

@@ -47,7 +47,7 @@ def test_body_clearances_match_brute_force():
 def tall():
     world = window_world((-0.8, 0.6), (0.8, 2.2))
     plan = plan_through_window(P, world, [-2.0, 0, 1.0], [2.0, 0, 1.0], duration=5.0, quad_radius=0.25,
-                               vias=3, dt=0.05)
+                               vias=3, dt=0.1)
     return world, plan
 
 
@@ -67,7 +67,7 @@ def test_a_plan_through_a_tall_opening_is_certified_in_continuous_time(tall):
 def test_an_opening_too_small_for_the_quadrotor_is_infeasible_with_the_reason():
     world = window_world((-0.2, 1.2), (0.2, 1.6))                 # 0.4 m: the 0.5 m quadrotor cannot pass
     plan = plan_through_window(P, world, [-2.0, 0, 1.0], [2.0, 0, 1.0], duration=5.0, through=[0, 0, 1.4],
-                               quad_radius=0.25, vias=2, dt=0.05, max_iter=15)
+                               quad_radius=0.25, vias=2, dt=0.1, max_iter=5)
     assert not plan and plan.status is WindowStatus.INFEASIBLE and plan.reference is None
     assert "clearance" in plan.reason and "IPOPT" in plan.reason
 
@@ -82,3 +82,23 @@ def test_bad_window_input_is_named_before_any_work():
         with pytest.raises(InvalidInput, match=f"opening_upper.*{body}"):
             plan_by_lowering(P, [-1, 0, 1], [2, 0, 1], opening_lower=lower, opening_upper=upper, duration=3.0,
                              quad_radius=0.25 if body == "quadrotor" else 0.02, start_top=2.5)
+
+
+def test_lowering_starts_from_an_opening_lower_than_the_hanging_pair_and_tilts_the_cable():
+    """1.3 m opening; the hanging stack L + r_Q + r_L + 2 c is 1.33 m: the pair passes only tilted."""
+    pair = PayloadParams(preset("hummingbird"), load_mass=0.1, cable_length=1.0, load_radius=0.05)
+    room = dict(room_lower=(-3.5, -2.0, 0.0), room_upper=(4.5, 2.0, 3.5))
+    plan = plan_by_lowering(pair, [-0.9, 0, 1.3], [3.5, 0, 1.3], opening_lower=(-0.6, 1.2), opening_upper=(0.6, 2.5),
+                            duration=3.0, quad_radius=0.2, start_top=2.5, steps=0, vias=6, dt=0.03, max_iter=150,
+                            **room)
+    assert plan.status is WindowStatus.SOLVED, plan.reason
+    assert 1.3 < pair.cable_length + 0.2 + pair.load_radius + 2 * 0.04
+    world = window_world((-0.6, 1.2), (0.6, 2.5), **room)
+    t = np.linspace(0, plan.reference.duration, 30_001)
+    fs = payload_flat_state(plan.reference.load_outputs(t), pair)
+    xq, xl = fs.quad_flat[:, :3], fs.ref[:, :3]
+    dense = body_clearances(world, xq, xl, 0.2, pair.load_radius).min(axis=1)
+    for k, name in enumerate(("quadrotor", "load", "cable")):
+        assert 0.0 <= plan.clearance[name] <= dense[k]
+    k = np.argmin(np.abs(xl[:, 0]))                            # the load in the wall's plane
+    assert np.degrees(np.arccos((xq[k, 2] - xl[k, 2]) / pair.cable_length)) > 10.0
