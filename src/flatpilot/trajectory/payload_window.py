@@ -272,14 +272,11 @@ class _WindowNLP:
         duration = float(durations.sum())
         self.t = np.linspace(0.0, duration, int(np.ceil(duration / dt)) + 1)
         K = self.t.size
-        quad, g, mL = params.quad, params.quad.gravity, params.load_mass
         basis = min_derivative(np.eye(vias + 2), self.durations, order=order)
         E = basis.derivatives_at(self.t, 7)                   # (7, K, V + 2): x^(k)(t_j) = E[k, j] @ waypoints
-        self.snap = E[4]
         self.lo, self.hi = obstacle_boxes(world)
         B = self.lo.shape[0]
-        sample, self.group_sizes = _sample_constraints(params, world, self.lo, self.hi, r_q, clearance, t_min, yaw,
-                                                       margin)
+        sample = _sample_constraints(params, world, self.lo, self.hi, r_q, clearance, t_min, yaw, margin)
         z = ca.MX.sym("w", 3 * vias)
         tau = float(np.mean(durations))                       # derivative k scaled by tau^-k for IPOPT
         self.row_scale = np.repeat(tau ** -np.arange(7.0), 3)[:, None]
@@ -294,7 +291,6 @@ class _WindowNLP:
         self.scale = ca.MX.sym("scale")
         g_all = ca.vertcat(ca.vec(Ys - spline / ca.DM(self.row_scale)), ca.vec(rows))
         self.n_equal = 21 * K
-        self.n_planes = 3 * B * K
         self.solver = ca.nlpsol("window", "ipopt",
                                 {"x": ca.vertcat(z, ca.vec(Ys), ca.vec(planes)), "f": cost / self.scale, "g": g_all,
                                  "p": self.scale},
@@ -353,10 +349,11 @@ class _WindowNLP:
 
 
 def _sample_constraints(params, world, lower, upper, r_q, clearance, t_min, yaw, margin):
-    """The constraint rows of one sample (all ``>= 0``) as a CasADi function, and the size of each group.
+    """The constraint rows of one sample (all ``>= 0``) and its cost term, as a CasADi function.
 
     Inputs ``y (21,)`` (``x_L^(0..6)``) and, with boxes, ``planes (4, 3 B)`` (the quadrotor's,
-    the load's and the cable's plane for each box); output the rows of the groups in order.
+    the load's and the cable's plane for each box); outputs the rows (tension, rotor thrusts,
+    bounds, planes) and ``|x_Q^(4)|^2``.
     """
     ca = casadi_module()
     quad, g, mL = params.quad, params.quad.gravity, params.load_mass
@@ -384,8 +381,7 @@ def _sample_constraints(params, world, lower, upper, r_q, clearance, t_min, yaw,
         groups["cable clearance"] = separating_planes(planes[:, 2 * B:], [XQ, XL], verts, np.full(B, clearance))
         inputs.append(planes)
     rows = ca.vertcat(*[ca.vec(v) for v in groups.values()])
-    return (ca.Function("sample_constraints", inputs, [rows, ca.sumsqr(snap)]),
-            {k: v.numel() for k, v in groups.items()})
+    return ca.Function("sample_constraints", inputs, [rows, ca.sumsqr(snap)])
 
 
 def _certify(ref, params, world, r_q, t_min, dt, elapsed, iterations):
