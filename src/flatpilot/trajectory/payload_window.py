@@ -38,11 +38,11 @@ plan is ``SOLVED`` only if the certified clearances are non-negative, the cable 
 the rotors stay in their limits, whatever IPOPT reported; otherwise it is ``INFEASIBLE`` with the
 failed check and IPOPT's status in the reason, never with a trajectory.
 
-Reach and limits. With 0.1 kg on a 1 m cable under a hummingbird, lowering 1.3 m -> 1.0 m -> 0.9 m
+Reach and limits. With 0.1 kg on a 1 m cable under a hummingbird, lowering 1.3 m -> 1.1 m -> 0.9 m
 passes an opening lower than the cable: the load swings through with the cable up to 56 degrees
 from the vertical, using the opening's width. IPOPT converges slowly on these openings (it stops
-at its iteration limit; the certificate decides), so the continuation takes minutes; from a
-neighbouring plan a solve takes seconds. A 0.8 m opening was not reached. This is a local
+at its iteration limit; the certificate decides), so the continuation takes a minute or more;
+from a neighbouring plan a solve takes seconds. A 0.8 m opening was not reached. This is a local
 method: it finds plans near its initial guess.
 
 Examples
