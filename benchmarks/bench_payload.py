@@ -11,8 +11,8 @@ vehicle, >= 3 M vehicle-steps/s in batches.
 
 Planner (``--planner``): the window planner (IPOPT, exact derivatives) through a tall opening
 (hummingbird, 0.1 kg on 0.5 m) and, by lowering the opening, with 0.1 kg on a 1 m cable through
-openings of 1.3 m, 1.0 m and 0.9 m (the last lower than the cable): wall time per solve, IPOPT
-iterations, status and certified clearances.
+openings of 1.3 m, 1.0 m and 0.9 m (the last lower than the cable), then the 0.9 m opening from
+scratch by ``plan_by_lowering``: wall time, IPOPT iterations, status and certified clearances.
 
 Run: ``python benchmarks/bench_payload.py [--planner]``; the numbers go to ``benchmarks/RESULTS.md``
 (section Payload).
@@ -75,7 +75,7 @@ def quad_rate(n_vehicles, steps):
 
 
 def planner():
-    from flatpilot.trajectory.payload_window import plan_through_window, window_world
+    from flatpilot.trajectory.payload_window import plan_by_lowering, plan_through_window, window_world
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}")
@@ -95,6 +95,10 @@ def planner():
         if not plan:
             break
         guess = plan.vias
+    plan = plan_by_lowering(pair, start, goal, opening_lower=(-0.6, 1.2), opening_upper=(0.6, 2.1), duration=3.0,
+                            quad_radius=0.2, start_top=2.5, steps=2, vias=6, dt=0.03, max_iter=400,
+                            room_lower=(-3.5, -2.0, 0.0), room_upper=(4.5, 2.0, 3.5))
+    _report("0.9 m opening, plan_by_lowering, 2 steps", plan)
 
 
 def _report(name, plan):
