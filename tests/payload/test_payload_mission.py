@@ -260,3 +260,31 @@ def test_the_plan_check_sees_the_quadrotor_and_the_cable_above_a_clear_load():
     assert _first_close_segment(world, ref, outcome) == 1                # the load is 0.35 m below the ledge
     lower = load_reference(legs - [0, 0, 0.5], [2.0, 5.0], order=7)
     assert _first_close_segment(world, lower, outcome) is None
+
+
+def test_the_builtin_window_mission_swings_the_load_through_with_the_planners_certified_plan(monkeypatch):
+    """``payload-window`` as built in, its planner warm-started from the swing its continuation
+    reaches (``test_payload_window_below_cable.SWING``; from scratch the continuation takes about a
+    minute, measured in RESULTS.md): the same certified plan is flown and judged by the mission,
+    the load delivered within the tolerance, the cable taut, every body clear of the wall."""
+    from flatpilot.scenario import payload_mission
+    from flatpilot.scenario.pipeline import fly
+    from flatpilot.trajectory.payload_window import plan_through_window, window_world
+
+    from test_payload_window_below_cable import SWING
+
+    def warm(params, window, start, goal, quad_radius, room):
+        world = window_world(window.opening_lower, window.opening_upper, wall_x=window.wall_x,
+                             room_lower=room.lower, room_upper=room.upper)
+        return plan_through_window(params, world, start, goal, duration=window.duration, quad_radius=quad_radius,
+                                   vias=window.vias, clearance=window.clearance, dt=window.dt, initial=SWING,
+                                   max_iter=10)
+
+    monkeypatch.setattr(payload_mission, "plan_window", warm)
+    scenario = builtin_scenario("payload-window")
+    report = fly(scenario)
+    m = report.metrics
+    assert report.status.name == "SUCCESS", report.message
+    assert m["payload_goal_error"] < scenario.mission.landing_tolerance and m["slack_time"] == 0.0
+    assert m["max_cable_angle"] > np.radians(30) and min(m["clearance"].values()) > 0.0
+    assert m["window_planner"]["solved"] and min(m["window_planner"]["certified_clearance"].values()) >= 0.0
