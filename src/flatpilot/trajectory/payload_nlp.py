@@ -39,7 +39,6 @@ from math import comb
 
 import numpy as np
 
-from flatpilot.optimal.models import casadi_module
 from flatpilot.vehicles.payload import PayloadParams
 
 __all__ = ["unit_derivatives_symbolic", "pair_flatness_function", "box_vertices", "separating_planes",
@@ -59,7 +58,7 @@ def unit_derivatives_symbolic(p):
     list of 3-vectors
         ``u, u', ..., u^(D)``.
     """
-    ca = casadi_module()
+    import casadi as ca
     D = len(p) - 1
     n = [ca.sqrt(ca.dot(p[0], p[0]))]
     u = [p[0] / n[0]]
@@ -73,7 +72,7 @@ def unit_derivatives_symbolic(p):
 
 
 def _vee(S):
-    ca = casadi_module()
+    import casadi as ca
     return ca.vertcat(S[2, 1], S[0, 2], S[1, 0])
 
 
@@ -92,7 +91,7 @@ def pair_flatness_function(params: PayloadParams, yaw: float = 0.0):
     casadi.Function
         Named ``pair_flatness``; map it over samples with ``.map(K)``.
     """
-    ca = casadi_module()
+    import casadi as ca
     quad, L, mL = params.quad, params.cable_length, params.load_mass
     g, mQ = quad.gravity, quad.mass
     X = ca.SX.sym("xL", 21)
@@ -152,7 +151,7 @@ def separating_planes(planes, ends, vertices, margin):
     casadi.SX, shape (len(ends) + 9, P)
         ``n . e + d - margin`` per end, ``-(n . v + d)`` per vertex, ``1 - |n|^2``.
     """
-    ca = casadi_module()
+    import casadi as ca
     n, d = planes[0:3, :], planes[3, :]
     rows = [ca.sum1(n * e) + d - ca.DM(margin).T for e in ends]
     for i in range(8):

@@ -62,7 +62,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.optimal.models import casadi_module
 from flatpilot.trajectory.payload_clearance import BODIES, body_clearances, certify_clearance, obstacle_boxes
 from flatpilot.trajectory.payload_feasibility import PayloadFeasibility, payload_feasibility
 from flatpilot.trajectory.payload_flatness import LoadReference, payload_flat_state
@@ -268,9 +267,9 @@ class _WindowNLP:
     """The nonlinear program of :func:`plan_through_window`, built once in CasADi."""
 
     def __init__(self, params, world, a, b, durations, r_q, vias, clearance, t_min, dt, order, yaw, margin, max_iter):
-        from flatpilot.trajectory.spline import min_derivative
+        import casadi as ca
 
-        ca = casadi_module()
+        from flatpilot.trajectory.spline import min_derivative
         self.params, self.world, self.a, self.b, self.yaw = params, world, a, b, yaw
         self.r_q, self.clearance, self.t_min, self.order, self.vias = r_q, clearance, t_min, order, vias
         self.durations = durations
@@ -360,7 +359,7 @@ def _sample_constraints(params, world, lower, upper, r_q, clearance, t_min, yaw,
     the load's and the cable's plane for each box); outputs the rows (tension, rotor thrusts,
     bounds, planes) and ``|x_Q^(4)|^2``.
     """
-    ca = casadi_module()
+    import casadi as ca
     quad, g, mL = params.quad, params.quad.gravity, params.load_mass
     y = ca.SX.sym("y", 21)
     xq, t2, rot, _, snap = pair_flatness_function(params, yaw)(y)
