@@ -72,19 +72,22 @@ def test_every_package_has_a_row():
     assert packages - {"cli"} <= set(table), f"packages missing from docs/develop.md: {packages - set(table)}"
 
 
-def test_no_package_imports_a_layer_it_may_not():
-    table = _table()
+def _violations(imports, table):
+    """The imports of ``imports`` (as :func:`_imports` gives them) that the layer ``table`` forbids."""
     everything = {k for k, v in table.items() if "everything" in v}
     allowed = _allowed(table)
     wrong = []
-    for pkg, dep, inside, where in sorted(_imports()):
+    for pkg, dep, inside, where in sorted(imports):
         if pkg == "cli" or pkg in everything or dep in EVERYWHERE:
             continue
-        ok = dep in allowed.get(pkg, set())
-        if inside:
-            ok = ok or dep in LAZY
+        ok = dep in allowed.get(pkg, set()) or (inside and dep in LAZY)
         if not ok:
             wrong.append(f"{where}: {pkg} imports {dep}{' (inside a function)' if inside else ''}")
+    return wrong
+
+
+def test_no_package_imports_a_layer_it_may_not():
+    wrong = _violations(_imports(), _table())
     assert not wrong, "\n".join(wrong)
 
 
@@ -93,7 +96,12 @@ def test_nothing_imports_the_command_line():
 
 
 def test_the_check_sees_a_violation():
-    """The reader is not vacuous: ``sim`` may not import ``scenario``, ``world`` may not import ``sim``."""
-    allowed = _allowed(_table())
-    assert "scenario" not in allowed["sim"] and "sim" not in allowed["world"]
+    """The checker is not vacuous: an upward import (``sim`` importing ``scenario``, ``trajectory``
+    importing ``optimal``) is reported, at module level and inside a function, while the real
+    imports it reads include allowed ones (``scenario`` importing ``sim``)."""
+    table = _table()
+    upward = {("sim", "scenario", False, "sim/x.py"), ("trajectory", "optimal", True, "trajectory/y.py")}
+    assert _violations(upward, table) == ["sim/x.py: sim imports scenario",
+                                          "trajectory/y.py: trajectory imports optimal (inside a function)"]
+    assert not _violations({("sim", "viz", True, "sim/z.py")}, table)     # plots drawn lazily
     assert ("scenario", "sim", False) in {(p, d, i) for p, d, i, _ in _imports()}
