@@ -191,8 +191,8 @@ def test_a_window_plan_is_flown_and_judged_on_the_flown_states(monkeypatch, lowe
         assert f"the {body}" in report.message and m["clearance"][body] <= 0 and m["collision_time"] > 0
 
 
-def test_pair_clearances_match_brute_force():
-    from flatpilot.scenario.payload_mission import pair_clearances
+def test_body_clearances_match_brute_force():
+    from flatpilot.trajectory.payload_clearance import body_clearances
     from flatpilot.world import Bounds, Box, World
 
     rng = np.random.default_rng(7)
@@ -202,7 +202,7 @@ def test_pair_clearances_match_brute_force():
     xq = rng.uniform(0.2, 4.8, (300, 3))
     d = rng.normal(size=(300, 3))
     xl = np.clip(xq + 0.8 * d / np.linalg.norm(d, axis=1, keepdims=True), 0.05, 4.95)
-    got = pair_clearances(world, xq, xl, 0.2, 0.05)
+    got = body_clearances(world, xq, xl, 0.2, 0.05)
     ref = _brute_clearances(np.array([0, 5, 0, 5, 0, 5.0]), lo, hi, xq, xl, 0.2, 0.05, n=801)
     assert np.allclose(got[:2], ref[:2], atol=1e-12)
     assert np.all(got[2] <= ref[2] + 1e-12) and np.allclose(got[2], ref[2], atol=1e-3)

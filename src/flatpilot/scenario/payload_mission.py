@@ -42,7 +42,7 @@ Examples
 >>> import numpy as np
 >>> from flatpilot.world import Bounds, Box, World
 >>> world = World(Bounds([0, 0, 0], [4, 4, 3]), [Box([1, 1, 0], [2, 2, 1])])
->>> cl = pair_clearances(world, np.array([[1.5, 1.5, 2.5]]), np.array([[1.5, 1.5, 1.5]]), 0.2, 0.05)
+>>> cl = body_clearances(world, np.array([[1.5, 1.5, 2.5]]), np.array([[1.5, 1.5, 1.5]]), 0.2, 0.05)
 >>> np.round(cl[:, 0], 3).tolist()                        # quadrotor, load, cable (m)
 [0.3, 0.45, 0.5]
 """
@@ -55,10 +55,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from flatpilot.errors import InvalidInput
+from flatpilot.trajectory.payload_clearance import body_clearances
 
-__all__ = ["PayloadOutcome", "pair_clearances", "plan_window", "fly_payload", "BODIES"]
+__all__ = ["PayloadOutcome", "plan_window", "fly_payload", "BODIES"]
 
-#: The bodies whose clearance is measured, in the order of :func:`pair_clearances`.
+#: The bodies whose clearance is measured, in the order of :func:`~flatpilot.trajectory.payload_clearance.body_clearances`.
 BODIES = ("quadrotor", "load", "cable")
 #: Lowest planned tension as a fraction of the load's weight (the cable stays taut with this margin).
 _TENSION_FRACTION = 0.2
@@ -100,39 +101,6 @@ class PayloadOutcome:
     clearance: np.ndarray | None = None
     window_plan: object = None
     min_tension: float = 0.0
-
-
-def pair_clearances(world, x_quad, x_load, quad_radius: float, load_radius: float) -> np.ndarray:
-    """Exact clearances (m) of the quadrotor sphere, the load sphere and the cable, shape (3, K).
-
-    Each is the distance to the nearest box obstacle or bound face less the body's radius (the
-    cable, the segment ``[x_Q, x_L]``, has none): point-box and segment-box distances are exact;
-    the bounds are a box seen from inside, so a segment's margin is its endpoints' smaller one.
-    Negative where a body reaches into an obstacle or past the bounds.
-
-    Parameters
-    ----------
-    world : World
-        Bounds and box obstacles (polytopes are not measured: :func:`fly_payload` refuses them).
-    x_quad, x_load : array_like, shape (K, 3)
-        Quadrotor and load positions (m).
-    quad_radius, load_radius : float
-        Sphere radii (m).
-    """
-    from flatpilot.errors import check_array
-    from flatpilot.world.collision import segment_box_distance
-
-    xq = check_array("x_quad", x_quad, shape=(None, 3))
-    xl = check_array("x_load", x_load, shape=xq.shape)
-    lo, hi = world.box_arrays()
-    inside_q, inside_l = world.bounds.margin(xq), world.bounds.margin(xl)
-    if lo.shape[0]:
-        dq = np.minimum(segment_box_distance(xq, xq, lo, hi).min(axis=1), inside_q)
-        dl = np.minimum(segment_box_distance(xl, xl, lo, hi).min(axis=1), inside_l)
-        dc = np.minimum(segment_box_distance(xq, xl, lo, hi).min(axis=1), np.minimum(inside_q, inside_l))
-    else:
-        dq, dl, dc = inside_q, inside_l, np.minimum(inside_q, inside_l)
-    return np.array([dq - quad_radius, dl - load_radius, dc])
 
 
 def plan_window(params, window, start, goal, quad_radius: float, room):
@@ -229,7 +197,7 @@ def _validate(report):
     report.target = goal
     L = params.cable_length
     for name, p in (("mission.start", np.array(s.mission.start, float)), ("mission.goal", goal)):
-        cl = pair_clearances(world, (p + [0.0, 0.0, L])[None], p[None], quad_radius, params.load_radius)[:, 0]
+        cl = body_clearances(world, (p + [0.0, 0.0, L])[None], p[None], quad_radius, params.load_radius)[:, 0]
         if np.any(cl <= 0):
             bodies = ", ".join(b for b, c in zip(BODIES, cl) if c <= 0)
             raise InvalidInput(f"{s.source}: {name}: the load hanging still at {p.tolist()} on its {L:g} m cable "
@@ -410,7 +378,7 @@ def _first_close_segment(world, ref, outcome):
     params = outcome.params
     t = ref.t0 + np.linspace(0.0, ref.duration, int(np.ceil(ref.duration / _CHECK_DT)) + 1)
     fs = payload_flat_state(ref.load_outputs(t), params)
-    cl = pair_clearances(world, fs.quad_flat[:, :3], fs.ref[:, :3], outcome.quad_radius, params.load_radius)
+    cl = body_clearances(world, fs.quad_flat[:, :3], fs.ref[:, :3], outcome.quad_radius, params.load_radius)
     v_l, v_q = speed_bounds(ref.position, params)
     step = float(np.max(np.diff(t))) if len(t) > 1 else 0.0
     allowance = np.array([v_q, v_l, max(v_q, v_l)])[:, None] * step / 2
@@ -467,7 +435,7 @@ def _judge(report, outcome):
 
     s, fl, params = report.scenario, outcome.flight, outcome.params
     xl, xq = fl.states[:, 0:3], fl.quad_positions
-    outcome.clearance = cl = pair_clearances(report.world, xq, xl, outcome.quad_radius, params.load_radius)
+    outcome.clearance = cl = body_clearances(report.world, xq, xl, outcome.quad_radius, params.load_radius)
     hits = np.any(cl <= 0, axis=0)
     dt = s.simulation.dt
     error = float(np.linalg.norm(xl[-1] - outcome.goal))
