@@ -13,8 +13,9 @@ world (8 x 8 x 3 m, 20 pillars); ``--fly`` also flies each team in one batched s
 
 Run: ``python benchmarks/bench_teams.py [--time-limit S] [--json FILE] [--corridor-only] [--fly]``
 (about 15 minutes for the MIQP cases); ``--progress`` for the incumbent and bound over time of
-window_swap 4 and 6 x 20 with and without the cost floors and the warm start, ``--ingredients``
-for each strengthening's effect on 4 x 20.
+window_swap 4 and 6 x 20 with and without the cost floors, the warm start, its polish and the
+pair local search (``--teams``, ``--variants`` to choose), ``--ingredients`` for each
+strengthening's effect on 4 x 20, ``--diagnosis`` for where its bound is lost.
 """
 
 from __future__ import annotations
@@ -47,36 +48,51 @@ def row(case: dict) -> str:
 SWARM_SIZES = (8, 16, 32, 64, 100)
 #: Times (s) at which the incumbent and bound of a search are reported.
 CHECKPOINTS = (5, 10, 20, 30, 45, 60)
-#: (solver, cost floors, warm start) of the ``--progress`` runs: each ingredient's effect.
-PROGRESS_VARIANTS = (("highs", False, False), ("highs", True, False), ("highs", True, True),
-                     ("scip", False, False), ("scip", True, True))
+#: (solver, cost floors, warm start, local search) of the ``--progress`` runs: each ingredient's
+#: effect ("polish" keeps the prioritized plan's binaries and re-solves the rest, a linear program).
+PROGRESS_VARIANTS = (("highs", False, False, False), ("highs", True, False, False), ("highs", True, "raw", False),
+                     ("highs", True, True, False), ("highs", True, True, True), ("scip", False, False, False),
+                     ("scip", True, True, True))
 
 
-def run_progress(n_robots: int, solver: str, floors: bool, warm: bool, time_limit: float) -> dict:
+def run_progress(n_robots: int, solver: str, floors: bool, warm, local_search: bool, time_limit: float) -> dict:
     """One solve of window_swap n x 20 (no refinement), its incumbent and bound over time.
 
     With ``floors`` each robot is first solved alone (up to a quarter of ``time_limit``) and its
     bound added as a floor of its cost; with ``warm`` the prioritized start takes up to another
-    quarter. Their time counts: the search's clock is shifted by it.
+    quarter (``"raw"``: as it comes, else polished), with ``local_search`` the pair local search
+    up to a third quarter. Their time counts: the search's clock is shifted by it.
     """
     import time
 
     from flatpilot.teams.formulation import build_program, default_samples
-    from flatpilot.teams.planner import COST_OF_SOLVER, complete_start, prioritized_start, robot_cost_floors
+    from flatpilot.teams.planner import (COST_OF_SOLVER, complete_start, improve_start, polish_start,
+                                         prioritized_start, robot_cost_floors)
     from flatpilot.teams.solvers import solve_program
 
     problem = team_scenario("window_swap", n_robots=n_robots, n_steps=20)
     begin = time.perf_counter()
     cost_floors = robot_cost_floors(problem, solver, time_limit / 4) if floors else None
     program = build_program(problem, default_samples(problem), COST_OF_SOLVER[solver], cost_floors)
-    start = None
+    start, stages = None, []
     if warm:
         states = prioritized_start(problem, time_limit / 4)
-        start = complete_start(program, states) if states is not None else None
+        linear = build_program(problem, default_samples(problem), "snap_l1")
+        x = complete_start(linear, states) if states is not None else None
+        if x is not None:
+            stages.append(("prioritized", time.perf_counter() - begin, float(linear.c @ x)))
+            if warm != "raw":
+                x = polish_start(linear, x)
+                stages.append(("polished", time.perf_counter() - begin, float(linear.c @ x)))
+            if local_search:
+                x = improve_start(linear, x, time_limit / 4)
+                stages.append(("local search", time.perf_counter() - begin, float(linear.c @ x)))
+            start = complete_start(program, x[:program.n_states])
     offset = time.perf_counter() - begin
     progress = []
     outcome = solve_program(program, solver, max(time_limit - offset, 1.0), 0.01, start=start, progress=progress)
-    return {"robots": n_robots, "solver": solver, "floors": floors, "warm": warm, "start_seconds": offset,
+    return {"robots": n_robots, "solver": solver, "floors": floors, "warm": warm, "local_search": local_search,
+            "stages": stages, "start_seconds": offset,
             "had_start": start is not None, "floor_sum": None if cost_floors is None else float(sum(cost_floors)),
             "status": outcome.status.value, "objective": outcome.objective, "bound": outcome.bound,
             "gap": outcome.gap, "progress": [(t + offset, inc, bound) for t, inc, bound in progress]}
@@ -92,7 +108,8 @@ def progress_row(case: dict) -> str:
         _, incumbent, bound = seen[-1]
         gap = (incumbent - bound) / abs(incumbent) if incumbent < 1e19 else float("inf")
         cells.append(f"{incumbent:.4g} / {bound:.4g} ({min(gap, 1.0):.0%})" if incumbent < 1e19 else f"none / {bound:.4g}")
-    start = "yes" if case["had_start"] else ("failed" if case["warm"] else "no")
+    start = ("; ".join(f"{name} {cost:.4g} at {t:.0f} s" for name, t, cost in case["stages"]) if case["had_start"]
+             else ("failed" if case["warm"] else "no"))
     before = f"{case['start_seconds']:.0f} s" if case["floors"] or case["warm"] else "-"
     end = case["progress"][-1] if case["progress"] else (float("nan"), float("inf"), float("nan"))
     final = (f"{end[1]:.4g} / {end[2]:.4g} at {end[0]:.0f} s ({min(case['gap'], 1.0):.1%})" if end[1] < 1e19
@@ -146,6 +163,45 @@ def run_ingredients(time_limit: float) -> None:
           f"{outcome.bound:.4g} (gap {outcome.gap:.1%}) in {outcome.seconds:.0f} s")
 
 
+def run_diagnosis(time_limit: float) -> None:
+    """Where the bound of window_swap 4 x 20 is lost: the relaxation with parts of an incumbent's binaries kept.
+
+    The cost floors (``4 time_limit``), a prioritized start (``time_limit``) polished and improved
+    by the pair local search (``time_limit``), then the linear relaxation of the team's program
+    (with the floors) four times: no binary fixed, the pair binaries fixed at the incumbent's
+    (who passes whom, and on which side), the obstacle binaries fixed (each robot's faces: its
+    route and when it is in the window), and all fixed (the incumbent's own linear program).
+    """
+    import dataclasses
+    import time
+
+    import numpy as np
+
+    from flatpilot.teams.formulation import build_program, default_samples
+    from flatpilot.teams.planner import complete_start, improve_start, prioritized_start, robot_cost_floors
+    from flatpilot.teams.solvers import solve_program
+
+    problem = team_scenario("window_swap", n_robots=4, n_steps=20)
+    begin = time.perf_counter()
+    floors = robot_cost_floors(problem, "highs", 4 * time_limit)
+    program = build_program(problem, default_samples(problem), "snap_l1", floors)
+    x = complete_start(program, prioritized_start(problem, time_limit))
+    print(f"floors {floors.sum():.4g}, prioritized start {program.c @ x:.4g} at {time.perf_counter() - begin:.0f} s")
+    x = improve_start(program, x, time_limit)
+    print(f"after the pair local search {program.c @ x:.4g} at {time.perf_counter() - begin:.0f} s")
+    kind = {"pair": np.zeros(program.n_variables, bool), "robot": np.zeros(program.n_variables, bool)}
+    for key, binaries, _ in program.switch_groups:
+        kind[key[0]][binaries] = True
+    binaries = program.integrality == 1
+    for label, fixed in (("no binary fixed", np.zeros_like(binaries)), ("pair binaries fixed", kind["pair"]),
+                         ("obstacle binaries fixed", kind["robot"]), ("all binaries fixed", binaries)):
+        lower, upper = program.lower.copy(), program.upper.copy()
+        lower[fixed] = upper[fixed] = np.round(x[fixed])
+        relaxed = dataclasses.replace(program, lower=lower, upper=upper,
+                                      integrality=np.zeros_like(program.integrality))
+        print(f"relaxation, {label} ({int(fixed.sum())}): {solve_program(relaxed, 'highs', 60).objective:.4g}")
+
+
 def run_swarm(n_robots: int, fly: bool) -> dict:
     from flatpilot.teams.flight import fly_swarm
     from flatpilot.teams.swarm import swarm_problem
@@ -179,11 +235,18 @@ def main() -> None:
     parser.add_argument("--fly", action="store_true", help="also fly every corridor plan")
     parser.add_argument("--progress", action="store_true",
                         help="only the incumbent / bound over time on window_swap 4 and 6 x 20, per ingredient")
+    parser.add_argument("--diagnosis", action="store_true",
+                        help="only the relaxation of window_swap 4 x 20 with parts of an incumbent fixed (~7 x limit)")
+    parser.add_argument("--teams", default="4,6", help="--progress: team sizes (default 4,6)")
+    parser.add_argument("--variants", help="--progress: indices into PROGRESS_VARIANTS (default all)")
     parser.add_argument("--ingredients", action="store_true",
                         help="only each strengthening's effect on window_swap 4 x 20 (about 20 x the time limit)")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}")
+    if args.diagnosis:
+        run_diagnosis(args.time_limit)
+        return
     if args.ingredients:
         run_ingredients(args.time_limit)
         return
@@ -191,9 +254,12 @@ def main() -> None:
         print("| team | solver | floors (sum) | warm start | before the search | "
               + " | ".join(f"{t} s: incumbent / bound (gap)" for t in CHECKPOINTS) + " | at the end: incumbent / bound (gap) |")
         print("|---|---|---|---|---|" + "---|" * (len(CHECKPOINTS) + 1))
-        for n_robots in (4, 6):
-            for solver, floors, warm in PROGRESS_VARIANTS:
-                print(progress_row(run_progress(n_robots, solver, floors, warm, args.time_limit)), flush=True)
+        chosen = ([PROGRESS_VARIANTS[int(i)] for i in args.variants.split(",")] if args.variants
+                  else PROGRESS_VARIANTS)
+        for n_robots in (int(n) for n in args.teams.split(",")):
+            for solver, floors, warm, local_search in chosen:
+                case = run_progress(n_robots, solver, floors, warm, local_search, args.time_limit)
+                print(progress_row(case), flush=True)
         return
     print("| robots | status | paths s | smoothing s | check s | total s | sum of costs / bound | makespan s | "
           "min pair m | min scaled | min clearance m | flown clear (scaled, RMSE) |")

@@ -138,6 +138,12 @@ class MixedIntegerProgram:
         Quadratic programs only: ``(terms, lower)`` pairs, the indices into ``quadratic`` of one
         robot's terms and a proven lower bound of their sum (a linear program carries its floors
         as rows of ``A``); empty when none was given.
+    switch_groups : tuple of (tuple, numpy.ndarray of int, numpy.ndarray)
+        Which binaries belong to whom: ``(key, binaries, times)`` with ``key`` ``("robot", r)``
+        (robot ``r``'s obstacle faces) or ``("pair", i, j)`` (the separating half-spaces of robots
+        ``i < j``), the indices of those binaries and, for each, the first time (s) of its
+        sample. Used to choose neighbourhoods of a local search
+        (:func:`~flatpilot.teams.planner.improve_start`).
     """
 
     c: np.ndarray
@@ -150,6 +156,7 @@ class MixedIntegerProgram:
     integrality: np.ndarray
     n_states: int
     cost_floors: tuple = ()
+    switch_groups: tuple = ()
 
     @property
     def n_binaries(self) -> int:
@@ -444,8 +451,11 @@ class _Builder:
         lower, upper, integer = (np.concatenate(v) for v in (self.lower, self.upper, self.integer))
         A = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
                           shape=(len(self.row_lower), self.n))
+        groups = tuple((key, np.concatenate([s[3] for s in samples]),
+                        np.concatenate([np.full(len(s[3]), s[0][0]) for s in samples]))
+                       for key, samples in self.switches.items())
         return MixedIntegerProgram(c, quadratic, A, np.array(self.row_lower), np.array(self.row_upper),
-                                   lower, upper, integer, self.n_states, cost_floors)
+                                   lower, upper, integer, self.n_states, cost_floors, groups)
 
     def snap_squared(self, snaps) -> tuple:
         """``h/3 (s_k^2 + s_k s_{k+1} + s_{k+1}^2)`` per robot, step and axis: the exact integral."""

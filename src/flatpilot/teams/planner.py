@@ -38,7 +38,8 @@ from flatpilot.teams.checking import find_violations
 from flatpilot.teams.formulation import Samples, build_program, default_samples, layout, split_solution
 from flatpilot.teams.solvers import OPTIMAL_GAP, TeamStatus, solve_program
 
-__all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "robot_cost_floors", "COST_OF_SOLVER"]
+__all__ = ["TeamPlan", "plan_team", "prioritized_start", "complete_start", "polish_start", "improve_start",
+           "robot_cost_floors", "COST_OF_SOLVER"]
 
 #: Relative amount by which :func:`robot_cost_floors` lowers each proven bound (solver tolerance).
 FLOOR_MARGIN = 1e-6
@@ -120,7 +121,7 @@ class TeamPlan:
 
 def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_gap: float = OPTIMAL_GAP,
               max_refinements: int = 6, chords: bool = True, verbose: bool = False,
-              warm_start: bool = False, floors: bool = False) -> TeamPlan:
+              warm_start: bool = False, floors: bool = False, local_search: bool = False) -> TeamPlan:
     """Mixed-integer trajectories for every robot of ``problem``, checked between the samples.
 
     Parameters
@@ -150,6 +151,10 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         Before the team's solve, bound each robot's cost from below by solving it alone
         (:func:`robot_cost_floors`, at most a quarter of ``time_limit``) and add
         ``cost_r >= floor_r`` to the team's program: the same optimum, a far better bound.
+    local_search : bool
+        With ``warm_start``: improve the prioritized plan before the team's solve, by the local
+        search over pairs of robots of :func:`improve_start` (at most another quarter of
+        ``time_limit``). The prioritized plan is always polished (:func:`polish_start`).
 
     Returns
     -------
@@ -167,7 +172,7 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
     if cost_floors is not None and np.isposinf(cost_floors).any():         # a robot alone has no plan
         return TeamPlan(problem, TeamStatus.INFEASIBLE, None, None, None, np.inf, np.inf, np.inf, solver,
                         time.perf_counter() - begin, 0, 0)
-    start = prioritized_start(problem, time_limit / 4, chords) if warm_start else None
+    start = _warm_start(problem, time_limit, chords, local_search) if warm_start else None
     spent = time.perf_counter() - begin
     while True:
         program = build_program(problem, samples, COST_OF_SOLVER[solver], cost_floors)
@@ -182,12 +187,25 @@ def plan_team(problem, *, solver: str = "scip", time_limit: float = 60.0, mip_ga
         round_ += 1
 
 
-def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
+def _warm_start(problem, time_limit, chords, local_search):
+    """The prioritized plan, polished (and improved by the local search), as state variables."""
+    states = prioritized_start(problem, time_limit / 4, chords)
+    if states is None:
+        return None
+    program = build_program(problem, default_samples(problem, chords), COST_OF_SOLVER["highs"])
+    x = complete_start(program, states)
+    if x is None:
+        return states
+    x = improve_start(program, x, time_limit / 4) if local_search else polish_start(program, x)
+    return x[:program.n_states]
+
+
+def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True, mip_gap: float = 0.05):
     """A feasible plan for a warm start: robot ``r`` planned around robots ``0 .. r - 1``, fixed.
 
     Each robot's program holds only the robots before it (their states fixed by their bounds)
     and is solved by HiGHS (the MILP has the MIQP's constraints, so its plans are feasible for
-    both) to a 5 % gap or an equal share of ``time_limit``, keeping its incumbent.
+    both) to ``mip_gap`` or an equal share of what is left of ``time_limit``, keeping its incumbent.
 
     Parameters
     ----------
@@ -196,6 +214,8 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
         Seconds for all the robots together.
     chords : bool
         As :func:`plan_team`.
+    mip_gap : float
+        Relative gap at which each robot's search stops.
 
     Returns
     -------
@@ -211,7 +231,7 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True):
     for r in range(problem.n_robots):
         sub = replace(problem, robots=problem.robots[:r + 1])
         outcome = _solve_fixed(build_program(sub, default_samples(sub, chords), COST_OF_SOLVER["highs"]), fixed,
-                               (deadline - time.perf_counter()) / (problem.n_robots - r))
+                               (deadline - time.perf_counter()) / (problem.n_robots - r), mip_gap)
         if outcome.x is None:
             return None
         fixed = np.concatenate([fixed, outcome.x[r * per_robot:(r + 1) * per_robot]])
@@ -275,17 +295,110 @@ def complete_start(program, states) -> np.ndarray | None:
         The states with binaries (and the L1 cost's variables) chosen by HiGHS with the states
         fixed; None when the states admit no feasible binaries.
     """
-    return _solve_fixed(program, states, 10.0).x
+    return _solve_fixed(program, states, 10.0, 0.05).x
 
 
-def _solve_fixed(program, fixed, time_limit):
+def polish_start(program, x) -> np.ndarray:
+    """The best solution of ``program`` with the binaries of ``x`` kept: a linear program.
+
+    With every binary fixed, each obstacle sample keeps its face and each pair its separating
+    half-space: the sides on which robots pass obstacles and each other, and the order in which
+    they pass, stay as in ``x``; only the trajectories move. What is left is convex (linear with
+    the L1 cost), and ``x`` is one of its solutions, so the result costs at most what ``x`` does.
+
+    Parameters
+    ----------
+    program : MixedIntegerProgram
+        A linear program (``cost="snap_l1"``); quadratic terms are not taken into account.
+    x : numpy.ndarray, shape (n,)
+        A feasible solution of ``program`` (e.g. from :func:`complete_start`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The polished solution (``x`` itself when the linear program fails).
+    """
+    from dataclasses import replace
+
+    binaries = program.integrality == 1
+    lower, upper = program.lower.copy(), program.upper.copy()
+    lower[binaries] = upper[binaries] = np.round(x[binaries])
+    fixed = replace(program, quadratic=(), lower=lower, upper=upper, integrality=np.zeros_like(program.integrality))
+    outcome = solve_program(fixed, "highs", 30.0)
+    return outcome.x if outcome.x is not None and program.c @ outcome.x <= program.c @ x else np.asarray(x)
+
+
+def improve_start(program, x, time_limit: float = 20.0, share: float = 3.0) -> np.ndarray:
+    """A cheaper solution of ``program`` near ``x``: a local search over pairs of robots.
+
+    For each pair of robots in turn, every binary but theirs (their obstacle faces and all their
+    separating half-spaces) is fixed at its value in the incumbent, and HiGHS searches the rest,
+    started from the incumbent, for ``share`` seconds: it may reorder the two robots' passages
+    and move their detours, the other robots staying in place. An improvement is polished
+    (:func:`polish_start`) and becomes the incumbent. The rounds go on over all pairs until
+    ``time_limit`` or a round without improvement. Every incumbent is a solution of ``program``.
+
+    Parameters
+    ----------
+    program : MixedIntegerProgram
+        A linear program (``cost="snap_l1"``).
+    x : numpy.ndarray, shape (n,)
+        A feasible solution of ``program``.
+    time_limit : float
+        Seconds for the whole search.
+    share : float
+        Seconds per neighbourhood (at most what is left).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The best solution found, ``x`` polished at least.
+    """
+    from dataclasses import replace
+
+    deadline = time.perf_counter() + check_positive("time_limit", time_limit)
+    share = check_positive("share", share)
+    binaries = program.integrality == 1
+    best = polish_start(program, x)
+    improved = True
+    while improved and time.perf_counter() < deadline:
+        improved = False
+        for free in _pair_neighbourhoods(program):
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                break
+            kept = binaries & ~free
+            lower, upper = program.lower.copy(), program.upper.copy()
+            lower[kept] = upper[kept] = np.round(best[kept])
+            outcome = solve_program(replace(program, lower=lower, upper=upper), "highs", min(share, left), 1e-3,
+                                    start=best)
+            if outcome.x is not None and outcome.objective < program.c @ best * (1 - 1e-6):
+                best, improved = polish_start(program, outcome.x), True
+    return best
+
+
+def _pair_neighbourhoods(program) -> list:
+    """For each pair of robots, a mask of the binaries that involve either of them."""
+    robots = sorted({r for key, _, _ in program.switch_groups for r in key[1:]})
+    masks = []
+    for a, i in enumerate(robots):
+        for j in robots[a + 1:]:
+            mask = np.zeros(program.n_variables, dtype=bool)
+            for key, binaries, _ in program.switch_groups:
+                if set(key[1:]) & {i, j}:
+                    mask[binaries] = True
+            masks.append(mask)
+    return masks
+
+
+def _solve_fixed(program, fixed, time_limit, mip_gap):
     from dataclasses import replace
 
     lower, upper = program.lower.copy(), program.upper.copy()
     lower[:fixed.size] = upper[:fixed.size] = fixed
     if program.quadratic:
         program = replace(program, quadratic=())
-    return solve_program(replace(program, lower=lower, upper=upper), "highs", max(time_limit, 1e-3), 0.05)
+    return solve_program(replace(program, lower=lower, upper=upper), "highs", max(time_limit, 1e-3), mip_gap)
 
 
 def _plan_from(problem, outcome, program, seconds, rounds) -> TeamPlan:
