@@ -49,7 +49,8 @@ SWARM_SIZES = (8, 16, 32, 64, 100)
 #: Times (s) at which the incumbent and bound of a search are reported.
 CHECKPOINTS = (5, 10, 20, 30, 45, 60)
 #: (solver, cost floors, warm start, local search) of the ``--progress`` runs: each ingredient's
-#: effect ("polish" keeps the prioritized plan's binaries and re-solves the rest, a linear program).
+#: effect. Warm start ``"raw"``: the prioritized plan as it comes; ``True``: polished as a whole
+#: (its binaries kept, the rest re-solved: a linear program).
 PROGRESS_VARIANTS = (("highs", False, False, False), ("highs", True, False, False), ("highs", True, "raw", False),
                      ("highs", True, True, False), ("highs", True, True, True), ("scip", False, False, False),
                      ("scip", True, True, True))

@@ -205,7 +205,8 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True, mi
 
     Each robot's program holds only the robots before it (their states fixed by their bounds)
     and is solved by HiGHS (the MILP has the MIQP's constraints, so its plans are feasible for
-    both) to ``mip_gap`` or an equal share of what is left of ``time_limit``, keeping its incumbent.
+    both) to ``mip_gap`` or an equal share of what is left of ``time_limit``, keeping its incumbent,
+    whose trajectory is then polished for the faces it chose (:func:`polish_start`).
 
     Parameters
     ----------
@@ -230,11 +231,13 @@ def prioritized_start(problem, time_limit: float = 20.0, chords: bool = True, mi
     deadline = time.perf_counter() + time_limit
     for r in range(problem.n_robots):
         sub = replace(problem, robots=problem.robots[:r + 1])
-        outcome = _solve_fixed(build_program(sub, default_samples(sub, chords), COST_OF_SOLVER["highs"]), fixed,
-                               (deadline - time.perf_counter()) / (problem.n_robots - r), mip_gap)
+        program = _with_states_fixed(build_program(sub, default_samples(sub, chords), COST_OF_SOLVER["highs"]), fixed)
+        outcome = solve_program(program, "highs", max((deadline - time.perf_counter()) / (problem.n_robots - r), 1e-3),
+                                mip_gap)
         if outcome.x is None:
             return None
-        fixed = np.concatenate([fixed, outcome.x[r * per_robot:(r + 1) * per_robot]])
+        x = polish_start(program, outcome.x)                      # its best trajectory for the faces it chose
+        fixed = np.concatenate([fixed, x[r * per_robot:(r + 1) * per_robot]])
     return fixed
 
 
@@ -331,12 +334,14 @@ def polish_start(program, x) -> np.ndarray:
 def improve_start(program, x, time_limit: float = 20.0, share: float = 3.0) -> np.ndarray:
     """A cheaper solution of ``program`` near ``x``: a local search over pairs of robots.
 
-    For each pair of robots in turn, every binary but theirs (their obstacle faces and all their
-    separating half-spaces) is fixed at its value in the incumbent, and HiGHS searches the rest,
-    started from the incumbent, for ``share`` seconds: it may reorder the two robots' passages
-    and move their detours, the other robots staying in place. An improvement is polished
-    (:func:`polish_start`) and becomes the incumbent. The rounds go on over all pairs until
-    ``time_limit`` or a round without improvement. Every incumbent is a solution of ``program``.
+    Each neighbourhood fixes some binaries at their values in the incumbent and lets HiGHS search
+    the others, started from the incumbent, for ``share`` seconds: first every pair binary with
+    the obstacle faces kept (who passes whom, and on which side, each robot's route and the
+    steps it spends in each free region kept), then, for each pair of robots in turn, every
+    binary that involves either of them (the two may reorder their passages and move their
+    detours; the other robots keep their faces). An improvement is polished
+    (:func:`polish_start`) and becomes the incumbent. The rounds go on until ``time_limit`` or
+    a round without improvement. Every incumbent is a solution of ``program``.
 
     Parameters
     ----------
@@ -363,7 +368,7 @@ def improve_start(program, x, time_limit: float = 20.0, share: float = 3.0) -> n
     improved = True
     while improved and time.perf_counter() < deadline:
         improved = False
-        for free in _pair_neighbourhoods(program):
+        for free in _neighbourhoods(program):
             left = deadline - time.perf_counter()
             if left <= 0:
                 break
@@ -377,28 +382,36 @@ def improve_start(program, x, time_limit: float = 20.0, share: float = 3.0) -> n
     return best
 
 
-def _pair_neighbourhoods(program) -> list:
-    """For each pair of robots, a mask of the binaries that involve either of them."""
+def _neighbourhoods(program) -> list:
+    """Masks of the binaries a local search frees: every pair binary (the obstacle faces kept),
+    then for each pair of robots the binaries that involve either of them."""
     robots = sorted({r for key, _, _ in program.switch_groups for r in key[1:]})
-    masks = []
+    every_pair = np.zeros(program.n_variables, dtype=bool)
+    for key, binaries, _ in program.switch_groups:
+        every_pair[binaries] = key[0] == "pair"
+    masks = [every_pair] if every_pair.any() else []
     for a, i in enumerate(robots):
         for j in robots[a + 1:]:
             mask = np.zeros(program.n_variables, dtype=bool)
             for key, binaries, _ in program.switch_groups:
                 if set(key[1:]) & {i, j}:
                     mask[binaries] = True
-            masks.append(mask)
+            if not any(np.array_equal(mask, seen) for seen in masks):
+                masks.append(mask)
     return masks
 
 
-def _solve_fixed(program, fixed, time_limit, mip_gap):
+def _with_states_fixed(program, fixed):
+    """``program`` with its first ``fixed.size`` variables held at ``fixed`` and no quadratic terms."""
     from dataclasses import replace
 
     lower, upper = program.lower.copy(), program.upper.copy()
     lower[:fixed.size] = upper[:fixed.size] = fixed
-    if program.quadratic:
-        program = replace(program, quadratic=())
-    return solve_program(replace(program, lower=lower, upper=upper), "highs", max(time_limit, 1e-3), mip_gap)
+    return replace(program, quadratic=(), lower=lower, upper=upper)
+
+
+def _solve_fixed(program, fixed, time_limit, mip_gap):
+    return solve_program(_with_states_fixed(program, fixed), "highs", max(time_limit, 1e-3), mip_gap)
 
 
 def _plan_from(problem, outcome, program, seconds, rounds) -> TeamPlan:
