@@ -1,4 +1,4 @@
-"""Dryden gusts (variance, correlation, direction, seeds), model mismatch, and the extended metrics."""
+"""Gauss-Markov and Dryden gusts (variance, correlation, direction, seeds), model mismatch, and the extended metrics."""
 
 import numpy as np
 import pytest
@@ -36,6 +36,20 @@ def test_dryden_gusts_have_the_variance_and_correlation_of_the_spectra():
         assert _corr(u, lag) / _corr(u, 0) == pytest.approx(np.exp(-lag_s / tau), abs=0.04)
         for comp in (v, w):
             assert _corr(comp, lag) / _corr(comp, 0) == pytest.approx((1 - lag_s / (2 * tau)) * np.exp(-lag_s / tau), abs=0.04)
+
+
+@pytest.mark.parametrize("grid", ["uniform", "uneven"])
+def test_gauss_markov_gusts_are_stationary_with_the_exponential_correlation(grid):
+    """Started in the stationary law, the AR(1) keeps variance sigma^2 at every sample and correlates
+    as exp(-|t - s| / T), on an even grid and on one whose steps change (a stretched clock)."""
+    t = T if grid == "uniform" else 40.0 * (T / 40.0) ** 1.5
+    d = Disturbances(wind=[1.0, 0.0, 0.0], gust_std=0.5, gust_time_constant=0.7, seed=3)
+    g = d.sample(t, n_vehicles=1000)["wind"] - d.wind
+    for k in (0, 10, 2000, 4000):
+        assert np.std(g[:, k]) == pytest.approx(0.5, rel=0.06)
+    for i, j in ((100, 130), (3000, 3020)):
+        rho = np.mean(g[:, i] * g[:, j]) / 0.25
+        assert rho == pytest.approx(np.exp(-(t[j] - t[i]) / 0.7), abs=0.06)
 
 
 def test_dryden_gusts_are_seeded_and_validated():

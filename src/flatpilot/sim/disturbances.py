@@ -155,14 +155,9 @@ class Disturbances:
         xi = rng.standard_normal((n, t.size, 3))
         g = np.empty((n, t.size, 3))
         g[:, 0] = self.gust_std * xi[:, 0]
-        if t.size > 1 and np.allclose(phi[1:], phi[1], rtol=1e-12, atol=0.0):  # a uniform grid: one filter, in C
-            from scipy.signal import lfilter
-
-            c = self.gust_std * np.sqrt(1 - phi[1] ** 2)
-            g[:, 1:] = lfilter([c], [1.0, -phi[1]], xi[:, 1:], axis=1, zi=phi[1] * g[:, :1])[0]
-        else:
-            for k in range(1, t.size):
-                g[:, k] = phi[k] * g[:, k - 1] + self.gust_std * np.sqrt(1 - phi[k] ** 2) * xi[:, k]
+        drive = (self.gust_std * np.sqrt(1 - phi ** 2))[None, :, None] * xi
+        for k in range(1, t.size):  # vectorized over vehicles and axes; cheaper than importing scipy.signal
+            g[:, k] = phi[k] * g[:, k - 1] + drive[:, k]
         return g + self.wind
 
     @property

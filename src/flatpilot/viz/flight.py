@@ -28,6 +28,9 @@ import numpy as np
 __all__ = ["plot_flight"]
 
 _AXES = ("x", "y", "z")
+#: Fixed margins (fractions of the figure) that fit the labels of an 11 x 8 in figure: cheaper
+#: than a computed layout, which measures every label several times.
+_MARGINS = {"left": 0.075, "right": 0.985, "bottom": 0.065, "wspace": 0.2, "hspace": 0.28}
 
 
 def plot_flight(result, path=None, *, title: str | None = None, rotor_limits=None, dpi: int = 120):
@@ -59,9 +62,9 @@ def plot_flight(result, path=None, *, title: str | None = None, rotor_limits=Non
 
     if not getattr(result, "single", False):
         raise InvalidInput("result: plot_flight draws one vehicle; pass result.vehicle(i) for a batch")
-    fig = Figure(figsize=(11, 8), layout="constrained")
+    fig = Figure(figsize=(11, 8))
     FigureCanvasAgg(fig)
-    ax_pos, ax_err, ax_psi, ax_thr = fig.subplots(2, 2).ravel()
+    ax_pos, ax_err, ax_psi, ax_thr = fig.subplots(2, 2, gridspec_kw=_MARGINS | {"top": 0.91 if title else 0.95}).ravel()
     t = result.time
     _positions(ax_pos, t, result.positions, result.references[:, 0:3])
     _errors(ax_err, t, result.position_error)
@@ -91,7 +94,10 @@ def _errors(ax, t, e):
 
 
 def _psi(ax, t, psi):
+    from matplotlib.ticker import LogFormatter
+
     ax.semilogy(t, np.maximum(psi, 1e-16))
+    ax.yaxis.set_major_formatter(LogFormatter())  # "1e-08": plain text, no math-text typesetting
     ax.set(xlabel="time (s)", ylabel="Psi", title="attitude error function Psi")
 
 

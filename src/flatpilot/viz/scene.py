@@ -273,33 +273,39 @@ def _merge_coplanar(vertices, faces):
     """
     centre = vertices.mean(axis=0)
     tol = 1e-9 * max(1.0, float(np.ptp(vertices, axis=0).max()))
-    planes = []  # [normal (3,), offset, vertex indices]
-    for face in faces:
-        normal = _newell_normal(vertices[face])
-        if normal is None:
+    face_normals, middles = _face_normals(vertices, faces)
+    face_normals[np.einsum("ij,ij->i", face_normals, middles - centre) < 0] *= -1
+    face_offsets = np.einsum("ij,ij->i", face_normals, vertices[[face[0] for face in faces]])
+    normals, offsets, members = np.empty((len(faces), 3)), np.empty(len(faces)), []  # one row per plane found
+    for face, normal, offset in zip(faces, face_normals, face_offsets):
+        if np.isnan(normal[0]):
             continue
-        if normal @ (vertices[face].mean(axis=0) - centre) < 0:
-            normal = -normal
-        offset = float(normal @ vertices[face[0]])
-        for plane in planes:
-            if np.allclose(plane[0], normal, atol=1e-9) and abs(plane[1] - offset) <= tol:
-                plane[2].update(face)
-                break
+        n = len(members)
+        same = np.flatnonzero(np.all(np.abs(normals[:n] - normal) <= 1e-9 + 1e-5 * np.abs(normal), axis=1)
+                              & (np.abs(offsets[:n] - offset) <= tol))
+        if same.size:
+            members[same[0]].update(face)
         else:
-            planes.append([normal, offset, set(face)])
-    return [_ordered_polygon(vertices, sorted(idx), normal) for normal, _, idx in planes]
+            normals[n], offsets[n] = normal, offset
+            members.append(set(face))
+    return [_ordered_polygon(vertices, sorted(idx), normals[k]) for k, idx in enumerate(members)]
 
 
-def _newell_normal(points):
-    """Unit normal of a planar polygon ``(n, 3)`` by Newell's method, or None when it has no area."""
-    nxt = np.roll(points, -1, axis=0)
-    normal = np.array([
-        np.sum((points[:, 1] - nxt[:, 1]) * (points[:, 2] + nxt[:, 2])),
-        np.sum((points[:, 2] - nxt[:, 2]) * (points[:, 0] + nxt[:, 0])),
-        np.sum((points[:, 0] - nxt[:, 0]) * (points[:, 1] + nxt[:, 1])),
-    ])
-    norm = np.linalg.norm(normal)
-    return None if norm <= 1e-12 * max(1.0, float(np.abs(points).max()) ** 2) else normal / norm
+def _face_normals(vertices, faces):
+    """Unit normals ``(F, 3)`` of planar polygons by Newell's method (NaN rows for faces without area)
+    and the polygons' vertex means ``(F, 3)``; all faces at once."""
+    sizes = np.array([len(face) for face in faces])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    flat = np.concatenate(faces)
+    points = vertices[flat]
+    following = vertices[np.concatenate([np.roll(face, -1) for face in faces])]
+    d, s = points - following, points + following
+    normals = np.add.reduceat(np.column_stack([d[:, 1] * s[:, 2], d[:, 2] * s[:, 0], d[:, 0] * s[:, 1]]), starts)
+    norms = np.linalg.norm(normals, axis=1)
+    scale = np.maximum(1.0, np.maximum.reduceat(np.abs(points).max(axis=1), starts)) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        normals = np.where((norms > 1e-12 * scale)[:, None], normals / norms[:, None], np.nan)
+    return normals, np.add.reduceat(points, starts) / sizes[:, None]
 
 
 def _ordered_polygon(vertices, idx, normal):
@@ -631,6 +637,8 @@ def jsonable(value):
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # already plain Python numbers: no element needs a look
         return jsonable(value.tolist())
     if isinstance(value, (np.floating, float)):
         return float(value) if np.isfinite(value) else None

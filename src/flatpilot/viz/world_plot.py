@@ -73,7 +73,7 @@ def plot_scene(scene, path=None, *, figsize=(9.0, 6.5), dpi=110, elevation=30.0,
     handles += _draw_markers_3d(ax, scene)
     if handles and len(scene["robots"]) <= LEGEND_ROBOTS:
         ax.legend(handles=_obstacle_handle(scene) + handles, loc="upper left", fontsize=8, framealpha=0.9)
-    return _finish(fig, path, bbox_inches="tight", pad_inches=0.2)
+    return _finish(fig, path, crop_inches=0.2)
 
 
 def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
@@ -102,15 +102,30 @@ def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
     heights = [b[3] - b[2], max(b[5] - b[4], 0.25 * (b[3] - b[2]))]
     if figsize is None:
         figsize = (8.0, float(np.clip(8.0 * 0.8 * sum(heights) / (b[1] - b[0]) + 1.6, 4.0, 11.0)))
-    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
-    top, side = fig.subplots(2, 1, height_ratios=heights)
+    title = _title(scene)
+    fig = Figure(figsize=figsize, dpi=dpi)
+    top, side = fig.subplots(2, 1, gridspec_kw=_stacked_margins(figsize, title.count("\n") + 1, heights))
     for ax, axes, name in ((top, (0, 1), "top view"), (side, (0, 2), "side view")):
         _draw_plane_view(ax, scene, axes)
         ax.set_title(f"{name} ({'xyz'[axes[0]]}-{'xyz'[axes[1]]})", fontsize=10)
     if scene["robots"] and len(scene["robots"]) <= LEGEND_ROBOTS:
         top.legend(loc="upper left", fontsize=8, framealpha=0.9)
-    fig.suptitle(_title(scene), fontsize=11)
+    fig.suptitle(title, fontsize=11, y=1 - _TITLE_TOP / figsize[1], va="top")
     return _finish(fig, path)
+
+
+_TITLE_TOP = 0.1  # in, from the figure's top edge to its title
+
+
+def _stacked_margins(figsize, title_lines, heights):
+    """Grid-spec margins (figure fractions) for two axes stacked under a title: fixed sizes in inches
+    that fit the tick labels, axis labels and titles (cheaper than a computed layout)."""
+    width, height = figsize
+    top = _TITLE_TOP + 0.2 * title_lines + 0.35  # in: the suptitle's lines and the top axes' title
+    bottom, gap = 0.5, 0.75  # in: x label under the lower axes; x label and title between the axes
+    axes = max(height - top - bottom - gap, 0.5)
+    return {"left": 0.8 / width, "right": 1 - 0.25 / width, "bottom": bottom / height, "top": 1 - top / height,
+            "hspace": gap / (axes / 2), "height_ratios": heights}
 
 
 def animate_scene(scene, path, *, fps=15, max_frames=60, dpi=80):
@@ -166,10 +181,10 @@ def animate_scene(scene, path, *, fps=15, max_frames=60, dpi=80):
 
 
 def _write_gif(images, path, fps):
-    """Save RGB frames ``(H, W, 3)`` as a looping GIF quantized to the palette of the middle frame."""
+    """Save RGBA frames ``(H, W, 4)`` (opaque) as a looping GIF quantized to the palette of the middle frame."""
     from PIL import Image
 
-    pictures = [Image.fromarray(im) for im in images]
+    pictures = [Image.fromarray(im).convert("RGB") for im in images]
     palette = pictures[len(pictures) // 2].quantize(colors=256, method=Image.Quantize.FASTOCTREE)
     indexed = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in pictures]
     indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=round(1000 / fps), loop=0, optimize=False)
@@ -258,7 +273,7 @@ class _AnimationFrames:
         self.clock.set_text(f"t = {t:.2f} s")
 
     def render(self, t):
-        """The frame at time ``t`` (s) as an RGB array ``(H, W, 3)``."""
+        """The frame at time ``t`` (s) as an RGBA array ``(H, W, 4)``."""
         self.update(t)
         canvas = self.fig.canvas
         if self.clean is None:
@@ -267,15 +282,43 @@ class _AnimationFrames:
             canvas.restore_region(self.clean)
             for artist in self.moving:
                 self.overlay.draw_artist(artist)
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        return np.array(self.fig.canvas.buffer_rgba())  # one contiguous copy; a channel slice copies 10x slower
 
 
-def _finish(fig, path, **savefig):
+def _finish(fig, path, crop_inches=None):
+    """Save ``fig`` to ``path`` and return the path (the figure without a path).
+
+    With ``crop_inches``, the blank margins are cut down to that width: a PNG is drawn once and
+    cropped to its drawn pixels (matplotlib's tight bounding box would draw it twice), other
+    formats use the tight bounding box.
+    """
     if path is None:
         return fig
     path = Path(path)
-    fig.savefig(path, **savefig)
+    if crop_inches is None:
+        fig.savefig(path)
+    elif path.suffix.lower() == ".png":
+        _save_cropped_png(fig, path, crop_inches)
+    else:
+        fig.savefig(path, bbox_inches="tight", pad_inches=crop_inches)
     return path
+
+
+def _save_cropped_png(fig, path, pad_inches):
+    """Draw ``fig`` once on the Agg canvas and save the drawn part, ``pad_inches`` around it, as a PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    background = np.round(np.asarray(fig.get_facecolor()) * 255).astype(np.uint8)
+    drawn = np.any(rgba != background, axis=2)
+    rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+    if rows.size:
+        pad = int(round(pad_inches * fig.dpi))
+        rgba = rgba[max(rows[0] - pad, 0):rows[-1] + 1 + pad, max(cols[0] - pad, 0):cols[-1] + 1 + pad]
+    Image.fromarray(rgba).save(path, format="png", dpi=(fig.dpi, fig.dpi))
 
 
 def _title(scene, width=90):
@@ -304,14 +347,15 @@ def _world_axes(scene, figsize, dpi, elevation, azimuth, zoom=1.15, title=None):
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_pane_color((0.96, 0.97, 0.98, 1.0))
         axis.set_major_locator(MaxNLocator(6, steps=[1, 2, 5, 10]))
-    ax.set_title(_title(scene) if title is None else title, fontsize=11 if title is None else 10)
+    title = _title(scene) if title is None else title
+    fig.suptitle(title, fontsize=11, y=1 - _TITLE_TOP / figsize[1], va="top")
     polygons, normals = _obstacle_faces(scene)
     if polygons:
         shade = 0.5 + 0.5 * np.clip(np.asarray(normals) @ LIGHT, 0, None)
         colors = np.column_stack([shade[:, None] * OBSTACLE_RGB, np.full(len(shade), 0.92)])
         ax.add_collection3d(Poly3DCollection(polygons, facecolors=colors, edgecolors=(0.13, 0.15, 0.16, 0.3),
                                              linewidths=0.3, zorder=1))
-    fig.subplots_adjust(left=0, right=1, bottom=0.02, top=0.95)
+    fig.subplots_adjust(left=0, right=1, bottom=0.02, top=1 - (2 * _TITLE_TOP + 0.2 * (title.count("\n") + 1)) / figsize[1])
     return fig, ax
 
 
