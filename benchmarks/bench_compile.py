@@ -8,7 +8,7 @@ compile time is its own (exclusive) time, without the kernels it called that wer
 inside it. ``flatpilot --help`` is timed as a process.
 
 Run: ``python benchmarks/bench_compile.py [scenario] [--fly-args ...]``; e.g.
-``python benchmarks/bench_compile.py rubble --fly-args --no-animation``.
+``python benchmarks/bench_compile.py rubble --fly-args --animation``.
 """
 
 from __future__ import annotations

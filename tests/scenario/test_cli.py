@@ -23,7 +23,7 @@ def test_help_and_version():
 
 def test_fly_writes_a_complete_report(tmp_path):
     out = tmp_path / "report"
-    code, stdout, stderr = run("fly", "window", "--out", str(out))
+    code, stdout, stderr = run("fly", "window", "--animation", "--out", str(out))
     assert code == 0, stderr
     assert f"report: {out}" in stdout and "success" in stdout
     summary = json.loads((out / "summary.json").read_text())
@@ -35,9 +35,9 @@ def test_fly_writes_a_complete_report(tmp_path):
     assert not list(tmp_path.glob(".report.*")), "temporary folders left behind"
 
 
-def test_no_animation_writes_every_file_but_the_animation(tmp_path, capsys):
+def test_by_default_every_file_but_the_animation_is_written(tmp_path, capsys):
     out = tmp_path / "report"
-    assert main(["fly", "window", "--no-animation", "--quiet", "--out", str(out)]) == 0
+    assert main(["fly", "window", "--quiet", "--out", str(out)]) == 0
     for name in ("summary.json", "trajectory.json", "trajectory.csv", "flight.npz", "flight.csv", "world.png",
                  "views.png", "tracking.png", "index.html", "scenario.toml"):
         assert (out / name).stat().st_size > 0, name

@@ -25,7 +25,7 @@ def test_rectangles_cover_exactly_the_occupied_cells_once(occupied):
 
 def test_warehouse_parks_in_the_bay_and_writes_a_report(tmp_path, capsys):
     out = tmp_path / "wh"
-    assert main(["fly", "warehouse", "--out", str(out), "--quiet"]) == 0
+    assert main(["fly", "warehouse", "--animation", "--out", str(out), "--quiet"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "SUCCESS"
     assert summary["metrics"]["goal_error"] < 0.01 and summary["metrics"]["heading_error"] < 0.02

@@ -37,8 +37,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="fly this trajectory JSON (written by flatpilot plan) in the scenario's world instead of planning")
     fly.add_argument("--replay", nargs=2, metavar=("REPORT_DIR", "RUN"),
                      help="fly run RUN of the campaign whose report is REPORT_DIR (flatpilot sweep)")
-    fly.add_argument("--no-animation", dest="animation", action="store_false",
-                     help="write the report without flight.gif / flight.mp4 (faster)")
+    fly.add_argument("--animation", action=argparse.BooleanOptionalAction, default=False,
+                     help="also write flight.gif (and flight.mp4 when ffmpeg is on PATH), the slowest part of the "
+                          "report; index.html animates the flight either way (default: --no-animation)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
     for p in (fly, plan):

@@ -213,7 +213,7 @@ def run_replay(args) -> int:
     report.result = replay_run(plan, run)
     with _timed(report, "simulate"):
         judge_flight(report)
-    out = write_report(report, target, animation=getattr(args, "animation", True))
+    out = write_report(report, target, animation=getattr(args, "animation", False))
     quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
     if not quiet:
         verdict = "success" if report.status else f"mission failed ({report.status.value})"

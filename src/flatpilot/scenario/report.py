@@ -4,8 +4,8 @@ Contents: ``summary.json`` (status, message, metrics, stage timings, seed, versi
 ``scenario.toml`` (what was flown), ``trajectory.json`` and ``trajectory.csv`` (Crazyflie /
 Crazyswarm piecewise polynomial), ``flight.npz`` and ``flight.csv``, ``world.png`` (3-D world,
 path, planned and flown trajectories), ``views.png`` (top and side views), ``tracking.png``
-(position against the reference, error, ``Psi``, rotor thrusts), ``flight.gif`` (and
-``flight.mp4`` when ffmpeg is on the PATH; neither without ``animation``), ``limits.png`` (with
+(position against the reference, error, ``Psi``, rotor thrusts), with ``animation`` ``flight.gif``
+(and ``flight.mp4`` when ffmpeg is on the PATH), ``limits.png`` (with
 ``[trajectory] method = "time-optimal"``: speed and rotor thrusts of minimum snap and time-optimal
 against the limits), and ``index.html``, the interactive viewer,
 self-contained and offline, and the marker :data:`~flatpilot.output.MARKER` listing them.
@@ -261,7 +261,7 @@ def _write_contents(report, folder: Path, scenario_text: str | None, animation: 
 
 
 def write_report(report, out_dir, scenario_text: str | None = None, option: str = "--out",
-                 animation: bool = True) -> Path:
+                 animation: bool = False) -> Path:
     """Write the report folder ``out_dir`` (replacing an earlier flatpilot report there) and return it.
 
     The folder is written beside its target and renamed into place, so a failure leaves the old
@@ -277,7 +277,8 @@ def write_report(report, out_dir, scenario_text: str | None = None, option: str 
     option : str
         The option or key that named ``out_dir``, for error messages.
     animation : bool
-        Write ``flight.gif`` (and ``flight.mp4``); the slowest part of the report.
+        Also write ``flight.gif`` (and ``flight.mp4``), the slowest part of the report (off by
+        default: ``index.html`` animates the flight too).
 
     Raises
     ------

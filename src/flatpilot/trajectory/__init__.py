@@ -33,20 +33,16 @@ from flatpilot.trajectory.timing import (
     trapezoidal_durations,
 )
 from flatpilot.trajectory.yaw import facing_yaw, yaw_through
-from flatpilot.trajectory.planar_basis import (
-    BSplineBasis,
-    BasisTrajectory,
-    BezierBasis,
-    Condition,
-    LinearSolution,
-    PolynomialBasis,
-    chained_boundary_trajectory,
-    fit_basis_trajectory,
-    pose_boundary_trajectory,
-    solve_conditions,
-)
-from flatpilot.trajectory.planar_flatness import car_from_flat, chained_from_flat, unicycle_from_flat
-from flatpilot.trajectory.timed_path import SplinePath, TimedPath, TimeScaling, minimum_duration
+
+#: The ground robots' names, each with its module, loaded on first use: a quadrotor's flight does
+#: not pay for their imports (scipy.interpolate).
+_GROUND = {
+    **dict.fromkeys(("BSplineBasis", "BasisTrajectory", "BezierBasis", "Condition", "LinearSolution",
+                     "PolynomialBasis", "chained_boundary_trajectory", "fit_basis_trajectory",
+                     "pose_boundary_trajectory", "solve_conditions"), "planar_basis"),
+    **dict.fromkeys(("car_from_flat", "chained_from_flat", "unicycle_from_flat"), "planar_flatness"),
+    **dict.fromkeys(("SplinePath", "TimedPath", "TimeScaling", "minimum_duration"), "timed_path"),
+}
 
 __all__ = [
     # ground robots (flat outputs x, y)
@@ -100,3 +96,15 @@ __all__ = [
     "waypoint_problem",
     "yaw_through",
 ]
+
+
+def __getattr__(name):
+    if name in _GROUND:
+        from importlib import import_module
+
+        return getattr(import_module(f"flatpilot.trajectory.{_GROUND[name]}"), name)
+    raise AttributeError(f"module 'flatpilot.trajectory' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

@@ -41,7 +41,6 @@ import numpy as np
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 from flatpilot.errors import SolverError
 from flatpilot.trajectory.certificate import certified
-from flatpilot.trajectory.extended import solve_extended
 from flatpilot.trajectory.problem import WaypointProblem
 from flatpilot.trajectory.stiff import solve_stiff
 
@@ -110,6 +109,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
         try:
             return solve_stiff(problem, gradient)
         except SolverError:       # float64 cannot reach the optimum: solve in extended precision
+            from flatpilot.trajectory.extended import solve_extended  # (mpmath: imported only when needed)
+
             return solve_extended(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
