@@ -140,3 +140,71 @@ def test_blitted_frame_equals_a_full_redraw(scene, t):
     assert np.count_nonzero(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 2) < 1e-3 * a[..., 0].size
     moved = np.count_nonzero(np.abs(a.astype(int) - fast.render(0.0).astype(int)).max(axis=-1) > 2)
     assert moved == 0 if t == 0.0 else moved > 50  # and the frames do differ as the vehicle moves
+
+
+def _overflow(fig):
+    """How far (in) the drawn artists of ``fig`` reach beyond its edges: (left, bottom, right, top)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    tight = fig.get_tightbbox(canvas.get_renderer())
+    width, height = fig.get_size_inches()
+    return -tight.x0, -tight.y0, tight.x1 - width, tight.y1 - height
+
+
+_SHAPES = {  # bounds of worlds of every proportion, and a title long enough to wrap
+    "square": ([0, 10, 0, 10, 0, 4], "rubble"),
+    "long and flat": ([0, 60, 0, 8, 0, 2], "corridor"),
+    "tall": ([0, 4, 0, 4, 0, 30], "shaft"),
+    "small": ([-0.5, 0.5, -0.5, 0.5, 0, 0.3], "desk"),
+    "long title": ([0, 30, 0, 20, 0, 8], "a title " * 30),
+}
+
+
+def _scaled_scene(scene, shape):
+    """``scene``'s flight stretched into the bounds of ``_SHAPES[shape]``, under its title."""
+    bounds, title = _SHAPES[shape]
+    b = np.asarray(bounds, float)
+    unit = lambda p: b[0::2] + np.asarray(p) / [30, 20, 8] * (b[1::2] - b[0::2])  # noqa: E731
+    robot = scene["robots"][0]
+    robot = dict(robot, path=unit(robot["path"]), planned=dict(robot["planned"], p=unit(robot["planned"]["p"])),
+                 flown=dict(robot["flown"], p=unit(robot["flown"]["p"])))
+    return dict(scene, bounds=bounds, title=title, boxes=[], polytopes=[], markers=[], robots=[robot])
+
+
+@pytest.mark.parametrize("shape", list(_SHAPES))
+def test_fixed_layout_of_the_views_keeps_every_label_inside(scene, shape):
+    """The views are laid out with fixed margins (no layout engine): for worlds of any proportion
+    and wrapped titles, no tick label, axis label or title is cut off."""
+    assert max(_overflow(plot_tracking(_scaled_scene(scene, shape)))) <= 0.01
+
+
+@pytest.mark.parametrize("shape", ["square", "tall", "long title"])
+def test_world_picture_is_the_tight_bounding_box(scene, shape, tmp_path):
+    """The 3-D picture, drawn once and cropped, equals matplotlib's own tight bounding box (which
+    draws twice), also when the drawing reaches beyond the canvas (a tall world)."""
+    s = _scaled_scene(scene, shape)
+    ours = np.asarray(_load(plot_scene(s, tmp_path / "ours.png"))).astype(int)
+    plot_scene(s).savefig(tmp_path / "tight.png", bbox_inches="tight", pad_inches=0.2)
+    tight = np.asarray(_load(tmp_path / "tight.png")).astype(int)
+    assert np.all(np.abs(np.subtract(ours.shape, tight.shape)) <= 2)
+    h, w = (min(ours.shape[0], tight.shape[0]) - 2) // 4 * 4, (min(ours.shape[1], tight.shape[1]) - 2) // 4 * 4
+    blur = lambda im: im[:h, :w].reshape(h // 4, 4, w // 4, 4, 3).mean(axis=(1, 3))  # noqa: E731
+    differ = min(  # matplotlib draws the tight box shifted by a fraction of a pixel: compare 4 x 4 blocks
+        np.mean(np.abs(blur(ours[dy:, dx:]) - blur(tight[1:, 1:])).max(axis=-1) > 40) for dy in range(3) for dx in range(3))
+    assert differ < 0.01
+
+
+def test_cropped_png_keeps_the_drawing_and_the_margin(tmp_path):
+    """A picture saved cropped is its drawn part plus the margin on every side, pixel for pixel."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    fig = Figure(figsize=(4.0, 3.0), dpi=100)
+    fig.patches.append(Rectangle((1.0, 0.5), 1.5, 1.0, transform=fig.dpi_scale_trans, facecolor="#1c7ed6",
+                                 edgecolor="none", antialiased=False))
+    image = np.asarray(_load(world_plot._finish(fig, tmp_path / "box.png", crop_inches=0.2))).astype(int)
+    assert image.shape[:2] == (100 + 2 * 20, 150 + 2 * 20)
+    inside = np.all(np.abs(image - [0x1C, 0x7E, 0xD6]) <= 2, axis=-1)
+    assert inside[20:120, 20:170].all() and inside.sum() == 100 * 150

@@ -127,7 +127,7 @@ def _scratch(name: str, size: int, dtype) -> np.ndarray:
     return buf
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _index(fixed, idx_buf):
     """Free-variable index of each knot derivative (-1 when fixed), count, half-bandwidth."""
     M, n = fixed.shape
@@ -153,7 +153,7 @@ def _index(fixed, idx_buf):
     return idx, count, band
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _segment_scale(T, n, pw):
     """``pw[j] = T^j`` for ``j < n``; returns ``T^(1 - 2n)``."""
     pw[0] = 1.0
@@ -162,7 +162,7 @@ def _segment_scale(T, n, pw):
     return T ** (1 - 2 * n)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf):
     M, n = fixed.shape
     dim = values.shape[2]
@@ -192,7 +192,7 @@ def _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf):
     return L, b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _cholesky_banded(L, band, b):
     """In-place lower banded Cholesky ``L[r, j] = A[j + r, j]`` with the forward substitution of
     ``b`` (``L y = b``) in the same sweep; returns 0 or 1 + the failing row."""
@@ -220,7 +220,7 @@ def _cholesky_banded(L, band, b):
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _back_substitute(L, band, b):
     """``L' x = y`` in place."""
     count, dim = b.shape
@@ -234,7 +234,7 @@ def _back_substitute(L, band, b):
             b[j, d] *= inv
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs, grad):
     M, n = fixed.shape
     dim = values.shape[2]
@@ -279,7 +279,7 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
             grad[i] = gsum / T[i]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad, band_buf, rhs_buf, idx_buf):
     idx, count, band = _index(fixed, idx_buf)
     L, b = _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf)

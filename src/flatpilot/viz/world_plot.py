@@ -288,9 +288,8 @@ class _AnimationFrames:
 def _finish(fig, path, crop_inches=None):
     """Save ``fig`` to ``path`` and return the path (the figure without a path).
 
-    With ``crop_inches``, the blank margins are cut down to that width: a PNG is drawn once and
-    cropped to its drawn pixels (matplotlib's tight bounding box would draw it twice), other
-    formats use the tight bounding box.
+    With ``crop_inches``, the picture is cut to the tight bounding box of what is drawn and that
+    margin (a PNG is drawn once for it, other formats by matplotlib, which draws twice).
     """
     if path is None:
         return fig
@@ -305,20 +304,27 @@ def _finish(fig, path, crop_inches=None):
 
 
 def _save_cropped_png(fig, path, pad_inches):
-    """Draw ``fig`` once on the Agg canvas and save the drawn part, ``pad_inches`` around it, as a PNG."""
+    """Draw ``fig`` once on the Agg canvas and save its tight bounding box, ``pad_inches`` around, as
+    a PNG (matplotlib's ``bbox_inches="tight"``, which draws twice, when something is drawn beyond
+    the canvas)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
+    tight = fig.get_tightbbox(canvas.get_renderer())  # in
+    width, height = fig.get_size_inches()
+    if tight.x0 < 0 or tight.y0 < 0 or tight.x1 > width or tight.y1 > height:
+        fig.savefig(path, bbox_inches="tight", pad_inches=pad_inches)
+        return
     rgba = np.asarray(canvas.buffer_rgba())
-    background = np.round(np.asarray(fig.get_facecolor()) * 255).astype(np.uint8)
-    drawn = np.any(rgba != background, axis=2)
-    rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
-    if rows.size:
-        pad = int(round(pad_inches * fig.dpi))
-        rgba = rgba[max(rows[0] - pad, 0):rows[-1] + 1 + pad, max(cols[0] - pad, 0):cols[-1] + 1 + pad]
-    Image.fromarray(rgba).save(path, format="png", dpi=(fig.dpi, fig.dpi))
+    dpi, pad = fig.dpi, int(np.ceil(pad_inches * fig.dpi))
+    framed = np.empty((rgba.shape[0] + 2 * pad, rgba.shape[1] + 2 * pad, 4), np.uint8)  # room for the margin
+    framed[:] = np.round(np.asarray(fig.get_facecolor()) * 255).astype(np.uint8)
+    framed[pad:pad + rgba.shape[0], pad:pad + rgba.shape[1]] = rgba
+    left, right = int(round((tight.x0 - pad_inches) * dpi)), int(round((tight.x1 + pad_inches) * dpi))
+    top, bottom = int(round((height - tight.y1 - pad_inches) * dpi)), int(round((height - tight.y0 + pad_inches) * dpi))
+    Image.fromarray(framed[pad + top:pad + bottom, pad + left:pad + right]).save(path, format="png", dpi=(dpi, dpi))
 
 
 def _title(scene, width=90):
