@@ -39,7 +39,7 @@ def bucket_of(f):
     return np.int64(f * BUCKETS_PER_CELL)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def queue_new(capacity):
     """An empty queue: ``(head, entries, entry_g, counters)``."""
     capacity = max(capacity, 16)
@@ -68,7 +68,7 @@ def queue_room(entries, counters):
     return entries.shape[0] - counters[_ROWS]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def queue_grown(entries, entry_g):
     """``(entries, entry_g)`` of twice the capacity, holding the same rows."""
     rows = entries.shape[0]

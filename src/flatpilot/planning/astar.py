@@ -258,7 +258,7 @@ def _found(graph: GridGraph, flat_path: np.ndarray, expansions: int, what: str) 
     return finish(graph, _FOUND, expansions, cost, flat_path, what)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def free_distance(kind, ax, ay, az):
     """Obstacle-free distance (cells) for absolute index differences; see ``grid_graph``."""
     if kind == 0:
@@ -276,7 +276,7 @@ def free_distance(kind, ax, ay, az):
     return _SQRT2 * (total // 2) + total % 2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def landmark_columns(landmarks, goal):
     """The landmarks that reach ``goal`` (columns of ``landmarks``) and their distances to it."""
     columns, to_goal = np.empty(landmarks.shape[1], np.int64), np.empty(landmarks.shape[1])
@@ -299,7 +299,7 @@ def heuristic(kind, ax, ay, az, landmarks, node, columns, to_goal):
     return h
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def trace_back(parent, start, goal):
     """Flat indices from start to goal following ``parent`` links."""
     count = 1

@@ -353,8 +353,9 @@ def _world_axes(scene, figsize, dpi, elevation, azimuth, zoom=1.15, title=None):
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_pane_color((0.96, 0.97, 0.98, 1.0))
         axis.set_major_locator(MaxNLocator(6, steps=[1, 2, 5, 10]))
+    size = 11 if title is None else 10
     title = _title(scene) if title is None else title
-    fig.suptitle(title, fontsize=11, y=1 - _TITLE_TOP / figsize[1], va="top")
+    fig.suptitle(title, fontsize=size, y=1 - _TITLE_TOP / figsize[1], va="top")
     polygons, normals = _obstacle_faces(scene)
     if polygons:
         shade = 0.5 + 0.5 * np.clip(np.asarray(normals) @ LIGHT, 0, None)

@@ -219,7 +219,7 @@ def _segments(world, p0, p1, radius):
     return a, b, check_positive("radius", radius, allow_zero=True)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _segment_box_sqdist(a, b, lo, hi):
     """Exact squared distance between segment a->b and box [lo, hi] (any dimension)."""
     dim = a.size
