@@ -18,7 +18,7 @@ from contextlib import contextmanager
 
 from flatpilot.cli.common import EXIT_BAD_INPUT, EXIT_MISSION_FAILED, EXIT_OK, add_shared_options, guarded
 
-__all__ = ["main"]
+__all__ = ["main", "console"]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -270,3 +270,20 @@ def main(argv=None) -> int:
     handler = _COMMANDS.get(args.command) or args.func
     with _memory_limit(args.memory_limit):
         return guarded(handler, args, "flatpilot")
+
+
+def console() -> None:
+    """The ``flatpilot`` command's entry point: :func:`main` on ``sys.argv``, then a quick exit.
+
+    Once the command is done (every file written and closed), standard output and error are
+    flushed and the process ends with :func:`os._exit`: the interpreter's teardown (unloading the
+    compiled kernels, scipy and matplotlib) took 0.5 to 1 s of every run. :func:`main` itself
+    returns normally, for use inside other programs and tests.
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed or broken pipe: nothing more can be said
+            pass
+    os._exit(code)

@@ -1,8 +1,6 @@
 """``python -m flatpilot.cli``: the same as the ``flatpilot`` command."""
 
-import sys
-
-from flatpilot.cli import main
+from flatpilot.cli import console
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
