@@ -42,7 +42,8 @@ def _child(scenario: str, out: str, fly_args: list[str]) -> None:
     summary = json.loads(buffer.getvalue().strip().splitlines()[-1])
     print(json.dumps({"code": code, "import": t_import, "run": time.perf_counter() - t_start,
                       "timings": summary["timings"], "status": summary["status"],
-                      "compiles": _exclusive_compile_times(recorder.buffer)}))
+                      "compiles": _exclusive_compile_times(recorder.buffer)}), flush=True)
+    os._exit(0)  # as the flatpilot command ends (flatpilot.cli.console): without the interpreter's teardown
 
 
 def _exclusive_compile_times(buffer) -> list:

@@ -277,10 +277,13 @@ def console() -> None:
 
     Once the command is done (every file written and closed), standard output and error are
     flushed and the process ends with :func:`os._exit`: the interpreter's teardown (unloading the
-    compiled kernels, scipy and matplotlib) took 0.5 to 1 s of every run. :func:`main` itself
-    returns normally, for use inside other programs and tests.
+    compiled kernels, scipy and matplotlib) took 0.5 to 1 s of every run. Under a profiler or a
+    tracer (coverage), which write their results at exit, the process exits normally.
+    :func:`main` itself returns normally, for use inside other programs and tests.
     """
     code = main()
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        sys.exit(code)
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
