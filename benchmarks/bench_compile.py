@@ -8,7 +8,7 @@ compile time is its own (exclusive) time, without the kernels it called that wer
 inside it. ``flatpilot --help`` is timed as a process.
 
 Run: ``python benchmarks/bench_compile.py [scenario] [--fly-args ...]``; e.g.
-``python benchmarks/bench_compile.py rubble --fly-args --no-animation``.
+``python benchmarks/bench_compile.py rubble --fly-args --animation``.
 """
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ def _child(scenario: str, out: str, fly_args: list[str]) -> None:
     summary = json.loads(buffer.getvalue().strip().splitlines()[-1])
     print(json.dumps({"code": code, "import": t_import, "run": time.perf_counter() - t_start,
                       "timings": summary["timings"], "status": summary["status"],
-                      "compiles": _exclusive_compile_times(recorder.buffer)}))
+                      "compiles": _exclusive_compile_times(recorder.buffer)}), flush=True)
+    os._exit(0)  # as the flatpilot command ends (flatpilot.cli.console): without the interpreter's teardown
 
 
 def _exclusive_compile_times(buffer) -> list:

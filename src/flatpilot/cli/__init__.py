@@ -18,7 +18,7 @@ from contextlib import contextmanager
 
 from flatpilot.cli.common import EXIT_BAD_INPUT, EXIT_MISSION_FAILED, EXIT_OK, add_shared_options, guarded
 
-__all__ = ["main"]
+__all__ = ["main", "console"]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -37,8 +37,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="fly this trajectory JSON (written by flatpilot plan) in the scenario's world instead of planning")
     fly.add_argument("--replay", nargs=2, metavar=("REPORT_DIR", "RUN"),
                      help="fly run RUN of the campaign whose report is REPORT_DIR (flatpilot sweep)")
-    fly.add_argument("--no-animation", dest="animation", action="store_false",
-                     help="write the report without flight.gif / flight.mp4 (faster)")
+    fly.add_argument("--animation", action=argparse.BooleanOptionalAction, default=False,
+                     help="also write flight.gif (and flight.mp4 when ffmpeg is on PATH), the slowest part of the "
+                          "report; index.html animates the flight either way (default: --no-animation)")
     plan = sub.add_parser("plan", parents=[common], help="plan only: write the trajectory JSON and Crazyflie CSV")
     plan.add_argument("scenario", nargs="?", help="a scenario TOML file or a built-in name (default: rubble)")
     for p in (fly, plan):
@@ -269,3 +270,23 @@ def main(argv=None) -> int:
     handler = _COMMANDS.get(args.command) or args.func
     with _memory_limit(args.memory_limit):
         return guarded(handler, args, "flatpilot")
+
+
+def console() -> None:
+    """The ``flatpilot`` command's entry point: :func:`main` on ``sys.argv``, then a quick exit.
+
+    Once the command is done (every file written and closed), standard output and error are
+    flushed and the process ends with :func:`os._exit`: the interpreter's teardown (unloading the
+    compiled kernels, scipy and matplotlib) took 0.5 to 1 s of every run. Under a profiler or a
+    tracer (coverage), which write their results at exit, the process exits normally.
+    :func:`main` itself returns normally, for use inside other programs and tests.
+    """
+    code = main()
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        sys.exit(code)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed or broken pipe: nothing more can be said
+            pass
+    os._exit(code)

@@ -41,7 +41,6 @@ import numpy as np
 from flatpilot.trajectory.basis import hermite_cost, hermite_cost_factor, hermite_inverse
 from flatpilot.errors import SolverError
 from flatpilot.trajectory.certificate import certified
-from flatpilot.trajectory.extended import solve_extended
 from flatpilot.trajectory.problem import WaypointProblem
 from flatpilot.trajectory.stiff import solve_stiff
 
@@ -110,6 +109,8 @@ def solve_banded(problem: WaypointProblem, gradient: bool = False) -> Solution:
         try:
             return solve_stiff(problem, gradient)
         except SolverError:       # float64 cannot reach the optimum: solve in extended precision
+            from flatpilot.trajectory.extended import solve_extended  # (mpmath: imported only when needed)
+
             return solve_extended(problem, gradient)
     return Solution(coeffs, knots, costs, grad if gradient else None)
 
@@ -126,7 +127,7 @@ def _scratch(name: str, size: int, dtype) -> np.ndarray:
     return buf
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _index(fixed, idx_buf):
     """Free-variable index of each knot derivative (-1 when fixed), count, half-bandwidth."""
     M, n = fixed.shape
@@ -152,7 +153,7 @@ def _index(fixed, idx_buf):
     return idx, count, band
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _segment_scale(T, n, pw):
     """``pw[j] = T^j`` for ``j < n``; returns ``T^(1 - 2n)``."""
     pw[0] = 1.0
@@ -161,7 +162,7 @@ def _segment_scale(T, n, pw):
     return T ** (1 - 2 * n)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf):
     M, n = fixed.shape
     dim = values.shape[2]
@@ -191,7 +192,7 @@ def _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf):
     return L, b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _cholesky_banded(L, band, b):
     """In-place lower banded Cholesky ``L[r, j] = A[j + r, j]`` with the forward substitution of
     ``b`` (``L y = b``) in the same sweep; returns 0 or 1 + the failing row."""
@@ -219,7 +220,7 @@ def _cholesky_banded(L, band, b):
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _back_substitute(L, band, b):
     """``L' x = y`` in place."""
     count, dim = b.shape
@@ -233,7 +234,7 @@ def _back_substitute(L, band, b):
             b[j, d] *= inv
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs, grad):
     M, n = fixed.shape
     dim = values.shape[2]
@@ -278,7 +279,7 @@ def _outputs(T, fixed, values, G, Ainv, idx, x, want_grad, coeffs, knots, costs,
             grad[i] = gsum / T[i]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _solve(T, fixed, values, K0, G, Ainv, want_grad, coeffs, knots, costs, grad, band_buf, rhs_buf, idx_buf):
     idx, count, band = _index(fixed, idx_buf)
     L, b = _assemble(T, fixed, values, K0, idx, count, band, band_buf, rhs_buf)
