@@ -129,3 +129,13 @@ def test_guard_kernel_agrees_with_the_world_on_random_points():
 def test_world_must_be_three_dimensional():
     with pytest.raises(InvalidInput, match="world"):
         simulate(QUAD, SO3Controller(P), Hover([0, 0, 1.0]), duration=0.1, world=World(Bounds([0, 0], [1, 1])))
+
+
+def test_gains_unstable_for_the_motor_lag_at_any_step_are_refused_as_such():
+    """The crazyflie's 0.072 s motor lag under the default SE(3) gains is unstable in continuous time:
+    the refusal used to read "largest stable step 0 s ... use dt <= 0"; it now says no step is stable."""
+    quad = Quadrotor(P, motor_dynamics=True)
+    assert largest_stable_step(SE3Controller(P).loop_gains(), P.motor_time_constant) == 0.0
+    with pytest.raises(InvalidInput, match=r"no step is stable for SE3Controller on 'crazyflie'.*0\.072 s") as err:
+        simulate(quad, SE3Controller(P), Hover([0, 0, 1.0]), duration=0.1, dt=1e-4)
+    assert "dt <= 0" not in str(err.value)

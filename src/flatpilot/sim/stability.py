@@ -129,7 +129,8 @@ def check_step(vehicles, controllers, dt) -> None:
     Raises
     ------
     InvalidInput
-        Naming the largest stable step, when ``dt`` is above it for some pair.
+        Naming the largest stable step, when ``dt`` is above it for some pair; saying that no step
+        is, when the loops are unstable even in continuous time (gains too high for the lag).
     """
     from flatpilot.sim.kinds import plant_kind
 
@@ -149,6 +150,11 @@ def check_step(vehicles, controllers, dt) -> None:
             continue
         limit = largest_stable_step(loops, tau)
         name = getattr(getattr(v, "params", None), "name", type(v).__name__)
+        if limit == 0.0:
+            raise InvalidInput(
+                f"dt: no step is stable for {type(c).__name__} on {name!r}: its linearized feedback loops with "
+                f"the motor time constant {tau} s are unstable however small the step (the gains are too high "
+                f"for the lag); lower the controller's gains or fly without motor dynamics")
         raise InvalidInput(
             f"dt: {dt} s is above the largest stable step {limit:.6g} s for {type(c).__name__} on {name!r} "
             f"(linearized feedback loops under RK4 with the command held over the step"
