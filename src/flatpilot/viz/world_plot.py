@@ -108,7 +108,7 @@ def plot_tracking(scene, path=None, *, figsize=None, dpi=110):
     for ax, axes, name in ((top, (0, 1), "top view"), (side, (0, 2), "side view")):
         _draw_plane_view(ax, scene, axes)
         ax.set_title(f"{name} ({'xyz'[axes[0]]}-{'xyz'[axes[1]]})", fontsize=10)
-    if scene["robots"] and len(scene["robots"]) <= LEGEND_ROBOTS:
+    if scene["robots"] and len(scene["robots"]) <= LEGEND_ROBOTS and top.get_legend_handles_labels()[0]:
         top.legend(loc="upper left", fontsize=8, framealpha=0.9)
     fig.suptitle(title, fontsize=11, y=1 - _TITLE_TOP / figsize[1], va="top")
     return _finish(fig, path)
