@@ -48,7 +48,7 @@ import numpy as np
 
 from flatpilot.sim.guards import touches
 from flatpilot.vehicles.layout import PLANT_MIXING_INV
-from flatpilot.vehicles.mixing import allocate_one
+from flatpilot.vehicles.mixing import allocate_one, allocate_to_speeds
 from flatpilot.vehicles.payload import (
     GUARD_CABLE_LENGTH, GUARD_LOAD_RADIUS, LOOP_K_THRUST, LOOP_PAYLOAD_PLANT_DIM, LOOP_SPEED_MAX, LOOP_SPEED_MIN,
     LOOP_THRUST_MAX, LOOP_THRUST_MIN, PAYLOAD_PLANT_DIM, TAUT_TOL, derivative_kernel, step_kernel,
@@ -125,11 +125,8 @@ def actuate_thrusts(command, plant, A_inv, inputs, applied):
 @nb.njit(cache=True, error_model="numpy")
 def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
-    saturated = allocate_one(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], applied)
-    kt, lo, hi = plant[LOOP_K_THRUST], plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX]
-    for i in range(4):
-        inputs[i] = min(max(np.sqrt(max(applied[i], 0.0) / kt), lo), hi)
-    return saturated
+    return allocate_to_speeds(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], plant[LOOP_K_THRUST], plant[LOOP_SPEED_MIN],
+                              plant[LOOP_SPEED_MAX], inputs, applied)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -34,7 +34,7 @@ from flatpilot.vehicles.layout import (
     LOOP_PLANT_DIM, LOOP_SPEED_MAX, LOOP_SPEED_MIN, PLANT_DIM, PLANT_K_THRUST, PLANT_MIXING_INV,
     PLANT_THRUST_MAX, PLANT_THRUST_MIN,
 )
-from flatpilot.vehicles.mixing import allocate_one
+from flatpilot.vehicles.mixing import allocate_one, allocate_to_speeds
 
 __all__ = ["plant_row", "actuator_matrix", "actuate_thrusts", "actuate_speeds", "step_thrusts", "step_speeds", "state_ok",
            "kinematics", "MAX_POSITION", "MAX_SPEED", "MAX_BODY_RATE"]
@@ -79,11 +79,8 @@ def actuate_thrusts(command, plant, A_inv, inputs, applied):
 @nb.njit(cache=True, error_model="numpy")
 def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
-    saturated = allocate_one(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], applied)
-    kt, lo, hi = plant[PLANT_K_THRUST], plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX]
-    for i in range(4):
-        inputs[i] = min(max(np.sqrt(max(applied[i], 0.0) / kt), lo), hi)
-    return saturated
+    return allocate_to_speeds(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], plant[PLANT_K_THRUST], plant[LOOP_SPEED_MIN],
+                              plant[LOOP_SPEED_MAX], inputs, applied)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -153,3 +153,16 @@ def allocate_batch(wrenches, A_inv, f_min, f_max, out, saturated):
     """:func:`allocate_one` over a batch ``(N, 4)``."""
     for n in range(wrenches.shape[0]):
         saturated[n] = allocate_one(wrenches[n], A_inv, f_min, f_max, out[n])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def allocate_to_speeds(wrench, A_inv, f_min, f_max, k_thrust, speed_min, speed_max, speeds, thrusts):
+    """:func:`allocate_one` into ``thrusts`` (4,) (N), and the rotor speeds (rad/s) that give them,
+    ``sqrt(f / k_thrust)`` clipped to ``[speed_min, speed_max]``, into ``speeds`` (4,); returns saturated.
+
+    The input of a plant whose motors follow commanded speeds.
+    """
+    saturated = allocate_one(wrench, A_inv, f_min, f_max, thrusts)
+    for i in range(4):
+        speeds[i] = min(max(np.sqrt(max(thrusts[i], 0.0) / k_thrust), speed_min), speed_max)
+    return saturated
