@@ -18,7 +18,7 @@ def test_c_bounds_are_where_W1_and_W2_stop_being_positive_definite():
     ctrl = SE3Controller(P, **LEE2010_GAINS)
     cert = lee_certificate(ctrl, B=B, psi1=0.5)
     a, m = cert.alpha, P.mass
-    kx, kv, kR, kW = ctrl.gains_vector()
+    kx, kv, kR, kW, _ = ctrl.gains_vector()
     j = np.linalg.eigvalsh(P.inertia)
     c1_pd = 4 * m * kx * kv * (1 - a) / (kv**2 * (1 + a) ** 2 + 4 * m * kx)
     c2_pd = 4 * kW * kR * j[0] ** 2 / (kW**2 * j[-1] + 4 * kR * j[0] ** 2)

@@ -88,6 +88,9 @@ def test_compiled_loop_records_what_the_python_entry_point_computes():
 @pytest.mark.parametrize("value", [0.0, -2.0, np.nan, np.inf])
 @pytest.mark.parametrize("name", SE3Controller.gain_names)
 def test_se3_bad_gain_values_name_the_gain(name, value):
+    if name in SE3Controller.zero_allowed and value == 0.0:
+        assert SE3Controller(CF, **{name: value}).gains_vector()[-1] == 0.0   # the integral switched off
+        return
     with pytest.raises(InvalidInput, match=name):
         SE3Controller(CF, **{name: value})
 
@@ -102,7 +105,7 @@ def test_wrong_shaped_or_signed_gains_name_the_gain(cls, name, value):
 def test_with_gains_vector_checks_the_length():
     with pytest.raises(InvalidInput, match="gains"):
         SE3Controller(CF).with_gains_vector([1.0, 2.0, 3.0])
-    assert SE3Controller(CF).with_gains_vector([1.0, 2.0, 3.0, 4.0]).k_Omega == 4.0
+    assert SE3Controller(CF).with_gains_vector([1.0, 2.0, 3.0, 4.0, 0.5]).k_Omega == 4.0
 
 
 class _Ref:

@@ -32,6 +32,16 @@ def test_untied_axes_and_scalar_gains():
     assert GainSpace.around(SE3Controller(P)).labels == ("k_x", "k_v", "k_R", "k_Omega")
 
 
+def test_a_switched_off_integral_is_tuned_only_when_given_bounds():
+    assert GainSpace.around(SE3Controller(P, k_i=0.1)).labels == ("k_x", "k_v", "k_R", "k_Omega", "k_i")
+    space = GainSpace.around(SE3Controller(P), bounds={"k_i": (0.01, 1.0)})
+    assert space.labels[-1] == "k_i"
+    gains = space.to_gains(np.log([[1.0, 1.0, 1.0, 1.0, 0.5]]))[0]
+    assert gains[-1] == pytest.approx(0.5)
+    with pytest.raises(InvalidInput, match="k_i is 0"):
+        GainSpace.around(SE3Controller(P), names=["k_x", "k_i"])
+
+
 def test_explicit_bounds_in_gain_units():
     space = GainSpace.around(SE3Controller(P), names=["k_x"], bounds={"k_x": (0.1, 2.0)})
     np.testing.assert_allclose(np.exp(space.search_bounds()), [[0.1], [2.0]])

@@ -30,7 +30,8 @@ class QuadController:
     :func:`flatpilot.control.dispatch.register_controller`), ``gain_names`` (the order of
     :meth:`gains_vector`), ``gain_length`` (1 for scalar gains, 3 for per-axis gains), ``needs``
     (the highest reference derivative they use: 2 for acceleration, 4 for snap), the gain fields
-    themselves, and optionally :meth:`default_gains` for gains left ``None``.
+    themselves, optionally ``zero_allowed`` (gains that may be 0, meaning the term is off, such
+    as an integral gain) and :meth:`default_gains` for gains left ``None``.
 
     Parameters
     ----------
@@ -44,6 +45,7 @@ class QuadController:
     gain_names: ClassVar[tuple[str, ...]] = ()
     gain_length: ClassVar[int] = 3
     needs: ClassVar[int] = 2
+    zero_allowed: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self):
         if not isinstance(self.model, QuadrotorParams):
@@ -51,7 +53,10 @@ class QuadController:
         self._fill_and_shape_gains()
         for name in self.gain_names:
             g = check_array(name, getattr(self, name))
-            if np.any(g <= 0):
+            if name in self.zero_allowed:
+                if np.any(g < 0):
+                    raise InvalidInput(f"{name}: gain must be zero (off) or positive, got {g.tolist()}")
+            elif np.any(g <= 0):
                 raise InvalidInput(f"{name}: gains must be positive, got {g.tolist()}")
             object.__setattr__(self, name, g if g.ndim else float(g))
 

@@ -5,7 +5,15 @@ class following the contract in ``docs/develop.md``) with a compiled kernel::
 
     kernel(state (n,), ref (D,), gains (G,), model (P,), out (CONTROL_OUT_DIM,)) -> None
 
-writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`); ``ref`` is one row of the
+writing ``[F, Mx, My, Mz, Psi]`` (:mod:`flatpilot.vehicles.layout`). A kind with internal state
+(an integrator, a filter of its own) registers its width ``memory = W`` and a kernel that also
+takes its per-vehicle memory and the step::
+
+    kernel(state (n,), ref (D,), gains (G,), model (P,), memory (W,), dt, out (CONTROL_OUT_DIM,)) -> None
+
+called once per step at ``t_k`` with the memory it left at ``t_{k-1}`` (zeros at the start),
+which it updates in place; ``dt = 0`` asks for the command alone, with no update (a single
+evaluation, :meth:`~flatpilot.control.QuadController.wrench`). ``ref`` is one row of the
 kind's reference layout, the flat reference ``(18,)`` unless the kind declares its own width
 and the sampler that builds its rows from a reference object. It is registered with one
 line, :func:`register_controller`; the simulator's compiled loop is specialized per kind at
@@ -58,6 +66,7 @@ import numbers
 from dataclasses import dataclass
 
 import numba as nb
+import numpy as np
 from numba import literally, types
 from numba.extending import overload
 
@@ -65,7 +74,7 @@ from flatpilot.errors import InvalidInput
 from flatpilot.vehicles.layout import FLAT_DIM
 
 __all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
-           "call_controller", "controller_batch", "specialized", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
+           "call_controller", "controller_batch", "memory_width", "specialized", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
            "kernel_key"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
@@ -96,6 +105,9 @@ class ControllerKind:
         Builds the rows from a reference object, checking it (:class:`InvalidInput` when it does
         not fit); ``None``: the flat reference ``reference.flat_outputs(t)``, checked by
         :func:`check_reference`.
+    memory : int
+        Width ``W`` of the per-vehicle state the kernel keeps between steps; 0 for a stateless law
+        (the five-argument kernel).
     """
 
     name: str
@@ -105,6 +117,7 @@ class ControllerKind:
     key: int
     width: int = FLAT_DIM
     rows: object = None
+    memory: int = 0
 
 
 _BY_CLASS: dict[type, ControllerKind] = {}
@@ -134,7 +147,8 @@ def kernel_key(name: str, *kernels) -> int:
     return int(digest.hexdigest()[:15], 16) >> 2
 
 
-def register_controller(cls, kernel, *, reads: str = "quadrotor", width: int = FLAT_DIM, rows=None) -> ControllerKind:
+def register_controller(cls, kernel, *, reads: str = "quadrotor", width: int = FLAT_DIM, rows=None,
+                        memory: int = 0) -> ControllerKind:
     """Register ``cls`` (named by its ``kind`` attribute) with its compiled ``kernel``.
 
     Parameters
@@ -150,6 +164,9 @@ def register_controller(cls, kernel, *, reads: str = "quadrotor", width: int = F
     rows : callable, optional
         ``rows(controller, reference, t) -> (K, width)``, the sampler of its rows
         (:class:`ControllerKind`); default the flat reference.
+    memory : int
+        Width of the kernel's per-vehicle memory (default 0: a stateless kernel of five arguments;
+        otherwise the seven-argument kernel of the module docstring).
 
     Returns
     -------
@@ -158,18 +175,20 @@ def register_controller(cls, kernel, *, reads: str = "quadrotor", width: int = F
     Raises
     ------
     InvalidInput
-        When ``kind`` is not a non-empty string, is taken by another class, or ``kernel`` is not
-        a numba-compiled function.
+        When ``kind`` is not a non-empty string, is taken by another class, ``kernel`` is not
+        a numba-compiled function, or ``memory`` is not a non-negative integer.
     """
     name = getattr(cls, "kind", None)
     if not isinstance(name, str) or not name:
         raise InvalidInput(f"kind: {getattr(cls, '__name__', cls)!r} needs a non-empty string class attribute kind")
     if not hasattr(kernel, "py_func"):
         raise InvalidInput(f"kernel: expected a numba-compiled function for {name!r}")
+    if isinstance(memory, bool) or not isinstance(memory, numbers.Integral) or memory < 0:
+        raise InvalidInput(f"memory: expected a non-negative integer width for {name!r}, got {memory!r}")
     for other in _BY_CLASS.values():
         if other.name == name and other.cls is not cls:
             raise InvalidInput(f"kind: {name!r} is already registered for {other.cls.__name__}")
-    kind = ControllerKind(name, cls, kernel, reads, kernel_key(name, kernel), int(width), rows)
+    kind = ControllerKind(name, cls, kernel, reads, kernel_key(name, kernel), int(width), rows, int(memory))
     _BY_CLASS[cls] = kind
     _BY_KEY[kind.key] = kind
     return kind
@@ -226,29 +245,63 @@ def specialized(dispatcher, keys, *args):
     return entry(*keys, *args)
 
 
-def call_controller(key, x, ref, gains, model, out):
-    """Compiled-code entry: the kernel registered under ``key`` (an integer literal) on one vehicle."""
+def call_controller(key, x, ref, gains, model, memory, dt, out):
+    """Compiled-code entry: the kernel registered under ``key`` (an integer literal) on one vehicle.
+
+    ``memory (max(W, 1),)`` and ``dt`` reach only a kernel registered with ``memory = W > 0``.
+    """
     raise NotImplementedError("call_controller runs inside compiled code only")
 
 
 @overload(call_controller)
-def _call_controller(key, x, ref, gains, model, out):
+def _call_controller(key, x, ref, gains, model, memory, dt, out):
     if not isinstance(key, types.IntegerLiteral):
         return None
-    kernel = _BY_KEY[key.literal_value].kernel
+    kind = _BY_KEY[key.literal_value]
+    kernel = kind.kernel
+    if kind.memory:
+        def impl(key, x, ref, gains, model, memory, dt, out):
+            kernel(x, ref, gains, model, memory, dt, out)
+    else:
+        def impl(key, x, ref, gains, model, memory, dt, out):
+            kernel(x, ref, gains, model, out)
 
-    def impl(key, x, ref, gains, model, out):
-        kernel(x, ref, gains, model, out)
+    return impl
+
+
+def memory_width(kind: ControllerKind) -> int:
+    """Columns of the per-vehicle controller memory the loop allocates for ``kind`` (at least 1)."""
+    return max(kind.memory, 1)
+
+
+def fresh_memory(key):
+    """Compiled-code entry: zeroed memory ``(max(W, 1),)`` for the kind registered under ``key``."""
+    raise NotImplementedError("fresh_memory runs inside compiled code only")
+
+
+@overload(fresh_memory)
+def _fresh_memory(key):
+    if not isinstance(key, types.IntegerLiteral):
+        return None
+    width = memory_width(_BY_KEY[key.literal_value])
+
+    def impl(key):
+        return np.zeros(width)
 
     return impl
 
 
 @nb.njit(cache=True, error_model="numpy")
 def controller_batch(key, states, refs, gains, models, out):
-    """The kernel of ``key`` over a batch: ``states`` (N, n), ``refs`` (N, D), ``gains`` (N, G), ``models`` (N, P)."""
+    """The kernel of ``key`` over a batch: ``states`` (N, n), ``refs`` (N, D), ``gains`` (N, G), ``models`` (N, P).
+
+    One evaluation each: a stateful kernel sees zero memory and ``dt = 0`` (no update).
+    """
     literally(key)
+    memory = fresh_memory(key)
     for n in range(states.shape[0]):
-        call_controller(key, states[n], refs[n], gains[n], models[n], out[n])
+        memory[:] = 0.0
+        call_controller(key, states[n], refs[n], gains[n], models[n], memory, 0.0, out[n])
 
 
 def check_reference(controller, reference) -> None:
@@ -302,8 +355,6 @@ def wrench_batch(controllers, states, refs):
     InvalidInput
         For mixed classes, an empty sequence or mismatched lengths and shapes.
     """
-    import numpy as np
-
     from flatpilot.control.base import QuadController
     from flatpilot.errors import check_array
     from flatpilot.vehicles.layout import CONTROL_OUT_DIM, FLAT_DIM, STATE_DIM
@@ -336,7 +387,7 @@ def _register_builtin():
 
     register_controller(HoverPD, hover_pd_kernel)
     register_controller(SO3Controller, so3_kernel)
-    register_controller(SE3Controller, se3_kernel)
+    register_controller(SE3Controller, se3_kernel, memory=3)
     _register_payload()
 
 

@@ -80,7 +80,7 @@ from flatpilot.vehicles.layout import (
 )
 from flatpilot.vehicles.quadrotor import aero_wrench_at, rotmat_of_state
 
-__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "expected_aero_force", "LEE2010_GAINS"]
+__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "expected_aero_force", "LEE2010_GAINS", "INTEGRAL_SHARE"]
 
 #: Lee, Leok & McClamroch (CDC 2010), numerical example: ``k_x = 16 m``, ``k_v = 5.6 m`` with the
 #: paper's ``m = 4.34`` kg (N/m, N s/m), ``k_R = 8.81`` (N m/rad), ``k_Omega = 2.54`` (N m s/rad).
@@ -90,6 +90,8 @@ LEE2010_GAINS = {"k_x": 16.0 * 4.34, "k_v": 5.6 * 4.34, "k_R": 8.81, "k_Omega": 
 _FORCE_TINY = 1e-9
 #: Below this ``|b3d x b1d|`` (sine of the angle), ``b1d`` gives no heading.
 _CROSS_TINY = 1e-3
+#: The integral term's share of the model's weight, per axis: ``|k_i I_j| <= INTEGRAL_SHARE m g``.
+INTEGRAL_SHARE = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,21 +110,31 @@ class SE3Controller(QuadController):
         Attitude gain (N m/rad). Default ``lambda_min(J) * 625`` (25 rad/s on the lightest axis).
     k_Omega : float, optional
         Angular-rate gain (N m s/rad). Default ``lambda_min(J) * 45``.
+    k_i : float, optional
+        Integral gain (N/(m s)) on the position error, default 0: Lee 2010's law, bit for bit.
+        Positive, the desired force also carries ``-k_i I`` with ``I' = e_x`` (m s, world frame;
+        the memory of the kernel), which removes the steady offset a constant disturbance leaves
+        (wind the law does not know, a mass it does not know: ``Delta m g / k_x`` without it).
+        Anti-windup: each component of ``k_i I`` is held within :data:`INTEGRAL_SHARE` of the
+        model's weight, and ``I`` stops growing against that bound. The exact rates use
+        ``I' = e_x`` and ``I'' = e_v`` (zero on a held component).
 
     Examples
     --------
     >>> from flatpilot.vehicles import preset
-    >>> SE3Controller(preset("lee2010"), **LEE2010_GAINS).gains_vector()   # 16 m, 5.6 m, 8.81, 2.54
-    array([69.44 , 24.304,  8.81 ,  2.54 ])
+    >>> SE3Controller(preset("lee2010"), **LEE2010_GAINS).gains_vector()   # 16 m, 5.6 m, 8.81, 2.54, no integral
+    array([69.44 , 24.304,  8.81 ,  2.54 ,  0.   ])
     """
 
     k_x: float | None = None
     k_v: float | None = None
     k_R: float | None = None
     k_Omega: float | None = None
+    k_i: float = 0.0
 
     kind: ClassVar[str] = "se3"
-    gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega")
+    gain_names: ClassVar[tuple[str, ...]] = ("k_x", "k_v", "k_R", "k_Omega", "k_i")
+    zero_allowed: ClassVar[tuple[str, ...]] = ("k_i",)
     gain_length: ClassVar[int] = 1
     needs: ClassVar[int] = 4
 
@@ -161,7 +173,7 @@ class SE3Controller(QuadController):
             raise InvalidInput(f"refs: expected last dimension {FLAT_DIM}, got {r.shape}")
         n = x.shape[0]
         r = np.ascontiguousarray(np.broadcast_to(r, (n, FLAT_DIM)))
-        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, 4)))
+        gains = np.ascontiguousarray(np.broadcast_to(self.gains_vector(), (n, self.gains_vector().size)))
         R_d, W, W1 = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3))
         se3_desired_batch(x, r, gains, self.packed_model(), R_d, W, W1)
         return (R_d[0], W[0], W1[0]) if single else (R_d, W, W1)
@@ -347,7 +359,42 @@ def expected_aero_force(x, ref, A, R, model):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _se3_targets(x, ref, gains, model):
+def _integral_rate(held, e):
+    """``I'`` of one component: the error, or 0 while the component is held at its bound."""
+    return 0.0 if held else e
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _integral_terms(ex, ev, gains, model, memory):
+    """The integral force ``-k_i I`` (N) and its first two derivatives, 3-tuples each."""
+    ki = gains[4]
+    if ki == 0.0:
+        z = (0.0, 0.0, 0.0)
+        return z, z, z
+    bound = INTEGRAL_SHARE * model[PLANT_MASS] * model[PLANT_GRAVITY] / ki
+    held = (abs(memory[0]) >= bound and memory[0] * ex[0] > 0.0, abs(memory[1]) >= bound and memory[1] * ex[1] > 0.0,
+            abs(memory[2]) >= bound and memory[2] * ex[2] > 0.0)
+    F = (-ki * memory[0], -ki * memory[1], -ki * memory[2])
+    F1 = (-ki * _integral_rate(held[0], ex[0]), -ki * _integral_rate(held[1], ex[1]),
+          -ki * _integral_rate(held[2], ex[2]))
+    F2 = (-ki * _integral_rate(held[0], ev[0]), -ki * _integral_rate(held[1], ev[1]),
+          -ki * _integral_rate(held[2], ev[2]))
+    return F, F1, F2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _integrate(x, ref, gains, model, memory, dt):
+    """Advance ``I`` by ``e_x dt`` (forward Euler over the step), each component within its bound."""
+    ki = gains[4]
+    if ki == 0.0 or dt == 0.0:
+        return
+    bound = INTEGRAL_SHARE * model[PLANT_MASS] * model[PLANT_GRAVITY] / ki
+    for i in range(3):
+        memory[i] = min(max(memory[i] + (x[i] - ref[i]) * dt, -bound), bound)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se3_targets(x, ref, gains, model, memory):
     """Thrust (N), attitude ``R`` (9-tuple) and the desired frame with its exact rates."""
     m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
     kx, kv = gains[0], gains[1]
@@ -357,8 +404,9 @@ def _se3_targets(x, ref, gains, model):
     ex = (x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
     ev = (x[3] - ref[3], x[4] - ref[4], x[5] - ref[5])
     ad = (ref[6], ref[7], ref[8])
-    A = (-kx * ex[0] - kv * ev[0] + m * ad[0], -kx * ex[1] - kv * ev[1] + m * ad[1],
-         -kx * ex[2] - kv * ev[2] + m * (g + ad[2]))
+    Fi, Fi1, Fi2 = _integral_terms(ex, ev, gains, model, memory)
+    A = (-kx * ex[0] - kv * ev[0] + m * ad[0] + Fi[0], -kx * ex[1] - kv * ev[1] + m * ad[1] + Fi[1],
+         -kx * ex[2] - kv * ev[2] + m * (g + ad[2]) + Fi[2])
     # drag feed-forward: the rotors also push against the aerodynamic force expected on the path
     D = expected_aero_force(x, ref, A, R, model)
     A = (A[0] - D[0], A[1] - D[1], A[2] - D[2])
@@ -367,24 +415,27 @@ def _se3_targets(x, ref, gains, model):
     b3dot = (w[1] * R[0] - w[0] * R[1], w[1] * R[3] - w[0] * R[4], w[1] * R[6] - w[0] * R[7])
     fm = f / m
     ea = (fm * b3[0] + D[0] / m - ad[0], fm * b3[1] + D[1] / m - ad[1], fm * b3[2] + D[2] / m - g - ad[2])
-    A1 = (-kx * ev[0] - kv * ea[0] + m * ref[9], -kx * ev[1] - kv * ea[1] + m * ref[10],
-          -kx * ev[2] - kv * ea[2] + m * ref[11])
+    A1 = (-kx * ev[0] - kv * ea[0] + m * ref[9] + Fi1[0], -kx * ev[1] - kv * ea[1] + m * ref[10] + Fi1[1],
+          -kx * ev[2] - kv * ea[2] + m * ref[11] + Fi1[2])
     fdot = _dot(A1, b3) + _dot(A, b3dot)
     jerk = _lin(fdot / m, b3, fm, b3dot)
-    A2 = (-kx * ea[0] - kv * (jerk[0] - ref[9]) + m * ref[12], -kx * ea[1] - kv * (jerk[1] - ref[10]) + m * ref[13],
-          -kx * ea[2] - kv * (jerk[2] - ref[11]) + m * ref[14])
+    A2 = (-kx * ea[0] - kv * (jerk[0] - ref[9]) + m * ref[12] + Fi2[0],
+          -kx * ea[1] - kv * (jerk[1] - ref[10]) + m * ref[13] + Fi2[1],
+          -kx * ea[2] - kv * (jerk[2] - ref[11]) + m * ref[14] + Fi2[2])
     d1, d2, d3, W, W1 = desired_attitude(A, A1, A2, ref[15], ref[16], ref[17], R, m * g)
     return f, R, w, d1, d2, d3, W, W1
 
 
 @nb.njit(cache=True, error_model="numpy")
-def se3_kernel(x, ref, gains, model, out):
-    """Compiled :class:`SE3Controller` law; ``gains = [k_x, k_v, k_R, k_Omega]`` (4,).
+def se3_kernel(x, ref, gains, model, memory, dt, out):
+    """Compiled :class:`SE3Controller` law; ``gains = [k_x, k_v, k_R, k_Omega, k_i]`` (5,).
 
-    ``x`` (13,) state, ``ref`` (18,) flat reference, ``model`` (PLANT_DIM,) packed parameters;
-    writes ``[F, Mx, My, Mz, Psi]`` into ``out`` (5,).
+    ``x`` (13,) state, ``ref`` (18,) flat reference, ``model`` (PLANT_DIM,) packed parameters,
+    ``memory`` (3,) the position-error integral ``I`` (m s, world), advanced over ``dt`` (s) after
+    the command (``dt = 0``: no update); writes ``[F, Mx, My, Mz, Psi]`` into ``out`` (5,).
     """
-    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model)
+    f, R, w, d1, d2, d3, W, W1 = _se3_targets(x, ref, gains, model, memory)
+    _integrate(x, ref, gains, model, memory, dt)
     kR = (gains[2], gains[2], gains[2])
     kW = (gains[3], gains[3], gains[3])
     out[0] = f
@@ -394,8 +445,9 @@ def se3_kernel(x, ref, gains, model, out):
 @nb.njit(cache=True, error_model="numpy")
 def se3_desired_batch(states, refs, gains, model, R_d, W_d, W_d1):
     """Desired attitudes ``R_d`` (N, 3, 3) and their exact body rates ``W_d``, ``W_d'`` (N, 3)."""
+    memory = np.zeros(3)
     for n in range(states.shape[0]):
-        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model)
+        _, _, _, d1, d2, d3, W, W1 = _se3_targets(states[n], refs[n], gains[n], model, memory)
         for i in range(3):
             R_d[n, i, 0], R_d[n, i, 1], R_d[n, i, 2] = d1[i], d2[i], d3[i]
             W_d[n, i], W_d1[n, i] = W[i], W1[i]

@@ -21,7 +21,7 @@ repeat the last recorded ones (never NaN).
 Array arguments (N vehicles, n state entries, ``M = steps // stride + 1`` recorded rows):
 ``x0 (N, n)``; ``refs (R, steps + 1, D)`` with ``ref_index (N,)`` (``D`` the controller kind's
 reference width: 18 for the flat reference); ``gains (N, G)``;
-``models (N, P)``; ``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
+``models (N, P)``; ``ctrl_memory (N, W)`` the controller kind's memory (updated in place); ``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
 place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)`` (force: the plant
 kind's ``force_dim``); ``limits (N, 3 + K)`` ``[floor z, tracking limit, body radius]`` then the
 plant kind's guard row (its ``collides`` reads it); the packed world (:func:`flatpilot.sim.guards.pack_world`).
@@ -169,8 +169,8 @@ def _start(v, x0, inputs, status, end_step, saturated_steps, steps, x):
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_index, gains, models, plants,
-                    actuators, est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
+def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_index, gains, models, ctrl_memory,
+                    plants, actuators, est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
                     noise, noise_index, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds,
                     dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                     status, end_step, saturated_steps, end_kinematics):
@@ -180,18 +180,18 @@ def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_inde
     literally(controller_key)
     for vehicle in nb.prange(x0.shape[0]):
         v = np.int64(vehicle)  # one integer type: the prange index is uint64 in the parallel body only
-        _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v], plants[v],
-                 actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
+        _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v],
+                 ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
                  noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
                  world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                  status, end_step, saturated_steps, end_kinematics)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, plant, actuator, est_params_v,
-             est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes, world_faces,
-             world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
-             status, end_step, saturated_steps, end_kinematics):
+def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, ctrl_memory_v, plant, actuator,
+             est_params_v, est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes,
+             world_faces, world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out,
+             estimates_out, status, end_step, saturated_steps, end_kinematics):
     """The closed loop of vehicle ``v``; writes its rows of the outputs."""
     n = x0.shape[1]
     x = np.empty(n)
@@ -208,7 +208,7 @@ def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, mo
                                _row(noise_v, k), dt, stride, states_out, control_out, applied_out, estimates_out,
                                status, end_step, meas):
             break
-        call_controller(controller_key, meas, ref_v[k], gains_v, model_v, ctrl)
+        call_controller(controller_key, meas, ref_v[k], gains_v, model_v, ctrl_memory_v, dt, ctrl)
         if not _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, _row(wind_v, k), _row(force_v, k),
                               _row(torque_v, k), dt, steps, stride, control_out, applied_out, status, end_step,
                               saturated_steps, x_next, work):

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flatpilot.control.dispatch import registered_controllers, specialized
+from flatpilot.control.dispatch import memory_width, registered_controllers, specialized
 from flatpilot.control.payload import CableController, PayloadSE3Controller, controller_rows
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim.closed_loop import run_closed_loop
@@ -236,7 +236,7 @@ def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrus
     loop_plant[:PAYLOAD_PLANT_DIM] = plant
     loop_plant[LOOP_THRUST_MIN], loop_plant[LOOP_THRUST_MAX], loop_plant[LOOP_K_THRUST] = f_min, f_max, k_thrust
     loop_plant[LOOP_SPEED_MIN], loop_plant[LOOP_SPEED_MAX] = 0.0, np.inf
-    each = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + np.shape(a)))  # noqa: E731
+    each = lambda a: np.array(np.broadcast_to(a, (n,) + np.shape(a)), order="C")  # noqa: E731  (writable: one loop type)
     force = np.ascontiguousarray(np.concatenate([fq, fl], axis=1).reshape(n, 1, FORCE_DIM))
     index = np.arange(n, dtype=np.int64)
     limits = np.tile([-np.inf, np.inf, 0.0, 0.0, 0.0], (n, 1))
@@ -247,7 +247,7 @@ def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrus
     end_step = np.empty(n, dtype=np.int64)
     specialized(run_closed_loop, (plant_kind.key, measured.key, control_kind.key),
                 np.ascontiguousarray(x0), np.ascontiguousarray(rows)[None], np.zeros(n, dtype=np.int64),
-                np.ascontiguousarray(gains), each(model), each(loop_plant), each(A_inv), np.zeros((n, 1)),
+                np.ascontiguousarray(gains), each(model), np.zeros((n, memory_width(control_kind))), each(loop_plant), each(A_inv), np.zeros((n, 1)),
                 np.zeros((n, 1)), np.ascontiguousarray(wind.reshape(n, 1, 3)), index, force, index,
                 np.ascontiguousarray(tq.reshape(n, 1, 3)), index, np.zeros((1, 1, 13)), np.zeros(n, dtype=np.int64),
                 limits, *empty_world(), dt, steps, every, states_v, control_v, applied, np.empty((n, 1, dim)),

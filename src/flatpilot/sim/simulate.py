@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.control.dispatch import check_reference, controller_kind, specialized
+from flatpilot.control.dispatch import check_reference, controller_kind, memory_width, specialized
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, run_closed_loop,
                                        start_batch)
@@ -305,7 +305,8 @@ class _Flight:
     def __init__(self, plant, estimate, estimator, vehicles, refs, ref_index, x0, dist, limits, world, dt, steps,
                  stride, plant_rows=None):
         n, dim = x0.shape
-        take = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,) + a.shape[1:]))  # noqa: E731
+        # a writable copy: a read-only view (one vehicle) would type a second specialization of the loop
+        take = lambda a: np.array(np.broadcast_to(a, (n,) + a.shape[1:]), order="C")  # noqa: E731
         self.take = take
         self.plant, self.estimate = plant, estimate
         self.refs, self.ref_index, self.x0, self.dist, self.limits, self.world = refs, ref_index, x0, dist, limits, world
@@ -332,9 +333,10 @@ class _Flight:
         """The whole flight in the compiled loop (``gain_rows`` (N, G) in place of the controllers' gains)."""
         gains = self.take(np.stack([c.gains_vector() for c in controllers])) if gain_rows is None else gain_rows
         models = self.take(np.stack(_packed_models(controllers)))
+        self.ctrl_memory = np.zeros((self.x0.shape[0], memory_width(control)))
         specialized(
             run_closed_loop, (self.plant.key, self.estimate.key, control.key), self.x0, self.refs, self.ref_index, gains, models,
-            self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
+            self.ctrl_memory, self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
             self.dt, self.steps, self.stride, self.states, self.control, self.applied, self.estimates,
             self.status, self.end_step, self.sat, self.end_kinematics)
 

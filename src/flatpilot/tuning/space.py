@@ -66,7 +66,8 @@ class GainSpace:
         ----------
         template : QuadController
         names : sequence of str, optional
-            Gains to tune (default: all of ``template.gain_names``).
+            Gains to tune (default: all of ``template.gain_names`` but those switched off, a
+        ``zero_allowed`` gain at 0, unless ``bounds`` names them).
         bounds : dict, optional
             ``{name: (low, high)}`` in gain units, each a number or one per component; overrides
             the default ``[g / spread, g * spread]`` of that gain.
@@ -151,14 +152,19 @@ class GainSpace:
 
 
 def _chosen_names(template, names, bounds):
+    """The tuned gains in ``gain_names`` order; by default every gain that is not switched off (0)."""
     known = template.gain_names
-    chosen = known if names is None else tuple(names)
+    off = {n for n in template.zero_allowed if not np.any(np.asarray(getattr(template, n)) > 0)}
+    chosen = tuple(n for n in known if n not in off or n in (bounds or {})) if names is None else tuple(names)
     if not chosen:
         raise InvalidInput("gains: no gain selected for tuning")
     for name in list(chosen) + list(bounds or {}):
         if name not in known:
             raise InvalidInput(f"gains: unknown gain {name!r} for {type(template).__name__} "
                                f"(expected {', '.join(known)})")
+    for name in chosen:
+        if name in off and name not in (bounds or {}):
+            raise InvalidInput(f"gains: {name} is 0 (off) in {type(template).__name__}; tune it with bounds for it")
     return tuple(n for n in known if n in chosen)
 
 
