@@ -74,7 +74,7 @@ from flatpilot.errors import InvalidInput
 from flatpilot.vehicles.layout import FLAT_DIM
 
 __all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
-           "call_controller", "controller_batch", "memory_width", "specialized", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
+           "call_controller", "controller_batch", "memory_width", "specialized", "specialized_entry", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
            "kernel_key"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
@@ -238,11 +238,26 @@ def specialized(dispatcher, keys, *args):
     *args
         The remaining arguments.
     """
+    return specialized_entry(dispatcher, keys, *args)(*keys, *args)
+
+
+def specialized_entry(dispatcher, keys, *args):
+    """The compiled entry :func:`specialized` calls, for arguments typed as ``args``: call it as ``entry(*keys, *args)``.
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        A compiled function whose leading ``len(keys)`` arguments are integer-literal keys.
+    keys : tuple of int
+        The keys.
+    *args
+        Arguments of the types the entry will be called with.
+    """
     sig = tuple(types.literal(k) for k in keys) + tuple(nb.typeof(a) for a in args)
     entry = _ENTRIES.get((dispatcher, sig))
     if entry is None:
         entry = _ENTRIES[(dispatcher, sig)] = dispatcher.compile(sig)
-    return entry(*keys, *args)
+    return entry
 
 
 def call_controller(key, x, ref, gains, model, memory, dt, out):

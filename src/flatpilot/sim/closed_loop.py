@@ -33,16 +33,18 @@ only when it has ``M`` rows), ``status``, ``end_step``, ``saturated_steps`` ``(N
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numba as nb
 import numpy as np
 from numba import literally
 
-from flatpilot.control.dispatch import call_controller
+from flatpilot.control.dispatch import call_controller, specialized_entry
 from flatpilot.sim.kinds import (call_actuate, call_collides, call_estimate, call_kinematics, call_state_ok,
                                  call_step)
 from flatpilot.sim.result import ExitStatus
 
-__all__ = ["run_closed_loop", "before_control_batch", "after_control_batch"]
+__all__ = ["run_closed_loop", "fly_batch", "before_control_batch", "after_control_batch"]
 
 _COMPLETE, _COLLIDED, _DIVERGED = int(ExitStatus.COMPLETE), int(ExitStatus.COLLIDED), int(ExitStatus.DIVERGED)
 _NONFINITE, _CRASHED, _LOST = int(ExitStatus.NONFINITE_COMMAND), int(ExitStatus.CRASHED), int(ExitStatus.LOST_TRACK)
@@ -168,18 +170,56 @@ def _start(v, x0, inputs, status, end_step, saturated_steps, steps, x):
     saturated_steps[v] = 0
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_closed_loop(plant_key, estimator_key, controller_key, x0, refs, ref_index, gains, models, ctrl_memory,
-                    plants, actuators, est_params, est_memory, wind, wind_index, force, force_index, torque, torque_index,
-                    noise, noise_index, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds,
-                    dt, steps, stride, states_out, control_out, applied_out, estimates_out,
+def fly_batch(keys, n, *args):
+    """Run :func:`run_closed_loop` for vehicles ``0..n-1`` on numba's thread count, in chunks of vehicles.
+
+    One serial, GIL-free specialization serves every batch size (a ``prange`` loop would compile a
+    second, parallel body: seconds of every first run); threads take chunks of vehicles, each
+    vehicle writing only its own rows.
+
+    Parameters
+    ----------
+    keys : tuple of int
+        The (plant, estimator, controller) kind keys.
+    n : int
+        Number of vehicles.
+    *args
+        The arguments of :func:`run_closed_loop` after ``first, last`` (module docstring).
+    """
+    entry = specialized_entry(run_closed_loop, keys, 0, n, *args)
+    workers = min(nb.get_num_threads(), n)
+    if workers <= 1:
+        entry(*keys, 0, n, *args)
+        return
+    bounds = np.linspace(0, n, min(n, _CHUNKS_PER_THREAD * workers) + 1).astype(np.int64)
+    chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    list(_pool(workers).map(lambda chunk: entry(*keys, chunk[0], chunk[1], *args), chunks))
+
+
+#: Chunks of vehicles per thread: vehicles that stop early leave a thread idle less often.
+_CHUNKS_PER_THREAD = 4
+_POOLS: dict = {}
+
+
+def _pool(workers):
+    """A process-wide thread pool of ``workers`` threads (created once per size)."""
+    pool = _POOLS.get(workers)
+    if pool is None:
+        pool = _POOLS[workers] = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="flatpilot-loop")
+    return pool
+
+
+@nb.njit(cache=True, error_model="numpy", nogil=True)
+def run_closed_loop(plant_key, estimator_key, controller_key, first, last, x0, refs, ref_index, gains, models,
+                    ctrl_memory, plants, actuators, est_params, est_memory, wind, wind_index, force, force_index, torque,
+                    torque_index, noise, noise_index, limits, world_boxes, world_planes, world_faces, world_hulls,
+                    world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                     status, end_step, saturated_steps, end_kinematics):
-    """Run ``steps`` steps for every vehicle, in parallel over vehicles (shapes in the module docstring)."""
+    """Run ``steps`` steps for vehicles ``first .. last - 1`` (shapes in the module docstring), without the GIL."""
     literally(plant_key)
     literally(estimator_key)
     literally(controller_key)
-    for vehicle in nb.prange(x0.shape[0]):
-        v = np.int64(vehicle)  # one integer type: the prange index is uint64 in the parallel body only
+    for v in range(first, last):
         _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v],
                  ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
                  noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,

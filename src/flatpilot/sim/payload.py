@@ -36,10 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flatpilot.control.dispatch import memory_width, registered_controllers, specialized
+from flatpilot.control.dispatch import memory_width, registered_controllers
 from flatpilot.control.payload import CableController, PayloadSE3Controller, controller_rows
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.sim.closed_loop import run_closed_loop
+from flatpilot.sim.closed_loop import fly_batch
 from flatpilot.sim.guards import empty_world
 from flatpilot.sim.kinds import Measured, estimator_kind, registered_plants
 from flatpilot.sim.payload_plant import FORCE_DIM, tension_history
@@ -245,13 +245,13 @@ def fly_kernel(kind, x0, rows, gains, model, plant, A_inv, f_min, f_max, k_thrus
     control_v = np.empty((n, M, CONTROL_OUT_DIM))
     applied = np.empty((n, M, 4))
     end_step = np.empty(n, dtype=np.int64)
-    specialized(run_closed_loop, (plant_kind.key, measured.key, control_kind.key),
-                np.ascontiguousarray(x0), np.ascontiguousarray(rows)[None], np.zeros(n, dtype=np.int64),
-                np.ascontiguousarray(gains), each(model), np.zeros((n, memory_width(control_kind))), each(loop_plant), each(A_inv), np.zeros((n, 1)),
-                np.zeros((n, 1)), np.ascontiguousarray(wind.reshape(n, 1, 3)), index, force, index,
-                np.ascontiguousarray(tq.reshape(n, 1, 3)), index, np.zeros((1, 1, 13)), np.zeros(n, dtype=np.int64),
-                limits, *empty_world(), dt, steps, every, states_v, control_v, applied, np.empty((n, 1, dim)),
-                status, end_step, np.empty(n, dtype=np.int64), np.empty((n, 6)))
+    fly_batch((plant_kind.key, measured.key, control_kind.key), n,
+              np.ascontiguousarray(x0), np.ascontiguousarray(rows)[None], np.zeros(n, dtype=np.int64),
+              np.ascontiguousarray(gains), each(model), np.zeros((n, memory_width(control_kind))), each(loop_plant),
+              each(A_inv), np.zeros((n, 1)), np.zeros((n, 1)), np.ascontiguousarray(wind.reshape(n, 1, 3)), index,
+              force, index, np.ascontiguousarray(tq.reshape(n, 1, 3)), index, np.zeros((1, 1, 13)),
+              np.zeros(n, dtype=np.int64), limits, *empty_world(), dt, steps, every, states_v, control_v, applied,
+              np.empty((n, 1, dim)), status, end_step, np.empty(n, dtype=np.int64), np.empty((n, 6)))
     states[:] = states_v.swapaxes(0, 1)
     control[:] = control_v.swapaxes(0, 1)
     for v in range(n):

@@ -31,7 +31,7 @@ import numpy as np
 from flatpilot.control.base import QuadController
 from flatpilot.control.dispatch import check_reference, controller_kind, memory_width, specialized
 from flatpilot.errors import InvalidInput, check_array, check_positive
-from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, run_closed_loop,
+from flatpilot.sim.closed_loop import (after_control_batch, before_control_batch, finish_batch, fly_batch,
                                        start_batch)
 from flatpilot.sim.disturbances import Disturbances
 from flatpilot.sim.guards import pack_world
@@ -334,9 +334,9 @@ class _Flight:
         gains = self.take(np.stack([c.gains_vector() for c in controllers])) if gain_rows is None else gain_rows
         models = self.take(np.stack(_packed_models(controllers)))
         self.ctrl_memory = np.zeros((self.x0.shape[0], memory_width(control)))
-        specialized(
-            run_closed_loop, (self.plant.key, self.estimate.key, control.key), self.x0, self.refs, self.ref_index, gains, models,
-            self.ctrl_memory, self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
+        fly_batch(
+            (self.plant.key, self.estimate.key, control.key), self.x0.shape[0], self.x0, self.refs, self.ref_index, gains,
+            models, self.ctrl_memory, self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
             self.dt, self.steps, self.stride, self.states, self.control, self.applied, self.estimates,
             self.status, self.end_step, self.sat, self.end_kinematics)
 
