@@ -121,7 +121,7 @@ def _cmd_fly(args) -> int:
 
         given = Trajectory.load(args.trajectory)
     _say(args, f"flying {scenario.name}: {scenario.description}")
-    report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given)
+    report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given, warmup=True)
     out = write_report(report, target, scenario_text=text, animation=args.animation)
     if args.json:
         print(json.dumps(summary_of(report)))

@@ -268,7 +268,7 @@ def call_controller(key, x, ref, gains, model, memory, dt, out):
     raise NotImplementedError("call_controller runs inside compiled code only")
 
 
-@overload(call_controller)
+@overload(call_controller, inline="always")
 def _call_controller(key, x, ref, gains, model, memory, dt, out):
     if not isinstance(key, types.IntegerLiteral):
         return None

@@ -396,7 +396,7 @@ def _plan_into(report, stages):
     return params
 
 
-def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
+def fly(scenario, *, progress: bool = False, trajectory=None, warmup: bool = False) -> FlightReport:
     """Plan and fly ``scenario``; see the module docstring for the stages.
 
     Parameters
@@ -408,6 +408,9 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
         Fly this trajectory (say, one ``flatpilot plan`` wrote) in the scenario's world instead of
         planning; it must start at the mission's start (within 1 cm). Its last segment is taken
         as the landing descent when the mission lands.
+    warmup : bool
+        Compile the flight's loop in a second process while this one plans, when it is not in
+        numba's cache yet (:mod:`flatpilot.scenario.warmup`; what ``flatpilot fly`` does).
 
     Returns
     -------
@@ -424,6 +427,11 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
     """
     report = FlightReport(scenario)
     stages = _Stages(report, progress)
+    warm = None
+    if warmup:
+        from flatpilot.scenario.warmup import start_warmup
+
+        warm = start_warmup(scenario)
     try:
         if scenario.robot in ("unicycle", "car"):
             from flatpilot.scenario.ground import fly_ground
@@ -439,8 +447,12 @@ def fly(scenario, *, progress: bool = False, trajectory=None) -> FlightReport:
             return fly_payload(report, stages)
         params = _plan_into(report, stages) if trajectory is None else _given_trajectory(report, stages, trajectory)
         if report.trajectory is not None:
+            if warm is not None:
+                warm.wait()
             _fly_into(report, stages, params)
     finally:
+        if warm is not None:
+            warm.stop()
         stages.close()
     return report
 
@@ -466,17 +478,12 @@ def _given_trajectory(report, stages, trajectory):
 def _fly_into(report, stages, params):
     from flatpilot.scenario.checks import check_flight_memory
     from flatpilot.sim import simulate
-    from flatpilot.vehicles import Quadrotor
 
     s = report.scenario
     with stages.stage("simulate"):
-        plant = params if s.disturbances.drag is None else params.replace(drag_coefficients=np.array(s.disturbances.drag))
-        vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
-        controller = build_controller(s.controller, params)
         traj = report.trajectory
         check_flight_memory(traj.duration + s.simulation.settle_time, s.simulation.dt)
-        x0 = vehicle.hover_state(np.array(s.mission.start), yaw=float(traj.flat_outputs(np.zeros(1))[0, 15]))
-        disturbances = build_disturbances(s.disturbances, s.seed)
+        vehicle, controller, x0, disturbances = flight_setup(s, params, float(traj.flat_outputs(np.zeros(1))[0, 15]))
         if s.estimation.filter == "none":
             report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
                                      dt=s.simulation.dt, initial_state=x0, disturbances=disturbances)
@@ -489,6 +496,26 @@ def _fly_into(report, stages, params):
             report.metrics.update(estimation_rmse=report.estimation.estimation_rmse(),
                                   nees_mean=report.estimation.nees_mean(),
                                   tracking_rmse=report.metrics["position_rmse"])
+
+
+def flight_setup(scenario, params, yaw):
+    """What the scenario flies: ``(vehicle, controller, initial state (13,), disturbances)``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    params : QuadrotorParams
+        The vehicle's parameters (:func:`build_vehicle`); the scenario's body drag is added.
+    yaw : float
+        Heading (rad) of the hover at the mission's start the flight begins in.
+    """
+    from flatpilot.vehicles import Quadrotor
+
+    s = scenario
+    plant = params if s.disturbances.drag is None else params.replace(drag_coefficients=np.array(s.disturbances.drag))
+    vehicle = Quadrotor(plant, motor_dynamics=s.vehicle.motor_dynamics)
+    x0 = vehicle.hover_state(np.array(s.mission.start), yaw=yaw)
+    return vehicle, build_controller(s.controller, params), x0, build_disturbances(s.disturbances, s.seed)
 
 
 def _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances):

@@ -51,13 +51,13 @@ _NONFINITE, _CRASHED, _LOST = int(ExitStatus.NONFINITE_COMMAND), int(ExitStatus.
 _GOING = -1
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _row(arr, k):
     """Row ``k`` of a per-step disturbance array, or row 0 when the array is constant in time."""
     return arr[k] if arr.shape[0] > 1 else arr[0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds):
     """The status a guard gives the state ``x`` against the reference row, or ``_GOING``."""
     px, py, pz, _, _, _ = call_kinematics(plant_key, x)
@@ -71,7 +71,7 @@ def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds):
     return _GOING
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _keep_previous(v, row, control_out, applied_out):
     """The row of a step whose command is not kept holds the last valid command."""
     for i in range(control_out.shape[2]):
@@ -80,7 +80,7 @@ def _keep_previous(v, row, control_out, applied_out):
         applied_out[v, row, i] = applied_out[v, row - 1, i] if row > 0 else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _before_control(plant_key, estimator_key, v, k, x, ref, limits, world_boxes, world_planes, world_faces,
                     world_hulls, world_bounds, est_params, est_memory, inputs, noise_row, dt, stride,
                     states_out, control_out, applied_out, estimates_out, status, end_step, meas):
@@ -104,7 +104,7 @@ def _before_control(plant_key, estimator_key, v, k, x, ref, limits, world_boxes,
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, wind_row, force_row, torque_row, dt,
                    steps, stride, control_out, applied_out, status, end_step, saturated_steps, x_next, work):
     """Steps 3-4 for vehicle ``v`` given its command ``ctrl``; False when it stopped or finished.
@@ -139,7 +139,7 @@ def _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, w
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _finish(plant_key, v, x, stride, states_out, control_out, applied_out, estimates_out, end_step,
             end_kinematics):
     """Repeat the last recorded row to the end; the end kinematics from the last valid state."""
@@ -159,7 +159,7 @@ def _finish(plant_key, v, x, stride, states_out, control_out, applied_out, estim
         end_kinematics[v, i] = kin[i]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _start(v, x0, inputs, status, end_step, saturated_steps, steps, x):
     for i in range(x.shape[0]):
         x[i] = x0[v, i]

@@ -282,7 +282,7 @@ def _kernel(key, role):
     return getattr(_BY_KEY[key.literal_value], role)
 
 
-@overload(call_actuate)
+@overload(call_actuate, inline="always")
 def _actuate(key, command, plant, actuator, inputs, applied):
     kernel = _kernel(key, "actuate")
     if kernel is None:
@@ -290,7 +290,7 @@ def _actuate(key, command, plant, actuator, inputs, applied):
     return lambda key, command, plant, actuator, inputs, applied: kernel(command, plant, actuator, inputs, applied)
 
 
-@overload(call_step)
+@overload(call_step, inline="always")
 def _step(key, x, inputs, plant, wind, force, torque, dt, out, work):
     kernel = _kernel(key, "step")
     if kernel is None:
@@ -302,7 +302,7 @@ def _step(key, x, inputs, plant, wind, force, torque, dt, out, work):
     return impl
 
 
-@overload(call_state_ok)
+@overload(call_state_ok, inline="always")
 def _state_ok(key, x):
     kernel = _kernel(key, "state_ok")
     if kernel is None:
@@ -310,7 +310,7 @@ def _state_ok(key, x):
     return lambda key, x: kernel(x)
 
 
-@overload(call_kinematics)
+@overload(call_kinematics, inline="always")
 def _kinematics(key, x):
     kernel = _kernel(key, "kinematics")
     if kernel is None:
@@ -318,7 +318,7 @@ def _kinematics(key, x):
     return lambda key, x: kernel(x)
 
 
-@overload(call_collides)
+@overload(call_collides, inline="always")
 def _collides(key, x, limits, boxes, planes, faces, hulls, bounds):
     kernel = _kernel(key, "collides")
     if kernel is None:
@@ -327,7 +327,7 @@ def _collides(key, x, limits, boxes, planes, faces, hulls, bounds):
                                                                              hulls, bounds)
 
 
-@overload(call_estimate)
+@overload(call_estimate, inline="always")
 def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
     kernel = _kernel(key, "kernel")
     if kernel is None:

@@ -1,0 +1,42 @@
+"""The first-run warm-up: a second process compiles exactly the loop the flight then loads."""
+
+import os
+import subprocess
+import sys
+
+from flatpilot.scenario import builtin_scenario
+from flatpilot.scenario.warmup import _kind_keys, loop_is_cached, start_warmup, warm_flight
+
+FLY_AND_COUNT = """
+from flatpilot.scenario import builtin_scenario
+from flatpilot.scenario.pipeline import fly
+from flatpilot.sim.closed_loop import run_closed_loop
+
+report = fly(builtin_scenario("rubble"))
+print(bool(report), sum(run_closed_loop.stats.cache_hits.values()), sum(run_closed_loop.stats.cache_misses.values()))
+"""
+
+
+def test_the_warm_flight_compiles_the_loop_the_mission_flies(tmp_path):
+    """Warm in one process, fly in another with the same (private) cache: the flight compiles no loop."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    warm = "import pickle, sys; from flatpilot.scenario import builtin_scenario; sys.stdout.buffer.write(pickle.dumps(builtin_scenario('rubble')))"
+    scenario = subprocess.run([sys.executable, "-c", warm], capture_output=True, check=True).stdout
+    subprocess.run([sys.executable, "-m", "flatpilot.scenario.warmup"], input=scenario, env=env, check=True,
+                   capture_output=True, timeout=600)
+    out = subprocess.run([sys.executable, "-c", FLY_AND_COUNT], env=env, capture_output=True, text=True, check=True,
+                         timeout=600)
+    assert out.stdout.split() == ["True", "1", "0"]
+
+
+def test_a_cached_loop_is_seen_and_not_warmed_again():
+    scenario = builtin_scenario("rubble")
+    warm_flight(scenario)                                  # this process compiles (or loads) the loop
+    assert loop_is_cached(_kind_keys(scenario))
+    assert not loop_is_cached((1, 2, 3))
+    assert start_warmup(scenario) is None
+
+
+def test_scenarios_that_fly_other_loops_are_not_warmed():
+    for name in ("warehouse-car", "payload", "rubble-ekf"):
+        assert start_warmup(builtin_scenario(name)) is None
