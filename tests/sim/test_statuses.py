@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from flatpilot.control import HoverPD, SE3Controller, SO3Controller
 from flatpilot.errors import InvalidInput
 from flatpilot.sim import Disturbances, ExitStatus, Hover, Impulse, simulate
 from flatpilot.sim.guards import pack_world, touches
+from flatpilot.sim.kinds import centre_sphere_free_distance
 from flatpilot.sim.stability import largest_stable_step, spectral_radius
 from flatpilot.trajectory import Circle
 from flatpilot.vehicles import Quadrotor, preset
@@ -139,3 +141,46 @@ def test_gains_unstable_for_the_motor_lag_at_any_step_are_refused_as_such():
     with pytest.raises(InvalidInput, match=r"no step is stable for SE3Controller on 'crazyflie'.*0\.072 s") as err:
         simulate(quad, SE3Controller(P), Hover([0, 0, 1.0]), duration=0.1, dt=1e-4)
     assert "dt <= 0" not in str(err.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), radius=st.floats(0.05, 0.5))
+def test_the_guard_skips_only_inside_the_free_ball(seed, radius):
+    """Within ``free_distance`` of a point the sphere touches nothing: every skipped world check would be free."""
+    rng = np.random.default_rng(seed)
+    slab = Polytope.from_points(rng.uniform(0, 3, (8, 3)))
+    world = World(Bounds([-2, -2, 0], [4, 4, 4]), [Box(*np.sort(rng.uniform(-1, 3, (2, 3)), axis=0)), slab])
+    packed = pack_world(world)
+    limits = np.array([0.0, np.inf, radius])
+    for p0 in rng.uniform([-2, -2, 0.5], [4, 4, 4], (40, 3)):
+        free = centre_sphere_free_distance(p0, limits, *packed)
+        if free <= 0.0:
+            assert touches(*p0, radius, *packed) or free > -1e-6     # a touch, or a graze at the rounding margin
+            continue
+        steps = rng.normal(size=(20, 3))
+        steps *= (free * rng.uniform(0.0, 1.0, 20) / np.linalg.norm(steps, axis=1))[:, None]
+        assert not any(touches(*(p0 + d), radius, *packed) for d in steps)
+        edge = p0 + steps[0] / np.linalg.norm(steps[0]) * (free + radius + 1e-6)   # just outside: it may touch
+        assert np.isfinite(edge).all()
+
+
+def test_skipped_world_checks_change_no_status_or_step_on_a_crowded_flight():
+    """Forty vehicles through a cluttered world, every step recorded: each stops COLLIDED exactly at its first
+    touching state, and the others never touch (so no skipped check hid a contact)."""
+    rng = np.random.default_rng(11)
+    boxes = [Box(c - 0.3, c + 0.3) for c in rng.uniform([0.5, -2, 0.3], [3.5, 2, 2.2], (14, 3))]
+    world = World(Bounds([-1, -3, 0], [5, 3, 3]), boxes)
+    goals = [Hover(g) for g in rng.uniform([3.5, -2, 0.8], [4.5, 2, 2.0], (40, 3))]
+    x0 = np.stack([QUAD.hover_state(p) for p in rng.uniform([-0.8, -2, 0.8], [0.0, 2, 2.0], (40, 3))])
+    res = simulate(QUAD, SE3Controller(P), goals, duration=4.0, initial_state=x0, world=world, track_limit=None)
+    r = 1.5 * P.arm_length
+    packed = pack_world(world)
+    status = np.array(res.status)
+    assert 5 < (status == ExitStatus.COLLIDED).sum() < 40
+    for i in range(40):
+        k_end = int(round(res.end_time[i] / res.dt))
+        hits = [k for k in range(k_end + 1) if touches(*res.states_batch[k, i, :3], r, *packed)]
+        if status[i] == ExitStatus.COLLIDED:
+            assert hits == [k_end]
+        else:
+            assert hits == []

@@ -40,8 +40,8 @@ import numpy as np
 from numba import literally
 
 from flatpilot.control.dispatch import call_controller, specialized_entry
-from flatpilot.sim.kinds import (call_actuate, call_collides, call_estimate, call_kinematics, call_state_ok,
-                                 call_step)
+from flatpilot.sim.kinds import (call_actuate, call_collides, call_estimate, call_free_distance, call_kinematics,
+                                 call_state_ok, call_step)
 from flatpilot.sim.result import ExitStatus
 
 __all__ = ["run_closed_loop", "fly_batch", "before_control_batch", "after_control_batch"]
@@ -58,16 +58,26 @@ def _row(arr, k):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds):
-    """The status a guard gives the state ``x`` against the reference row, or ``_GOING``."""
+def _guard(plant_key, x, ref, limits, boxes, planes, faces, hulls, bounds, free):
+    """The status a guard gives the state ``x`` against the reference row, or ``_GOING``.
+
+    ``free (4,)`` is the vehicle's world-guard memory: a point and the distance the tracked point
+    may move from it with no body touching (the plant kind's ``free_distance``; negative: none).
+    Inside that ball the world check is skipped, exactly: the skipped checks would all be free.
+    """
     px, py, pz, _, _, _ = call_kinematics(plant_key, x)
     if pz < limits[0]:
         return _CRASHED
     ex, ey, ez = px - ref[0], py - ref[1], pz - ref[2]
     if ex * ex + ey * ey + ez * ez > limits[1] * limits[1]:
         return _LOST
+    dx, dy, dz = px - free[0], py - free[1], pz - free[2]
+    if free[3] > 0.0 and dx * dx + dy * dy + dz * dz < free[3] * free[3]:
+        return _GOING
     if call_collides(plant_key, x, limits, boxes, planes, faces, hulls, bounds):
         return _COLLIDED
+    free[0], free[1], free[2] = px, py, pz
+    free[3] = call_free_distance(plant_key, x, limits, boxes, planes, faces, hulls, bounds)
     return _GOING
 
 
@@ -83,14 +93,14 @@ def _keep_previous(v, row, control_out, applied_out):
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _before_control(plant_key, estimator_key, v, k, x, ref, limits, world_boxes, world_planes, world_faces,
                     world_hulls, world_bounds, est_params, est_memory, inputs, noise_row, dt, stride,
-                    states_out, control_out, applied_out, estimates_out, status, end_step, meas):
-    """Steps 1-2 of the module docstring for vehicle ``v``; False when it stopped."""
+                    states_out, control_out, applied_out, estimates_out, status, end_step, meas, free):
+    """Steps 1-2 of the module docstring for vehicle ``v``; False when it stopped (``free``: :func:`_guard`)."""
     record = k % stride == 0
     row = k // stride
     if record:
         for i in range(x.shape[0]):
             states_out[v, row, i] = x[i]
-    code = _guard(plant_key, x, ref, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds)
+    code = _guard(plant_key, x, ref, limits, world_boxes, world_planes, world_faces, world_hulls, world_bounds, free)
     if code != _GOING:
         status[v] = code
         end_step[v] = k
@@ -241,12 +251,13 @@ def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, mo
     applied = np.empty(applied_out.shape[2])
     inputs = np.empty(applied_out.shape[2])
     work = np.empty((5, n))
+    free = np.full(4, -1.0)
     _start(v, x0, inputs, status, end_step, saturated_steps, steps, x)
     for k in range(steps + 1):
         if not _before_control(plant_key, estimator_key, v, k, x, ref_v[k], limits_v, world_boxes, world_planes,
                                world_faces, world_hulls, world_bounds, est_params_v, est_memory_v, inputs,
                                _row(noise_v, k), dt, stride, states_out, control_out, applied_out, estimates_out,
-                               status, end_step, meas):
+                               status, end_step, meas, free):
             break
         call_controller(controller_key, meas, ref_v[k], gains_v, model_v, ctrl_memory_v, dt, ctrl)
         if not _after_control(plant_key, v, k, x, ctrl, plant, actuator, inputs, applied, _row(wind_v, k), _row(force_v, k),
@@ -269,8 +280,11 @@ def start_batch(x0, inputs, status, end_step, saturated_steps, steps, x):
 def before_control_batch(plant_key, estimator_key, k, active, x, refs, ref_index, limits, world_boxes,
                          world_planes, world_faces, world_hulls, world_bounds, est_params, est_memory, inputs,
                          noise, noise_index, dt, stride, states_out, control_out, applied_out, estimates_out,
-                         status, end_step, meas):
-    """Steps 1-2 for every vehicle still ``active`` (N,) bool (cleared when one stops); ``meas (N, m)``."""
+                         status, end_step, meas, free):
+    """Steps 1-2 for every vehicle still ``active`` (N,) bool (cleared when one stops); ``meas (N, m)``.
+
+    ``free (N, 4)`` holds each vehicle's world-guard memory between steps (``-1`` at the start).
+    """
     literally(plant_key)
     literally(estimator_key)
     for v in range(x.shape[0]):
@@ -279,7 +293,7 @@ def before_control_batch(plant_key, estimator_key, k, active, x, refs, ref_index
                                         world_boxes, world_planes, world_faces, world_hulls, world_bounds,
                                         est_params[v], est_memory[v], inputs[v], _row(noise[noise_index[v]], k),
                                         dt, stride, states_out, control_out, applied_out, estimates_out, status,
-                                        end_step, meas[v])
+                                        end_step, meas[v], free[v])
 
 
 @nb.njit(cache=True, error_model="numpy")

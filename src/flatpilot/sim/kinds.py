@@ -46,12 +46,13 @@ from numba.extending import overload
 
 from flatpilot.control.dispatch import kernel_key
 from flatpilot.errors import InvalidInput
-from flatpilot.sim.guards import touches
+from flatpilot.sim.guards import clearance, touches
 from flatpilot.vehicles.layout import QUAT
 
 __all__ = ["PlantKind", "EstimatorKind", "Measured", "register_plant", "register_estimator", "plant_kind",
            "estimator_kind", "registered_plants", "registered_estimators", "call_actuate", "call_step",
-           "call_state_ok", "call_kinematics", "call_collides", "call_estimate", "centre_sphere_collides",
+           "call_state_ok", "call_kinematics", "call_collides", "call_free_distance", "call_estimate",
+           "centre_sphere_collides", "centre_sphere_free_distance", "no_free_distance",
            "NOISE_DIM"]
 
 #: Width of a sensor-noise row (:meth:`flatpilot.sim.Disturbances.sample`): the first 13 state entries.
@@ -92,6 +93,13 @@ class PlantKind:
         :func:`centre_sphere_collides` (the body sphere at the state's first three entries).
     guard_row : callable ``(vehicle) -> ndarray (K,)``, optional
         Constants ``collides`` reads after the three (default none).
+    free_distance : numba dispatcher, optional
+        ``free_distance(x (n,), limits, boxes, planes, faces, hulls, bounds) -> float``: a distance
+        (m) the tracked point (``kinematics``) may move, in any direction, with no body touching
+        the world, or 0 when none is known. The loop skips ``collides`` while the point stays
+        that close to where it was computed. Default: with the default ``collides``, the body
+        sphere's clearance minus its radius (:func:`centre_sphere_free_distance`); with another
+        ``collides``, 0 (checked every step).
     quaternion : slice
         Where the state holds its unit quaternion (normalized in initial states).
     force_dim : int
@@ -114,6 +122,7 @@ class PlantKind:
     kinematics: object
     collides: object = None
     guard_row: Callable | None = None
+    free_distance: object = None
     quaternion: slice = field(default_factory=lambda: QUAT)
     force_dim: int = 3
     key: int = 0
@@ -169,9 +178,11 @@ def register_plant(kind: PlantKind) -> PlantKind:
     if kind.name in _PLANTS:
         raise InvalidInput(f"plant kind: {kind.name!r} is already registered")
     collides = centre_sphere_collides if kind.collides is None else kind.collides
+    free = kind.free_distance or (centre_sphere_free_distance if kind.collides is None else no_free_distance)
     guard_row = kind.guard_row or (lambda vehicle: np.zeros(0))
-    key = kernel_key(kind.name, kind.actuate, kind.step, kind.state_ok, kind.kinematics, collides)
-    kind = PlantKind(**{**kind.__dict__, "collides": collides, "guard_row": guard_row, "key": key})
+    key = kernel_key(kind.name, kind.actuate, kind.step, kind.state_ok, kind.kinematics, collides, free)
+    kind = PlantKind(**{**kind.__dict__, "collides": collides, "free_distance": free, "guard_row": guard_row,
+                        "key": key})
     _PLANTS[kind.name] = _BY_KEY[kind.key] = kind
     return kind
 
@@ -271,6 +282,11 @@ def call_collides(key, x, limits, boxes, planes, faces, hulls, bounds):
     raise NotImplementedError("compiled code only")
 
 
+def call_free_distance(key, x, limits, boxes, planes, faces, hulls, bounds):
+    """Compiled-code entry: the plant kind ``key``'s ``free_distance``."""
+    raise NotImplementedError("compiled code only")
+
+
 def call_estimate(key, k, dt, x, noise, params, memory, inputs, out):
     """Compiled-code entry: the estimator kind ``key``'s kernel."""
     raise NotImplementedError("compiled code only")
@@ -327,6 +343,15 @@ def _collides(key, x, limits, boxes, planes, faces, hulls, bounds):
                                                                              hulls, bounds)
 
 
+@overload(call_free_distance, inline="always")
+def _free_distance(key, x, limits, boxes, planes, faces, hulls, bounds):
+    kernel = _kernel(key, "free_distance")
+    if kernel is None:
+        return None
+    return lambda key, x, limits, boxes, planes, faces, hulls, bounds: kernel(x, limits, boxes, planes, faces,
+                                                                             hulls, bounds)
+
+
 @overload(call_estimate, inline="always")
 def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
     kernel = _kernel(key, "kernel")
@@ -345,6 +370,25 @@ def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
 def centre_sphere_collides(x, limits, boxes, planes, faces, hulls, bounds):
     """The default ``collides``: the sphere of radius ``limits[2]`` at ``x[0:3]`` touches the world."""
     return touches(x[0], x[1], x[2], limits[2], boxes, planes, faces, hulls, bounds)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def centre_sphere_free_distance(x, limits, boxes, planes, faces, hulls, bounds):
+    """The default ``free_distance``: the clearance of ``x[0:3]`` minus the sphere's radius ``limits[2]``.
+
+    The clearance (:func:`~flatpilot.sim.guards.clearance`) is 1-Lipschitz (a minimum of
+    distances to planes and boxes, and of maxima of such), and a point whose clearance exceeds
+    the radius never touches; so within this distance of ``x[0:3]`` the sphere is free. A
+    billionth of a metre is kept back for rounding.
+    """
+    free = clearance(x[0], x[1], x[2], boxes, planes, faces, hulls, bounds) - limits[2]
+    return free - 1e-9 * (1.0 + abs(free))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def no_free_distance(x, limits, boxes, planes, faces, hulls, bounds):
+    """``free_distance`` of a plant kind that does not give one: 0, its ``collides`` runs every step."""
+    return 0.0
 
 
 class Measured:

@@ -349,13 +349,14 @@ class _Flight:
         meas = np.zeros((n, self.estimates.shape[2]))
         ctrl = np.zeros((n, CONTROL_OUT_DIM))
         active = np.ones(n, dtype=np.bool_)
+        free = np.full((n, 4), -1.0)
         wind, wind_i, force, force_i, torque, torque_i, noise, noise_i = self.disturbance_args
         specialized(start_batch, (), self.x0, inputs, self.status, self.end_step, self.sat, self.steps, x)
         for k in range(self.steps + 1):
             specialized(before_control_batch, (self.plant.key, self.estimate.key), k, active, x, self.refs, self.ref_index,
                                  self.limits, *self.world, self.est_params, self.est_memory, inputs, noise, noise_i,
                                  self.dt, self.stride, self.states, self.control, self.applied, self.estimates,
-                                 self.status, self.end_step, meas)
+                                 self.status, self.end_step, meas, free)
             if not active.any():
                 break
             ctrl[active] = _law_output(law, meas[active], self.refs[self.ref_index[active], k])
