@@ -122,7 +122,7 @@ def step_breakdown(n_vehicles: int = 2_000, repeats: int = 20):
     x = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
     x[:, :3] += rng.normal(0, 0.05, (n_vehicles, 3))
     refs = np.ascontiguousarray(np.broadcast_to(Circle().flat_outputs(np.zeros(1)), (n_vehicles, 18)))
-    gains = np.ascontiguousarray(np.broadcast_to(ctrl.gains_vector(), (n_vehicles, 4)))
+    gains = np.ascontiguousarray(np.broadcast_to(ctrl.gains_vector(), (n_vehicles, ctrl.gains_vector().size)))
     models = np.ascontiguousarray(np.broadcast_to(ctrl.packed_model(), (n_vehicles, ctrl.packed_model().size)))
     out = np.empty((n_vehicles, 5))
     f = np.empty((n_vehicles, 4))
