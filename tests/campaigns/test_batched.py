@@ -163,3 +163,22 @@ def test_clearance_is_what_the_guard_compares_with_the_radius(point, radius):
         assert touches(*point, radius, *packed)
     elif c > radius + 1e-12:
         assert not touches(*point, radius, *packed)
+
+
+def test_meeting_the_floor_gently_in_the_descent_is_a_landing_and_fast_is_a_crash():
+    """The simulator has no ground contact: a run that sinks onto the pad at walking pace stops CRASHED,
+    and the judge counts it as landed after ``descent_start``; a fall onto it stays a failure."""
+    from flatpilot.campaigns.judge import judge_batch
+
+    pad = np.array([1.0, 1.0, 0.0])
+    x0 = np.stack([QUAD.hover_state([1.0, 1.0, 0.02]), QUAD.hover_state([1.0, 1.0, 2.5])])
+    sink, fall = Hover([1.0, 1.0, -0.2]), Hover([1.0, 1.0, -30.0])
+    res = simulate([QUAD], HoverPD(P), [sink, fall], duration=3.0, initial_state=x0, track_limit=None)
+    assert [int(s) for s in res.status_codes] == [int(ExitStatus.CRASHED)] * 2
+    speed = np.linalg.norm(res.end_velocity, axis=1)
+    assert speed[0] < 0.5 < speed[1]
+    landed = judge_batch(res, pack_world(None), 0.0, 0.0, pad, 0.1, 0.1, touchdown_speed=0.5)
+    assert landed[:, 1].tolist() == [1.0, 0.0]
+    before_descent = judge_batch(res, pack_world(None), 0.0, 10.0, pad, 0.1, 0.1, touchdown_speed=0.5)
+    no_touchdown = judge_batch(res, pack_world(None), 0.0, 0.0, pad, 0.1, 0.1)
+    assert before_descent[:, 1].tolist() == no_touchdown[:, 1].tolist() == [0.0, 0.0]

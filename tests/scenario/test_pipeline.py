@@ -112,3 +112,29 @@ goal = [9.0, 2.0, 1.5]
     flat = "[[4, 0, 1], [5, 0, 1], [4, 4, 1], [5, 4, 1]]"
     with pytest.raises(InvalidInput, match=r"world.polytopes\[0\]: not a solid convex hull"):
         plan(parse_scenario(text.replace(slab, flat)))
+
+
+def test_a_touchdown_is_a_landing_only_in_the_descent_and_below_the_touchdown_speed():
+    from flatpilot.scenario.pipeline import touched_down
+    from flatpilot.scenario.schema import MissionSpec
+    from flatpilot.sim import ExitStatus
+
+    mission = MissionSpec(start=(0, 0, 1), goal=(1, 1, 0), land=True, touchdown_speed=0.5)
+    slow, fast = np.array([0.0, 0.1, -0.3]), np.array([0.0, 0.0, -0.6])
+    assert touched_down(mission, ExitStatus.CRASHED, 12.0, slow, 10.0)
+    assert not touched_down(mission, ExitStatus.CRASHED, 12.0, fast, 10.0)        # too fast: a crash
+    assert not touched_down(mission, ExitStatus.CRASHED, 9.0, slow, 10.0)         # before the descent
+    assert not touched_down(mission, ExitStatus.LOST_TRACK, 12.0, slow, 10.0)
+    assert not touched_down(dataclasses.replace(mission, land=False), ExitStatus.CRASHED, 12.0, slow, 10.0)
+
+
+def test_touchdown_speed_must_be_positive():
+    text = builtin_scenario_text_with("touchdown_speed = -1.0")
+    with pytest.raises(InvalidInput, match="touchdown_speed"):
+        parse_scenario(text)
+
+
+def builtin_scenario_text_with(line):
+    from flatpilot.scenario.builtin import builtin_scenario_text
+
+    return builtin_scenario_text("rubble").replace("land = true", f"land = true\n{line}")

@@ -6,7 +6,9 @@ the minimum clearance, the smaller of the guard's clearance (:func:`flatpilot.si
 obstacles, walls, ceiling) and, before the landing descent (``t < descent_start``), the height of
 the centre above the floor. The goal error is the distance of the end position (the last valid
 state, exact) from the target. A run succeeds when the flight is ``COMPLETE`` (no guard tripped:
-the body sphere never touched an obstacle, wall or ceiling at any step), its minimum clearance is
+the body sphere never touched an obstacle, wall or ceiling at any step) or touched down (met the
+floor after ``descent_start`` slower than the touchdown speed, as
+:func:`flatpilot.scenario.pipeline.touched_down` judges one flight), its minimum clearance is
 at least the radius (the floor before the descent, on the recorded rows) and its goal error is
 within the tolerance.
 
@@ -38,7 +40,7 @@ __all__ = ["judge_batch"]
 
 
 def judge_batch(result, world: tuple, floor: float, descent_start: float, target, radius: float,
-                tolerance: float) -> np.ndarray:
+                tolerance: float, touchdown_speed: float = 0.0) -> np.ndarray:
     """Per-run metrics ``(N, 7)`` in the order of :data:`flatpilot.campaigns.runner.METRICS`.
 
     Parameters
@@ -57,6 +59,8 @@ def judge_batch(result, world: tuple, floor: float, descent_start: float, target
         Body-sphere radius (m).
     tolerance : float
         Goal tolerance (m).
+    touchdown_speed : float
+        Meeting the floor after ``descent_start`` at most this fast (m/s) is a landing (default 0: never).
     """
     states = np.ascontiguousarray(result.states_batch.swapaxes(0, 1))        # (N, M, n)
     thrusts = np.ascontiguousarray(result.thrusts_batch.swapaxes(0, 1))      # (N, M, 4)
@@ -69,7 +73,10 @@ def judge_batch(result, world: tuple, floor: float, descent_start: float, target
     goal = np.linalg.norm(np.asarray(result.end_position) - np.asarray(target, float), axis=1)
     status = np.asarray(result.status_codes)
     out[:, 0] = status
-    out[:, 1] = (status == int(ExitStatus.COMPLETE)) & (out[:, 4] >= radius) & (goal <= tolerance)
+    speed = np.linalg.norm(np.asarray(result.end_velocity), axis=1)
+    touchdown = ((status == int(ExitStatus.CRASHED)) & (np.asarray(result.end_time) >= descent_start)
+                 & (speed <= touchdown_speed))
+    out[:, 1] = ((status == int(ExitStatus.COMPLETE)) | touchdown) & (out[:, 4] >= radius) & (goal <= tolerance)
     out[:, 3] = goal
     out[:, 6] = result.end_time
     return out

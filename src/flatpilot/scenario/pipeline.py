@@ -33,7 +33,7 @@ import numpy as np
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 
-__all__ = ["MissionStatus", "FlightReport", "fly", "plan", "judge_flight"]
+__all__ = ["MissionStatus", "FlightReport", "fly", "plan", "judge_flight", "touched_down"]
 
 
 class MissionStatus(enum.Enum):
@@ -44,6 +44,7 @@ class MissionStatus(enum.Enum):
     REPAIR_FAILED = "trajectory repair failed"
     INFEASIBLE = "infeasible for the vehicle"
     COLLIDED = "collided"
+    CRASHED = "crashed"
     DIVERGED = "diverged"
     MISSED_GOAL = "missed the goal"
     NOT_OPTIMAL = "time-optimal planning failed"
@@ -543,8 +544,11 @@ def judge_flight(report) -> None:
         one-vehicle :class:`~flatpilot.sim.SimulationResult`) set. The body sphere must stay
         free of the world, its floor lowered from ``descent_start`` on (the landing descent is
         meant to reach the floor); the flight must be ``COMPLETE`` and end within the landing
-        tolerance of the target. A flight the world guard stopped (``COLLIDED``) is a collision,
-        any other early stop a divergence.
+        tolerance of the target. A flight the world guard stopped (``COLLIDED``) is a collision;
+        one that met the floor (``CRASHED``) is a crash, unless it is a touchdown
+        (:func:`touched_down`: in the landing descent, slower than the mission's
+        ``touchdown_speed``), which ends the flight as a landing; any other early stop is a
+        divergence.
     """
     s, res = report.scenario, report.result
     report.metrics.update({k: (float(v) if np.ndim(v) == 0 else v) for k, v in res.metrics().items()})
@@ -563,10 +567,15 @@ def judge_flight(report) -> None:
     report.metrics["collision_time"] = float(res.time[np.argmax(hits)]) if hits.any() else None
     from flatpilot.sim import ExitStatus
 
+    touchdown = touched_down(s.mission, res.status, res.end_time[0], res.end_velocity[0], report.descent_start)
     if res.status is ExitStatus.COLLIDED:
         report.status = MissionStatus.COLLIDED
         report.message = f"collided at t = {res.end_time[0]:.2f} s near {np.round(res.end_position[0], 2).tolist()}"
-    elif res.status is not ExitStatus.COMPLETE:
+    elif res.status is ExitStatus.CRASHED and not touchdown:
+        report.status = MissionStatus.CRASHED
+        report.message = (f"hit the ground at t = {res.end_time[0]:.2f} s near {np.round(res.end_position[0], 2).tolist()} "
+                          f"at {np.linalg.norm(res.end_velocity[0]):.2f} m/s")
+    elif res.status is not ExitStatus.COMPLETE and not touchdown:
         report.status = MissionStatus.DIVERGED
         report.message = f"the flight stopped at t = {res.end_time[0]:.2f} s: {res.status.name.lower()}"
     elif hits.any():
@@ -576,11 +585,38 @@ def judge_flight(report) -> None:
         report.status = MissionStatus.MISSED_GOAL
         report.message = f"ended {report.metrics['goal_error']:.3f} m from the goal (tolerance {s.mission.landing_tolerance} m)"
     else:
-        what = "landed" if s.mission.land else "reached the goal"
+        what = ((f"touched down at {np.linalg.norm(res.end_velocity[0]):.2f} m/s" if touchdown else "landed")
+                if s.mission.land else "reached the goal")
         flown = (f"{what} {_length(report.metrics['goal_error'])} from the target after "
                  f"{res.time[-1]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, no collision")
         # a failed time-optimal solve keeps its status: the flight was of the minimum-snap plan
         report.message = f"{report.message}; flown instead: {flown}" if not report.status else flown
+
+
+def touched_down(mission, status, end_time, end_velocity, descent_start) -> bool:
+    """Whether a flight that met the floor landed: in a landing mission's descent, slower than its touchdown speed.
+
+    The simulator has no ground contact: a flight that reaches the floor stops there (``CRASHED``).
+    Met during the landing descent (or while settling on the pad) at walking pace, that is how a
+    landing ends.
+
+    Parameters
+    ----------
+    mission : MissionSpec
+        ``land`` and ``touchdown_speed`` (m/s) are read.
+    status : ExitStatus
+        How the flight stopped.
+    end_time : float
+        When (s).
+    end_velocity : array_like, shape (3,)
+        Velocity there (m/s, world).
+    descent_start : float
+        When the landing descent began (s).
+    """
+    from flatpilot.sim import ExitStatus
+
+    return bool(mission.land and status is ExitStatus.CRASHED and end_time >= descent_start
+                and np.linalg.norm(end_velocity) <= mission.touchdown_speed)
 
 
 def _length(metres: float) -> str:

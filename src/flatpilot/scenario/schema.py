@@ -20,7 +20,7 @@ Examples
 >>> parse_scenario('[mission]\\nstart = [0, 0, 1]\\ngoal = [1, 1, 1]\\nspeed = 3', source="x.toml")
 Traceback (most recent call last):
 ...
-flatpilot.errors.InvalidInput: x.toml: [mission] unknown key 'speed'; expected one of: goal, land, landing_height, landing_tolerance, start, waypoints, yaw
+flatpilot.errors.InvalidInput: x.toml: [mission] unknown key 'speed'; expected one of: goal, land, landing_height, landing_tolerance, start, touchdown_speed, waypoints, yaw
 """
 
 from __future__ import annotations
@@ -86,6 +86,7 @@ class MissionSpec:
     land: bool = False                   # descend vertically onto the goal at the end
     landing_height: float = 0.05         # m, body centre above the goal when landed
     landing_tolerance: float = 0.10      # m, success radius around the landing point
+    touchdown_speed: float = 0.5         # m/s, meeting the floor slower than this in the descent is landing
 
 
 @dataclass(frozen=True)
@@ -443,7 +444,7 @@ def _mission(w, d):
             out[key] = _bool(w, key, value)
         elif key == "landing_height":
             out[key] = float(_number(w, key, value, non_negative=True))
-        elif key == "landing_tolerance":
+        elif key in ("landing_tolerance", "touchdown_speed"):
             out[key] = float(_number(w, key, value, positive=True))
     return out
 
