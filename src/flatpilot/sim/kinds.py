@@ -334,22 +334,21 @@ def _kinematics(key, x):
     return lambda key, x: kernel(x)
 
 
-@overload(call_collides, inline="always")
-def _collides(key, x, limits, boxes, planes, faces, hulls, bounds):
-    kernel = _kernel(key, "collides")
-    if kernel is None:
-        return None
-    return lambda key, x, limits, boxes, planes, faces, hulls, bounds: kernel(x, limits, boxes, planes, faces,
-                                                                             hulls, bounds)
+def _world_role(role):
+    """The overload of a plant kernel that reads the state, the limits row and the packed world."""
+
+    def typer(key, x, limits, boxes, planes, faces, hulls, bounds):
+        kernel = _kernel(key, role)
+        if kernel is None:
+            return None
+        return lambda key, x, limits, boxes, planes, faces, hulls, bounds: kernel(x, limits, boxes, planes, faces,
+                                                                                 hulls, bounds)
+
+    return typer
 
 
-@overload(call_free_distance, inline="always")
-def _free_distance(key, x, limits, boxes, planes, faces, hulls, bounds):
-    kernel = _kernel(key, "free_distance")
-    if kernel is None:
-        return None
-    return lambda key, x, limits, boxes, planes, faces, hulls, bounds: kernel(x, limits, boxes, planes, faces,
-                                                                             hulls, bounds)
+overload(call_collides, inline="always")(_world_role("collides"))
+overload(call_free_distance, inline="always")(_world_role("free_distance"))
 
 
 @overload(call_estimate, inline="always")
