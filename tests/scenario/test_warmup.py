@@ -4,6 +4,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from flatpilot.scenario import builtin_scenario
 from flatpilot.scenario.warmup import _kind_keys, loop_is_cached, start_warmup, warm_flight
 
@@ -29,8 +31,10 @@ def test_the_warm_flight_compiles_the_loop_the_mission_flies(tmp_path):
     assert out.stdout.split() == ["True", "1", "0"]
 
 
-def test_a_cached_loop_is_seen_and_not_warmed_again():
-    scenario = builtin_scenario("rubble")
+@pytest.mark.parametrize("name", ["rubble", "rubble-ekf"])
+def test_a_cached_loop_is_seen_and_not_warmed_again(name):
+    """On the true state and on the MEKF: the keys the warm-up looks for are those its flight compiles."""
+    scenario = builtin_scenario(name)
     warm_flight(scenario)                                  # this process compiles (or loads) the loop
     assert loop_is_cached(_kind_keys(scenario))
     assert not loop_is_cached((1, 2, 3))
@@ -38,5 +42,5 @@ def test_a_cached_loop_is_seen_and_not_warmed_again():
 
 
 def test_scenarios_that_fly_other_loops_are_not_warmed():
-    for name in ("warehouse-car", "payload", "rubble-ekf"):
+    for name in ("warehouse-car", "payload"):
         assert start_warmup(builtin_scenario(name)) is None

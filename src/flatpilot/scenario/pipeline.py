@@ -489,7 +489,8 @@ def _fly_into(report, stages, params):
             report.result = simulate(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
                                      dt=s.simulation.dt, initial_state=x0, disturbances=disturbances)
         else:
-            report.estimation = _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances)
+            report.estimation = fly_on_scenario_estimates(s, vehicle, controller, traj, x0, disturbances,
+                                                          traj.duration + s.simulation.settle_time)
             report.result = report.estimation.simulation
     with stages.stage("metrics"):
         judge_flight(report)
@@ -519,16 +520,33 @@ def flight_setup(scenario, params, yaw):
     return vehicle, build_controller(s.controller, params), x0, build_disturbances(s.disturbances, s.seed)
 
 
-def _fly_on_estimates(s, vehicle, controller, traj, x0, disturbances):
-    """The flight with the controller on the ``[estimation]`` filter (``ekf`` is the MEKF)."""
+#: The estimator kind of each quadrotor ``[estimation] filter`` (``ekf`` is the MEKF).
+QUAD_FILTER_KINDS = {"ekf": "mekf", "complementary": "complementary"}
+
+
+def fly_on_scenario_estimates(s, vehicle, controller, reference, x0, disturbances, duration):
+    """The flight with the controller on the scenario's ``[estimation]`` filter.
+
+    Parameters
+    ----------
+    s : Scenario
+        Its ``estimation``, ``vehicle.preset``, ``simulation.dt`` and ``seed`` are read.
+    vehicle, controller : Quadrotor, QuadController
+    reference : object
+        The reference flown.
+    x0 : numpy.ndarray, shape (13,)
+        Initial state.
+    disturbances : Disturbances
+    duration : float
+        Seconds flown.
+    """
     from flatpilot.estimation.flight import fly_on_estimates
     from flatpilot.estimation.setup import quad_sensors
 
     sensors = quad_sensors(s.estimation, s.vehicle.preset)
-    kind = {"ekf": "mekf", "complementary": "complementary"}[s.estimation.filter]
-    return fly_on_estimates(vehicle, controller, traj, duration=traj.duration + s.simulation.settle_time,
-                            dt=s.simulation.dt, initial_state=x0, disturbances=disturbances, sensors=sensors,
-                            estimator=kind, seed=s.seed)
+    return fly_on_estimates(vehicle, controller, reference, duration=duration, dt=s.simulation.dt, initial_state=x0,
+                            disturbances=disturbances, sensors=sensors,
+                            estimator=QUAD_FILTER_KINDS[s.estimation.filter], seed=s.seed)
 
 
 def judge_flight(report) -> None:

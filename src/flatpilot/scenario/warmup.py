@@ -10,8 +10,8 @@ before its own flight, which then loads the loop from the cache. Nothing else is
 second process reads the scenario from its standard input and writes only numba's cache, and a
 warm-up that fails or is stopped costs nothing but the main process compiling the loop itself.
 
-Only quadrotor scenarios flown on the true state are warmed (not ground robots, payloads or
-flights on estimates, which compile other loops).
+Quadrotor scenarios are warmed, on the true state or on a filter's estimate (not ground robots
+or payloads, which fly other loops).
 """
 
 from __future__ import annotations
@@ -58,21 +58,25 @@ class Warmup:
 
 
 def _warmable(scenario) -> bool:
-    return (scenario.robot not in ("unicycle", "car") and scenario.payload is None
-            and scenario.estimation.filter == "none")
+    return scenario.robot not in ("unicycle", "car") and scenario.payload is None
 
 
 def _kind_keys(scenario):
     """The (plant, estimator, controller) keys of the scenario's flight."""
     from flatpilot.control.dispatch import controller_kind
-    from flatpilot.scenario.pipeline import build_controller, build_vehicle
-    from flatpilot.sim.kinds import Measured, estimator_kind, plant_kind
+    from flatpilot.scenario.pipeline import QUAD_FILTER_KINDS, build_controller, build_vehicle
+    from flatpilot.sim.kinds import Measured, estimator_kind, plant_kind, registered_estimators
     from flatpilot.vehicles import Quadrotor
 
     params, _ = build_vehicle(scenario.vehicle)
     vehicle = Quadrotor(params, motor_dynamics=scenario.vehicle.motor_dynamics)
-    return (plant_kind(vehicle).key, estimator_kind(Measured()).key,
-            controller_kind(build_controller(scenario.controller, params)).key)
+    if scenario.estimation.filter == "none":
+        estimator = estimator_kind(Measured())
+    else:
+        import flatpilot.estimation.flight  # noqa: F401  (registers the filters' kinds)
+
+        estimator = registered_estimators()[QUAD_FILTER_KINDS[scenario.estimation.filter]]
+    return (plant_kind(vehicle).key, estimator.key, controller_kind(build_controller(scenario.controller, params)).key)
 
 
 def loop_is_cached(keys) -> bool:
@@ -130,15 +134,18 @@ def warm_flight(scenario) -> None:
     ----------
     scenario : Scenario
     """
-    from flatpilot.scenario.pipeline import build_vehicle, flight_setup
+    from flatpilot.scenario.pipeline import build_vehicle, flight_setup, fly_on_scenario_estimates
     from flatpilot.sim import Hover, simulate
 
     params, _ = build_vehicle(scenario.vehicle)
     yaw = float(scenario.mission.yaw)
     vehicle, controller, x0, disturbances = flight_setup(scenario, params, yaw)
     dt = scenario.simulation.dt
-    simulate(vehicle, controller, Hover(np.array(scenario.mission.start), yaw=yaw), duration=2 * dt, dt=dt,
-             initial_state=x0, disturbances=disturbances)
+    hover = Hover(np.array(scenario.mission.start), yaw=yaw)
+    if scenario.estimation.filter == "none":
+        simulate(vehicle, controller, hover, duration=2 * dt, dt=dt, initial_state=x0, disturbances=disturbances)
+    else:
+        fly_on_scenario_estimates(scenario, vehicle, controller, hover, x0, disturbances, 2 * dt)
 
 
 def main() -> None:
