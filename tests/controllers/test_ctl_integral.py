@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 from scipy.integrate import solve_ivp
 
 from flatpilot.control import SE3Controller
@@ -125,3 +126,31 @@ def test_the_certificate_refuses_a_law_with_integral_action():
 
     with pytest.raises(InvalidInput, match="k_i"):
         lee_certificate(SE3Controller(CF, k_i=K_I), B=2.0 * CF.weight, psi1=0.2)
+
+
+@settings(max_examples=200, deadline=None)
+@given(kx=st.floats(0.5, 50.0), kv=st.floats(0.5, 50.0), share=st.floats(0.05, 3.0))
+def test_the_integral_bound_is_where_the_linear_position_loop_turns_unstable(kx, kv, share):
+    """``k_i < k_x k_v / m`` (Routh-Hurwitz) against the roots of ``m s^3 + k_v s^2 + k_x s + k_i``; a gain at or
+    past the bound is refused naming ``k_i``."""
+    m = CF.mass
+    k_i = share * kx * kv / m
+    stable = np.roots([m, kv, kx, k_i]).real.max() < 0.0
+    if abs(share - 1.0) > 1e-6:
+        assert stable == (share < 1.0)
+    ctrl = SE3Controller(CF, k_x=kx, k_v=kv, k_i=k_i)
+    assert ctrl.integral_limit() == pytest.approx(kx * kv / m)
+    assert (ctrl.unstable_reason() is None) == (share < 1.0)
+
+
+def test_simulate_and_scenarios_refuse_an_unstable_integral_naming_it():
+    from flatpilot.scenario import parse_scenario
+    from flatpilot.scenario.builtin import builtin_scenario_text
+    from flatpilot.scenario.pipeline import fly
+
+    ctrl = SE3Controller(CF, k_i=2.0 * SE3Controller(CF).integral_limit())
+    with pytest.raises(InvalidInput, match="k_i"):
+        simulate(Quadrotor(CF), ctrl, Hover([0.0, 0.0, 1.0]), duration=0.1, dt=0.002)
+    text = builtin_scenario_text("rubble").replace("k_i = 3.0 ", "k_i = 300.0 ")
+    with pytest.raises(InvalidInput, match="controller.gains: k_i"):
+        fly(parse_scenario(text))

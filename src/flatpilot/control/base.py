@@ -136,6 +136,13 @@ class QuadController:
         rows = [(getattr(self, f"kp_{loop}"), getattr(self, f"kd_{loop}")) for loop in ("position", "attitude")]
         return np.concatenate([np.stack(np.broadcast_arrays(kp, kd), axis=-1).reshape(-1, 2) for kp, kd in rows])
 
+    def unstable_reason(self):
+        """Why these gains make a loop unstable in continuous time, or ``None`` (none known by default).
+
+        ``simulate``'s step check and the scenario checks refuse a controller that gives a reason.
+        """
+        return None
+
     def packed_model(self) -> np.ndarray:
         """The controller's model packed for the compiled kernels, shape (PLANT_DIM,)."""
         return pack_plant(self.model)

@@ -117,7 +117,9 @@ class SE3Controller(QuadController):
         (wind the law does not know, a mass it does not know: ``Delta m g / k_x`` without it).
         Anti-windup: each component of ``k_i I`` is held within :data:`INTEGRAL_SHARE` of the
         model's weight, and ``I`` stops growing against that bound. The exact rates use
-        ``I' = e_x`` and ``I'' = e_v`` (zero on a held component).
+        ``I' = e_x`` and ``I'' = e_v`` (zero on a held component). At or above
+        :meth:`integral_limit` (``k_x k_v / m``) the position loop is unstable: ``simulate`` and
+        the scenario checks refuse it (:meth:`unstable_reason`).
 
     Examples
     --------
@@ -137,6 +139,23 @@ class SE3Controller(QuadController):
     zero_allowed: ClassVar[tuple[str, ...]] = ("k_i",)
     gain_length: ClassVar[int] = 1
     needs: ClassVar[int] = 4
+
+    def unstable_reason(self):
+        """Why the linearized position loop with integral action is unstable, or ``None`` (:meth:`integral_limit`)."""
+        limit = self.integral_limit()
+        if self.k_i < limit:
+            return None
+        return (f"k_i: {self.k_i:g} N/(m s) makes the position loop unstable; Routh-Hurwitz on "
+                f"m s^3 + k_v s^2 + k_x s + k_i needs k_i < k_x k_v / m = {limit:g}")
+
+    def integral_limit(self) -> float:
+        """The largest stable ``k_i`` (exclusive) of the linearized position loop: ``k_x k_v / m`` (N/(m s)).
+
+        Per axis about hover the position error obeys ``m s^3 + k_v s^2 + k_x s + k_i = 0``;
+        Routh-Hurwitz gives stability exactly when ``k_i < k_x k_v / m``. The attitude loop's lag
+        lowers the true bound.
+        """
+        return self.k_x * self.k_v / self.model.mass
 
     @staticmethod
     def default_gains(model) -> dict:

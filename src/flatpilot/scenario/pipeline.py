@@ -194,9 +194,13 @@ def build_controller(spec, params):
     if unknown:
         raise InvalidInput(f"controller.gains: unknown gain {unknown[0]!r} for {spec.kind}; expected {list(cls.gain_names)}")
     try:
-        return cls(params, **gains)
+        controller = cls(params, **gains)
     except InvalidInput as exc:
         raise InvalidInput(f"controller.gains: {exc}") from None
+    reason = controller.unstable_reason()
+    if reason:
+        raise InvalidInput(f"controller.gains: {reason}")
+    return controller
 
 
 def build_disturbances(spec, seed):

@@ -130,7 +130,8 @@ def check_step(vehicles, controllers, dt) -> None:
     ------
     InvalidInput
         Naming the largest stable step, when ``dt`` is above it for some pair; saying that no step
-        is, when the loops are unstable even in continuous time (gains too high for the lag).
+        is, when the loops are unstable even in continuous time (gains too high for the lag);
+        giving a controller's own ``unstable_reason()`` when it has one.
     """
     from flatpilot.sim.kinds import plant_kind
 
@@ -140,6 +141,9 @@ def check_step(vehicles, controllers, dt) -> None:
         pairs.setdefault((id(v), id(c)), (v, c))
     seen = {}
     for v, c in pairs.values():
+        reason = getattr(c, "unstable_reason", lambda: None)()
+        if reason:
+            raise InvalidInput(reason)
         gains = getattr(c, "loop_gains", None)
         loops = np.asarray(gains(), float).reshape(-1, 2) if callable(gains) else np.zeros((0, 2))
         tau = plant_kind(v).lag(v)
