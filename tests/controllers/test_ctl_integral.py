@@ -154,3 +154,17 @@ def test_simulate_and_scenarios_refuse_an_unstable_integral_naming_it():
     text = builtin_scenario_text("rubble").replace("k_i = 3.0 ", "k_i = 300.0 ")
     with pytest.raises(InvalidInput, match="controller.gains: k_i"):
         fly(parse_scenario(text))
+
+
+def test_so3_integral_removes_the_sag_its_closed_form_predicts_and_refuses_an_unstable_axis():
+    """Mellinger-Kumar in acceleration units: a 5 % mass error sags ``0.05 g / kp_z`` without ``ki_position``."""
+    from flatpilot.control import SO3Controller
+
+    heavy = dataclasses.replace(CF, mass=1.05 * CF.mass)
+    plain = SO3Controller(CF)
+    integral = SO3Controller(CF, ki_position=[6.0, 6.0, 16.0])        # z: s^3 + 8 s^2 + 16 s + 16, poles -5.7, -1.2 +- 1.2j
+    sag = 0.05 * CF.gravity / plain.kp_position[2]
+    np.testing.assert_allclose(1.0 - _hover_flight(plain, heavy).states[-1, 2], sag, rtol=1e-6)
+    assert abs(1.0 - _hover_flight(integral, heavy).states[-1, 2]) < 1e-4 * sag
+    assert SO3Controller(CF, ki_position=[0.0, 0.0, 127.0]).unstable_reason() is None       # kp kd = 128 on z
+    assert "axis z" in SO3Controller(CF, ki_position=[0.0, 0.0, 128.0]).unstable_reason()

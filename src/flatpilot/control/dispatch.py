@@ -401,7 +401,7 @@ def _register_builtin():
     from flatpilot.control.so3 import SO3Controller, so3_kernel
 
     register_controller(HoverPD, hover_pd_kernel)
-    register_controller(SO3Controller, so3_kernel)
+    register_controller(SO3Controller, so3_kernel, memory=3)
     register_controller(SE3Controller, se3_kernel, memory=3)
     _register_payload()
 

@@ -80,7 +80,8 @@ from flatpilot.vehicles.layout import (
 )
 from flatpilot.vehicles.quadrotor import aero_wrench_at, rotmat_of_state
 
-__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "expected_aero_force", "LEE2010_GAINS", "INTEGRAL_SHARE"]
+__all__ = ["SE3Controller", "se3_kernel", "desired_attitude", "expected_aero_force", "advance_integral",
+           "LEE2010_GAINS", "INTEGRAL_SHARE"]
 
 #: Lee, Leok & McClamroch (CDC 2010), numerical example: ``k_x = 16 m``, ``k_v = 5.6 m`` with the
 #: paper's ``m = 4.34`` kg (N/m, N s/m), ``k_R = 8.81`` (N m/rad), ``k_Omega = 2.54`` (N m s/rad).
@@ -402,14 +403,23 @@ def _integral_terms(ex, ev, gains, model, memory):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def advance_integral(x, ref, bounds, memory, dt):
+    """``I += e_x dt`` (forward Euler over the step, m s, world), component ``i`` held within ``+-bounds[i]``.
+
+    ``x`` and ``ref`` start with the position and its reference; ``bounds`` is a 3-tuple (m s).
+    """
+    for i in range(3):
+        memory[i] = min(max(memory[i] + (x[i] - ref[i]) * dt, -bounds[i]), bounds[i])
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _integrate(x, ref, gains, model, memory, dt):
-    """Advance ``I`` by ``e_x dt`` (forward Euler over the step), each component within its bound."""
+    """Advance ``I`` over the step, each component within ``INTEGRAL_SHARE m g / k_i``."""
     ki = gains[4]
     if ki == 0.0 or dt == 0.0:
         return
     bound = INTEGRAL_SHARE * model[PLANT_MASS] * model[PLANT_GRAVITY] / ki
-    for i in range(3):
-        memory[i] = min(max(memory[i] + (x[i] - ref[i]) * dt, -bound), bound)
+    advance_integral(x, ref, (bound, bound, bound), memory, dt)
 
 
 @nb.njit(cache=True, error_model="numpy")

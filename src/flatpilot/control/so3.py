@@ -46,7 +46,8 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
-from flatpilot.control.se3 import attitude_moment, desired_attitude, expected_aero_force
+from flatpilot.control.se3 import (INTEGRAL_SHARE, advance_integral, attitude_moment, desired_attitude,
+                                   expected_aero_force)
 from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
@@ -66,6 +67,13 @@ class SO3Controller(QuadController):
     kp_attitude, kd_attitude : array_like, shape (3,) or scalar
         Attitude gains (1/s^2, 1/s) per body axis, multiplied by ``J``. Default 25 rad/s, damping
         0.9 on roll and pitch, 12 rad/s, damping 1 on yaw.
+    ki_position : array_like, shape (3,) or scalar
+        Integral gains (1/s^3) per world axis, default 0 (Mellinger & Kumar's law): positive, the
+        commanded acceleration also carries ``-K_i I`` with ``I' = e_x`` (m s; the kernel's memory),
+        each component of ``K_i I`` held within ``INTEGRAL_SHARE g``
+        (:data:`flatpilot.control.se3.INTEGRAL_SHARE`). The feed-forward is the reference's, so
+        the integral does not enter it. Stable (linearized, per axis) only below
+        ``kp_position kd_position`` (:meth:`unstable_reason`).
 
     Examples
     --------
@@ -78,16 +86,31 @@ class SO3Controller(QuadController):
     kd_position: np.ndarray = field(default_factory=lambda: np.array([5.4, 5.4, 8.0]))
     kp_attitude: np.ndarray = field(default_factory=lambda: np.array([625.0, 625.0, 144.0]))
     kd_attitude: np.ndarray = field(default_factory=lambda: np.array([45.0, 45.0, 24.0]))
+    ki_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     kind: ClassVar[str] = "so3"
-    gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude")
+    gain_names: ClassVar[tuple[str, ...]] = ("kp_position", "kd_position", "kp_attitude", "kd_attitude",
+                                             "ki_position")
+    zero_allowed: ClassVar[tuple[str, ...]] = ("ki_position",)
     needs: ClassVar[int] = 4
 
-@nb.njit(cache=True, error_model="numpy")
-def so3_kernel(x, ref, gains, model, out):
-    """Compiled :class:`SO3Controller` law; ``gains`` as :meth:`SO3Controller.gains_vector` (12,).
+    def unstable_reason(self):
+        """Why an axis of the linearized position loop is unstable (``ki >= kp kd``: Routh-Hurwitz), or ``None``."""
+        limit = self.kp_position * self.kd_position
+        bad = np.flatnonzero(self.ki_position >= limit)
+        if not bad.size:
+            return None
+        i = int(bad[0])
+        return (f"ki_position: {self.ki_position[i]:g} 1/s^3 on axis {'xyz'[i]} makes the position loop unstable; "
+                f"Routh-Hurwitz on s^3 + kd s^2 + kp s + ki needs ki < kp kd = {limit[i]:g}")
 
-    ``x`` (13,), ``ref`` (18,), ``model`` (PLANT_DIM,); writes ``[F, Mx, My, Mz, Psi]`` to ``out``.
+
+@nb.njit(cache=True, error_model="numpy")
+def so3_kernel(x, ref, gains, model, memory, dt, out):
+    """Compiled :class:`SO3Controller` law; ``gains`` as :meth:`SO3Controller.gains_vector` (15,).
+
+    ``x`` (13,), ``ref`` (18,), ``model`` (PLANT_DIM,), ``memory`` (3,) the position-error integral
+    (m s), advanced over ``dt`` after the command; writes ``[F, Mx, My, Mz, Psi]`` to ``out``.
     """
     m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
     R = rotmat_of_state(x)
@@ -96,6 +119,13 @@ def so3_kernel(x, ref, gains, model, out):
     F = (m * (ref[6] + gains[3] * (ref[3] - x[3]) + gains[0] * (ref[0] - x[0])),
          m * (ref[7] + gains[4] * (ref[4] - x[4]) + gains[1] * (ref[1] - x[1])),
          m * (g + ref[8] + gains[5] * (ref[5] - x[5]) + gains[2] * (ref[2] - x[2])))
+    if gains[12] != 0.0 or gains[13] != 0.0 or gains[14] != 0.0:
+        F = (F[0] - m * gains[12] * memory[0], F[1] - m * gains[13] * memory[1], F[2] - m * gains[14] * memory[2])
+        if dt != 0.0:
+            share = INTEGRAL_SHARE * g
+            bounds = (share / gains[12] if gains[12] > 0.0 else 0.0, share / gains[13] if gains[13] > 0.0 else 0.0,
+                      share / gains[14] if gains[14] > 0.0 else 0.0)
+            advance_integral(x, ref, bounds, memory, dt)
     D = expected_aero_force(x, ref, F, R, model)  # drag feed-forward, as in SE3Controller
     F = (F[0] - D[0], F[1] - D[1], F[2] - D[2])
     out[0] = F[0] * R[2] + F[1] * R[5] + F[2] * R[8]
