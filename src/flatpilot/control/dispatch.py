@@ -246,10 +246,8 @@ def specialized_entry(dispatcher, keys, *args):
 
     Parameters
     ----------
-    dispatcher : numba dispatcher
-        A compiled function whose leading ``len(keys)`` arguments are integer-literal keys.
-    keys : tuple of int
-        The keys.
+    dispatcher, keys
+        As in :func:`specialized`.
     *args
         Arguments of the types the entry will be called with.
     """
