@@ -138,3 +138,31 @@ def builtin_scenario_text_with(line):
     from flatpilot.scenario.builtin import builtin_scenario_text
 
     return builtin_scenario_text("rubble").replace("land = true", f"land = true\n{line}")
+
+
+def test_a_touchdown_is_judged_a_landing_that_says_when_and_how_fast():
+    """A vehicle sinking onto the pad stops CRASHED in the simulator; the mission reports a touchdown at that time."""
+    from flatpilot.control import HoverPD
+    from flatpilot.scenario.pipeline import FlightReport, judge_flight
+    from flatpilot.sim import Hover, simulate
+    from flatpilot.vehicles import Quadrotor, preset
+    from flatpilot.world import Bounds, World
+
+    p = preset("crazyflie")
+    quad = Quadrotor(p)
+    report = FlightReport(builtin_scenario("rubble"))
+    report.world, report.radius = World(Bounds([0, 0, 0], [4, 4, 3])), 0.1
+    report.target, report.descent_start = np.array([1.0, 1.0, 0.05]), 0.0
+    report.result = simulate(quad, HoverPD(p), Hover([1.0, 1.0, -0.2]), duration=3.0,
+                             initial_state=quad.hover_state([1.0, 1.0, 0.02]), track_limit=None)
+    judge_flight(report)
+    end = float(report.result.end_time[0])
+    assert end < 3.0
+    assert report.status is MissionStatus.SUCCESS
+    assert "touched down at" in report.message and f"after {end:.1f} s" in report.message
+    fast = FlightReport(builtin_scenario("rubble"))
+    fast.world, fast.radius, fast.target, fast.descent_start = report.world, 0.1, report.target, 0.0
+    fast.result = simulate(quad, HoverPD(p), Hover([1.0, 1.0, -30.0]), duration=3.0,
+                           initial_state=quad.hover_state([1.0, 1.0, 2.5]), track_limit=None)
+    judge_flight(fast)
+    assert fast.status is MissionStatus.CRASHED and "hit the ground" in fast.message

@@ -610,7 +610,7 @@ def judge_flight(report) -> None:
         what = ((f"touched down at {np.linalg.norm(res.end_velocity[0]):.2f} m/s" if touchdown else "landed")
                 if s.mission.land else "reached the goal")
         flown = (f"{what} {_length(report.metrics['goal_error'])} from the target after "
-                 f"{res.time[-1]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, no collision")
+                 f"{res.end_time[0]:.1f} s, tracking RMSE {_length(report.metrics['position_rmse'])}, no collision")
         # a failed time-optimal solve keeps its status: the flight was of the minimum-snap plan
         report.message = f"{report.message}; flown instead: {flown}" if not report.status else flown
 
