@@ -160,8 +160,6 @@ def test_the_guard_skips_only_inside_the_free_ball(seed, radius):
         steps = rng.normal(size=(20, 3))
         steps *= (free * rng.uniform(0.0, 1.0, 20) / np.linalg.norm(steps, axis=1))[:, None]
         assert not any(touches(*(p0 + d), radius, *packed) for d in steps)
-        edge = p0 + steps[0] / np.linalg.norm(steps[0]) * (free + radius + 1e-6)   # just outside: it may touch
-        assert np.isfinite(edge).all()
 
 
 def test_skipped_world_checks_change_no_status_or_step_on_a_crowded_flight():

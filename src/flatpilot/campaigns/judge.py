@@ -7,8 +7,8 @@ obstacles, walls, ceiling) and, before the landing descent (``t < descent_start`
 the centre above the floor. The goal error is the distance of the end position (the last valid
 state, exact) from the target. A run succeeds when the flight is ``COMPLETE`` (no guard tripped:
 the body sphere never touched an obstacle, wall or ceiling at any step) or touched down (met the
-floor after ``descent_start`` slower than the touchdown speed, as
-:func:`flatpilot.scenario.pipeline.touched_down` judges one flight), its minimum clearance is
+floor after ``descent_start`` slower than the touchdown speed:
+:func:`flatpilot.scenario.pipeline.touchdown_mask`, the rule a single flight is judged by), its minimum clearance is
 at least the radius (the floor before the descent, on the recorded rows) and its goal error is
 within the tolerance.
 
@@ -33,6 +33,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from flatpilot.scenario.pipeline import touchdown_mask
 from flatpilot.sim.guards import clearance
 from flatpilot.sim.result import ExitStatus
 
@@ -73,9 +74,7 @@ def judge_batch(result, world: tuple, floor: float, descent_start: float, target
     goal = np.linalg.norm(np.asarray(result.end_position) - np.asarray(target, float), axis=1)
     status = np.asarray(result.status_codes)
     out[:, 0] = status
-    speed = np.linalg.norm(np.asarray(result.end_velocity), axis=1)
-    touchdown = ((status == int(ExitStatus.CRASHED)) & (np.asarray(result.end_time) >= descent_start)
-                 & (speed <= touchdown_speed))
+    touchdown = touchdown_mask(status, result.end_time, result.end_velocity, descent_start, touchdown_speed)
     out[:, 1] = ((status == int(ExitStatus.COMPLETE)) | touchdown) & (out[:, 4] >= radius) & (goal <= tolerance)
     out[:, 3] = goal
     out[:, 6] = result.end_time

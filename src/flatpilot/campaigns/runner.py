@@ -245,9 +245,9 @@ def fly_runs(plan: CampaignPlan, indices, *, batch: int = 512, timings: dict | N
         with clock("simulate"):
             result = _fly(plan, inputs, plan.record_every)
         with clock("judge"):
-            mission = plan.scenario.mission
+            mission = plan.scenario.mission        # descent_start is inf without a landing: no touchdown
             out[rows] = judge_batch(result, world, floor, plan.descent_start, plan.target, plan.radius,
-                                    mission.landing_tolerance, mission.touchdown_speed if mission.land else 0.0)
+                                    mission.landing_tolerance, mission.touchdown_speed)
     return out
 
 

@@ -74,8 +74,8 @@ from flatpilot.errors import InvalidInput
 from flatpilot.vehicles.layout import FLAT_DIM
 
 __all__ = ["ControllerKind", "register_controller", "controller_kind", "registered_controllers",
-           "call_controller", "controller_batch", "memory_width", "specialized", "specialized_entry", "check_reference", "wrench_batch", "DERIVATIVE_NAMES",
-           "kernel_key"]
+           "call_controller", "controller_batch", "memory_width", "specialized", "specialized_entry", "check_reference",
+           "wrench_batch", "DERIVATIVE_NAMES", "kernel_key"]
 
 #: Names of the position derivatives 0..4 in the flat reference.
 DERIVATIVE_NAMES = ("position", "velocity", "acceleration", "jerk", "snap")

@@ -33,7 +33,7 @@ import numpy as np
 
 from flatpilot.errors import InfeasibleProblem, InvalidInput
 
-__all__ = ["MissionStatus", "FlightReport", "fly", "plan", "judge_flight", "touched_down"]
+__all__ = ["MissionStatus", "FlightReport", "fly", "plan", "judge_flight", "touched_down", "touchdown_mask"]
 
 
 class MissionStatus(enum.Enum):
@@ -595,7 +595,8 @@ def judge_flight(report) -> None:
         report.message = f"collided at t = {res.end_time[0]:.2f} s near {np.round(res.end_position[0], 2).tolist()}"
     elif res.status is ExitStatus.CRASHED and not touchdown:
         report.status = MissionStatus.CRASHED
-        report.message = (f"hit the ground at t = {res.end_time[0]:.2f} s near {np.round(res.end_position[0], 2).tolist()} "
+        where = np.round(res.end_position[0], 2).tolist()
+        report.message = (f"hit the ground at t = {res.end_time[0]:.2f} s near {where} "
                           f"at {np.linalg.norm(res.end_velocity[0]):.2f} m/s")
     elif res.status is not ExitStatus.COMPLETE and not touchdown:
         report.status = MissionStatus.DIVERGED
@@ -635,10 +636,31 @@ def touched_down(mission, status, end_time, end_velocity, descent_start) -> bool
     descent_start : float
         When the landing descent began (s).
     """
+    return bool(mission.land
+                and touchdown_mask(status, end_time, end_velocity, descent_start, mission.touchdown_speed))
+
+
+def touchdown_mask(status, end_time, end_velocity, descent_start, touchdown_speed):
+    """:func:`touched_down` for a batch: stopped ``CRASHED`` from ``descent_start`` on, at most ``touchdown_speed`` fast.
+
+    Parameters
+    ----------
+    status : ExitStatus or array_like of int, shape (N,)
+        How each flight stopped.
+    end_time : float or array_like, shape (N,)
+        When (s).
+    end_velocity : array_like, shape (3,) or (N, 3)
+        Velocity there (m/s, world).
+    descent_start : float
+        When the landing descent began (s; ``inf`` without a landing).
+    touchdown_speed : float
+        The fastest floor contact that is a landing (m/s).
+    """
     from flatpilot.sim import ExitStatus
 
-    return bool(mission.land and status is ExitStatus.CRASHED and end_time >= descent_start
-                and np.linalg.norm(end_velocity) <= mission.touchdown_speed)
+    speed = np.linalg.norm(np.asarray(end_velocity, float), axis=-1)
+    return ((np.asarray(status) == int(ExitStatus.CRASHED)) & (np.asarray(end_time) >= descent_start)
+            & (speed <= touchdown_speed))
 
 
 def _length(metres: float) -> str:

@@ -21,7 +21,8 @@ repeat the last recorded ones (never NaN).
 Array arguments (N vehicles, n state entries, ``M = steps // stride + 1`` recorded rows):
 ``x0 (N, n)``; ``refs (R, steps + 1, D)`` with ``ref_index (N,)`` (``D`` the controller kind's
 reference width: 18 for the flat reference); ``gains (N, G)``;
-``models (N, P)``; ``ctrl_memory (N, W)`` the controller kind's memory (updated in place); ``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
+``models (N, P)``; ``ctrl_memory (N, W)`` the controller kind's memory (updated in place);
+``plants (N, Q)``; ``actuators (N, R, C)``; ``est_params (N, E)``, ``est_memory (N, W)`` (updated in
 place); disturbances ``(S, steps + 1 or 1, 3 | 13)`` each with an index ``(N,)`` (force: the plant
 kind's ``force_dim``); ``limits (N, 3 + K)`` ``[floor z, tracking limit, body radius]`` then the
 plant kind's guard row (its ``collides`` reads it); the packed world (:func:`flatpilot.sim.guards.pack_world`).
@@ -197,7 +198,7 @@ def fly_batch(keys, n, *args):
         The arguments of :func:`run_closed_loop` after ``first, last`` (module docstring).
     """
     entry = specialized_entry(run_closed_loop, keys, 0, n, *args)
-    workers = min(nb.get_num_threads(), n)
+    workers = min(nb.get_num_threads(), n) if n > 1 else 1
     if workers <= 1:
         entry(*keys, 0, n, *args)
         return
@@ -231,7 +232,8 @@ def run_closed_loop(plant_key, estimator_key, controller_key, first, last, x0, r
     literally(controller_key)
     for v in range(first, last):
         _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v],
-                 ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]], force[force_index[v]], torque[torque_index[v]],
+                 ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]],
+                 force[force_index[v]], torque[torque_index[v]],
                  noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
                  world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
                  status, end_step, saturated_steps, end_kinematics)

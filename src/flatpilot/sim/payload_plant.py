@@ -125,8 +125,8 @@ def actuate_thrusts(command, plant, A_inv, inputs, applied):
 @nb.njit(cache=True, error_model="numpy")
 def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
-    return allocate_to_speeds(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], plant[LOOP_K_THRUST], plant[LOOP_SPEED_MIN],
-                              plant[LOOP_SPEED_MAX], inputs, applied)
+    return allocate_to_speeds(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], plant[LOOP_K_THRUST],
+                              plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX], inputs, applied)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -333,10 +333,11 @@ class _Flight:
         """The whole flight in the compiled loop (``gain_rows`` (N, G) in place of the controllers' gains)."""
         gains = self.take(np.stack([c.gains_vector() for c in controllers])) if gain_rows is None else gain_rows
         models = self.take(np.stack(_packed_models(controllers)))
-        self.ctrl_memory = np.zeros((self.x0.shape[0], memory_width(control)))
+        n = self.x0.shape[0]
         fly_batch(
-            (self.plant.key, self.estimate.key, control.key), self.x0.shape[0], self.x0, self.refs, self.ref_index, gains,
-            models, self.ctrl_memory, self.plants, self.actuators, self.est_params, self.est_memory, *self.disturbance_args, self.limits, *self.world,
+            (self.plant.key, self.estimate.key, control.key), n, self.x0, self.refs, self.ref_index, gains, models,
+            np.zeros((n, memory_width(control))), self.plants, self.actuators, self.est_params, self.est_memory,
+            *self.disturbance_args, self.limits, *self.world,
             self.dt, self.steps, self.stride, self.states, self.control, self.applied, self.estimates,
             self.status, self.end_step, self.sat, self.end_kinematics)
 
