@@ -18,7 +18,9 @@ p = preset("crazyflie")
 quad, law = Quadrotor(p), SE3Controller(p)
 simulate(quad, law, Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
 simulate(quad, [law, law], Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
-print(sorted(str(sig[3]) for sig in closed_loop._fly_one.signatures))
+import inspect
+at = list(inspect.signature(closed_loop._fly_one.py_func).parameters).index("v")
+print(sorted(str(sig[at]) for sig in closed_loop._fly_one.signatures))
 """
 
 

@@ -230,21 +230,6 @@ def run_closed_loop(plant_key, estimator_key, controller_key, first, last, x0, r
     literally(plant_key)
     literally(estimator_key)
     literally(controller_key)
-    for v in range(first, last):
-        _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v],
-                 ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]],
-                 force[force_index[v]], torque[torque_index[v]],
-                 noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
-                 world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
-                 status, end_step, saturated_steps, end_kinematics)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, ctrl_memory_v, plant, actuator,
-             est_params_v, est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes,
-             world_faces, world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out,
-             estimates_out, status, end_step, saturated_steps, end_kinematics):
-    """The closed loop of vehicle ``v``; writes its rows of the outputs."""
     n = x0.shape[1]
     x = np.empty(n)
     x_next = np.empty(n)
@@ -253,7 +238,32 @@ def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, mo
     applied = np.empty(applied_out.shape[2])
     inputs = np.empty(applied_out.shape[2])
     work = np.empty((5, n))
-    free = np.full(4, -1.0)
+    free = np.empty(4)
+    for v in range(first, last):
+        _fly_one(plant_key, estimator_key, controller_key, v, x0, refs[ref_index[v]], gains[v], models[v],
+                 ctrl_memory[v], plants[v], actuators[v], est_params[v], est_memory[v], wind[wind_index[v]],
+                 force[force_index[v]], torque[torque_index[v]],
+                 noise[noise_index[v]], limits[v], world_boxes, world_planes, world_faces, world_hulls,
+                 world_bounds, dt, steps, stride, states_out, control_out, applied_out, estimates_out,
+                 status, end_step, saturated_steps, end_kinematics, x, x_next, meas, ctrl, applied, inputs, work, free)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, ctrl_memory_v, plant, actuator,
+             est_params_v, est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes,
+             world_faces, world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out,
+             estimates_out, status, end_step, saturated_steps, end_kinematics, x, x_next, meas, ctrl, applied, inputs,
+             work, free):
+    """The closed loop of vehicle ``v``; writes its rows of the outputs.
+
+    The last eight arguments are scratch rows (state, next state, estimate, command, applied and
+    plant inputs, RK4 stages ``(5, n)``, guard memory ``(4,)``) allocated by the caller: this
+    function and every kernel it calls are compiled without numba's reference counting
+    (``_nrt=False``, inherited by the callees), which would otherwise cost an atomic increment
+    and decrement of every array argument of every kernel call (about 300 per step, 40 % of the
+    loop's time). Nothing in the loop may allocate.
+    """
+    free[:] = -1.0
     _start(v, x0, inputs, status, end_step, saturated_steps, steps, x)
     for k in range(steps + 1):
         if not _before_control(plant_key, estimator_key, v, k, x, ref_v[k], limits_v, world_boxes, world_planes,
