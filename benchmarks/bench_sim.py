@@ -33,9 +33,15 @@ import os
 import platform
 import time
 
+import numba as nb
 import numpy as np
+from numba import literally
 
 from flatpilot.control import HoverPD, SE3Controller
+from flatpilot.control.dispatch import call_controller, specialized
+from flatpilot.sim.integrate import quad_rk4_one
+from flatpilot.sim.quadrotor_plant import actuate_speeds
+from flatpilot.vehicles.quadrotor import derivative_kernel
 from flatpilot.sim import ExitStatus, simulate
 from flatpilot.vehicles import Quadrotor, preset
 
@@ -44,6 +50,10 @@ DT = 0.002
 #: default SE(3) gains loses the circle and crashes within 40 s (reported as CRASHED, no longer as
 #: COMPLETE); the hummingbird (5 ms lag) tracks it to 2e-5 m.
 PRESET = "hummingbird"
+#: Final distance (m) to the circle below which a flight, ours or the peer's, counts as tracking it
+#: (every run starts 0.1 m off; a batch of 1,000 flies 2 s, one of 10,000 0.4 s, the peer's 0.1 s
+#: and 0.02 s: not yet converged, but not lost).
+TRACKING = 0.25
 
 
 class Circle:
@@ -91,7 +101,7 @@ def check_flight(result, steps, single=None):
     status = [result.status] if result.single else list(result.status)
     assert all(s is ExitStatus.COMPLETE for s in status), f"not every vehicle completed: {set(status)}"
     error = np.linalg.norm(np.atleast_2d(result.end_position) - Circle().flat_outputs(steps * DT)[0, :3], axis=-1)
-    assert np.all(error < 0.25), f"final tracking error {error.max():.3g} m"
+    assert np.all(error < TRACKING), f"final tracking error {error.max():.3g} m"
     if single is not None:
         last = single.states[-1]
         assert np.array_equal(result.states_batch[-1], np.broadcast_to(last, result.states_batch[-1].shape)), \
@@ -99,21 +109,49 @@ def check_flight(result, steps, single=None):
     return float(error.max())
 
 
+@nb.njit(_nrt=False)
+def _controller_part(key, x, refs, gains, models, memory, out):
+    """The controller kernel of ``key`` on every vehicle, compiled as in the loop (no reference counting)."""
+    literally(key)
+    for n in range(x.shape[0]):
+        call_controller(key, x[n], refs[n], gains[n], models[n], memory, 0.0, out[n])
+
+
+@nb.njit(_nrt=False)
+def _allocation_part(wrenches, plant, A_inv, speeds, thrusts, saturated):
+    """The motor plant's actuation (allocation into commanded rotor speeds) on every vehicle."""
+    for n in range(wrenches.shape[0]):
+        saturated[n] = actuate_speeds(wrenches[n], plant, A_inv, speeds[n], thrusts[n])
+
+
+@nb.njit(_nrt=False)
+def _rk4_part(x, u, plant, zeros, dt, out, work):
+    """One RK4 step of every vehicle with motor dynamics, as the loop steps it."""
+    for n in range(x.shape[0]):
+        quad_rk4_one(x[n], u[n], plant, zeros[n], zeros[n], zeros[n], True, dt, out[n], work)
+
+
+@nb.njit(_nrt=False)
+def _derivative_part(x, u, plant, zeros, out):
+    """One state derivative of every vehicle with motor dynamics."""
+    for n in range(x.shape[0]):
+        derivative_kernel(x[n], u[n], plant, zeros[n], zeros[n], zeros[n], True, out[n])
+
+
 def step_breakdown(n_vehicles: int = 2_000, repeats: int = 20):
     """CPU nanoseconds per vehicle-step of each part of the loop, one numba thread.
 
     Process CPU time, not wall time: on a shared machine it moves far less with the load. The
-    parts run as batch kernels over ``n_vehicles`` states near the benchmark's start; "loop
-    overhead" is the whole loop (500 vehicles x 400 steps, one thread) minus the parts: guards,
-    estimator, range check, reference and disturbance rows, records and the calls between them.
+    parts run as loops over ``n_vehicles`` states near the benchmark's start, each kernel compiled
+    as the closed loop compiles it (without reference counting); "loop overhead" is the whole
+    loop (500 vehicles x 400 steps, one thread) minus the parts: guards, estimator, range check,
+    reference and disturbance rows, records and the calls between them.
     """
     import numba
 
-    from flatpilot.control.dispatch import controller_batch, controller_kind, specialized
-    from flatpilot.sim.integrate import quad_rk4_batch
+    from flatpilot.control.dispatch import controller_kind, memory_width
+    from flatpilot.sim.quadrotor_plant import actuator_matrix, plant_row
     from flatpilot.vehicles.layout import PLANT_AERO
-    from flatpilot.vehicles.mixing import allocate_batch
-    from flatpilot.vehicles.quadrotor import derivative_batch
 
     p = preset(PRESET)
     quad = Quadrotor(p, motor_dynamics=True)
@@ -124,25 +162,25 @@ def step_breakdown(n_vehicles: int = 2_000, repeats: int = 20):
     refs = np.ascontiguousarray(np.broadcast_to(Circle().flat_outputs(np.zeros(1)), (n_vehicles, 18)))
     gains = np.ascontiguousarray(np.broadcast_to(ctrl.gains_vector(), (n_vehicles, ctrl.gains_vector().size)))
     models = np.ascontiguousarray(np.broadcast_to(ctrl.packed_model(), (n_vehicles, ctrl.packed_model().size)))
+    kind = controller_kind(ctrl)
+    memory = np.zeros(memory_width(kind))
     out = np.empty((n_vehicles, 5))
-    f = np.empty((n_vehicles, 4))
+    speeds, thrusts = np.empty((n_vehicles, 4)), np.empty((n_vehicles, 4))
     sat = np.empty(n_vehicles, dtype=np.bool_)
-    A_inv = np.ascontiguousarray(np.linalg.inv(p.mixing_matrix))
+    row, A_inv = plant_row(quad), actuator_matrix(quad)
     zeros = np.zeros((n_vehicles, 3))
     u = np.full((n_vehicles, 4), 1800.0)
-    x_next = np.empty_like(x)
+    x_next, work = np.empty_like(x), np.empty((5, x.shape[1]))
     rigid = quad.plant.copy()
     rigid[PLANT_AERO] = 0.0
-    key = controller_kind(ctrl).key
     parts = {
-        "SE(3) controller (drag feed-forward on)": lambda: specialized(controller_batch, (key,), x, refs, gains, models,
-                                                                       out),
-        "allocation": lambda: allocate_batch(out[:, :4], A_inv, p.rotor_thrust_min, p.rotor_thrust_max, f, sat),
-        "RK4 step (4 derivatives, motors and aerodynamics on)": lambda: quad_rk4_batch(
-            x, u, quad.plant, zeros, zeros, zeros, True, DT, x_next),
-        "  one derivative, aerodynamics on": lambda: derivative_batch(x, u, quad.plant, zeros, zeros, zeros, True,
-                                                                      x_next),
-        "  one derivative, aerodynamics off": lambda: derivative_batch(x, u, rigid, zeros, zeros, zeros, True, x_next),
+        "SE(3) controller (drag feed-forward on)": lambda: specialized(_controller_part, (kind.key,), x, refs, gains,
+                                                                       models, memory, out),
+        "allocation (into commanded rotor speeds)": lambda: _allocation_part(out, row, A_inv, speeds, thrusts, sat),
+        "RK4 step (4 derivatives, motors and aerodynamics on)": lambda: _rk4_part(x, u, quad.plant, zeros, DT, x_next,
+                                                                                  work),
+        "  one derivative, aerodynamics on": lambda: _derivative_part(x, u, quad.plant, zeros, x_next),
+        "  one derivative, aerodynamics off": lambda: _derivative_part(x, u, rigid, zeros, x_next),
     }
 
     def cpu_ns(fn, reps, count):
@@ -233,7 +271,7 @@ def rotorpy_batch_rate(n_vehicles: int, steps: int) -> float | None:
 
     rate = n_vehicles * steps / best_of(run, repeats=2)
     error = np.linalg.norm(run()["x"].numpy() - Circle().flat_outputs(steps * DT)[0, :3], axis=-1).max()
-    assert error < 0.05, f"RotorPy batched did not track the circle (final error {error:.3g} m)"
+    assert error < TRACKING, f"RotorPy batched did not track the circle (final error {error:.3g} m)"
     return rate
 
 
