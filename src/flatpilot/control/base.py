@@ -105,6 +105,38 @@ class QuadController:
 
         check_reference(self, reference)
 
+    def check_gain_rows(self, rows) -> np.ndarray:
+        """Gain vectors laid out as :meth:`gains_vector`, one per row, checked as the constructor checks one.
+
+        Parameters
+        ----------
+        rows : array_like, shape (N, G)
+            Gain vectors (``G`` entries each, :meth:`gain_sizes` per name).
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, G)
+            The rows as a C-contiguous float array.
+
+        Raises
+        ------
+        InvalidInput
+            For a wrong shape, a non-finite entry, or a gain that is not positive (zero allowed
+            for the names in ``zero_allowed``), naming the gain and giving the first bad row.
+        """
+        sizes = self.gain_sizes()
+        rows = check_array("gains", rows, shape=(None, sum(sizes.values())))
+        i = 0
+        for name in self.gain_names:
+            g = rows[:, i:i + sizes[name]]
+            bad = np.any(g < 0, axis=1) if name in self.zero_allowed else np.any(g <= 0, axis=1)
+            if np.any(bad):
+                row = g[int(np.argmax(bad))]
+                what = "must be zero (off) or positive" if name in self.zero_allowed else "must be positive"
+                raise InvalidInput(f"{name}: gains {what}, got {row.tolist()}")
+            i += sizes[name]
+        return np.ascontiguousarray(rows)
+
     def with_gains_vector(self, vector) -> "QuadController":
         """A copy with gains taken from a vector laid out as :meth:`gains_vector`."""
         v = check_array("gains", vector, ndim=1)

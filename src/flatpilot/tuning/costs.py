@@ -92,7 +92,7 @@ def attitude_rmse(result, window) -> np.ndarray:
     window : float
         End of the measured interval (s).
     """
-    yaw = np.swapaxes(result.refs[result.ref_index][:, :, FLAT_YAW], 0, 1)      # (K, N)
+    yaw = result.refs[:, :, FLAT_YAW][result.ref_index].T                       # (K, N)
     q = result.states_batch[..., QUAT]                                          # (K, N, 4) xyzw
     dot = np.abs(q[..., 2] * np.sin(yaw / 2) + q[..., 3] * np.cos(yaw / 2))
     angle = 2.0 * np.arccos(np.minimum(dot, 1.0))
@@ -134,8 +134,10 @@ def flight_costs(result, scenarios, model: CostModel) -> np.ndarray:
     S = len(scenarios)
     window = np.tile([s.duration for s in scenarios], result.n_vehicles // S)
     attitude = np.tile([s.kind == "attitude" for s in scenarios], result.n_vehicles // S)
-    metric = np.where(attitude, model.attitude_weight * attitude_rmse(result, window), tracking_rmse(result, window))
-    lost_at = _first_time_beyond(_position_error_sq(result), model.lost_distance**2, result, window)
+    error_sq = _position_error_sq(result)
+    metric = np.where(attitude, model.attitude_weight * attitude_rmse(result, window),
+                      _windowed_rms(error_sq, result, window))
+    lost_at = _first_time_beyond(error_sq, model.lost_distance**2, result, window)
     stopped = (result.status_codes != ExitStatus.COMPLETE) & (result.end_time < window)
     end = np.minimum(np.where(stopped, result.end_time, np.inf), lost_at)
     cost = np.minimum(metric + model.saturation_weight * result.saturated_fraction, model.crash_cost)
@@ -159,7 +161,7 @@ def particle_costs(flights, scenarios) -> np.ndarray:
 
 
 def _position_error_sq(result):
-    ref = np.swapaxes(result.refs[result.ref_index][:, :, FLAT_POS], 0, 1)       # (K, N, 3)
+    ref = np.swapaxes(result.refs[:, :, FLAT_POS][result.ref_index], 0, 1)       # (K, N, 3)
     return np.sum((result.states_batch[..., POS] - ref) ** 2, axis=-1)          # (K, N), m^2
 
 

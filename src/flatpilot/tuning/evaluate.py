@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flatpilot.control import QuadController
-from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.errors import InvalidInput, check_positive
 from flatpilot.sim import simulate
 from flatpilot.sim.stability import check_step
 from flatpilot.tuning.costs import CostModel, flight_costs, particle_costs
@@ -153,13 +153,12 @@ class SwarmEvaluator:
         SimulationResult
             ``P S`` vehicles, particle-major.
         """
-        g = check_array("gains", gains, shape=(None, self.template.gains_vector().size))
-        controllers = [self.template.with_gains_vector(row) for row in g for _ in self.scenarios]
+        g = self.template.check_gain_rows(gains)
         references = list(self._sampled) * g.shape[0]
         hover = [s.initial_state if s.initial_state is not None else self._start(s) for s in self.scenarios]
-        return simulate(self.vehicle, controllers, references, duration=self.flight_time, dt=self.dt,
+        return simulate(self.vehicle, self.template, references, duration=self.flight_time, dt=self.dt,
                         initial_state=np.tile(np.stack(hover), (g.shape[0], 1)), record_every=self.record_every,
-                        check_step=False)
+                        check_step=False, gain_rows=np.repeat(g, len(self.scenarios), axis=0))
 
     def flight_costs(self, gains) -> np.ndarray:
         """Cost of each particle on each scenario, shape (P, S) (see :mod:`flatpilot.tuning.costs`)."""
