@@ -9,7 +9,8 @@ derivatives up to snap) from a 0.1 m offset, 500 Hz; flatpilot flies the humming
 
 - One vehicle: flatpilot's compiled closed loop (``SE3Controller``, rotor allocation, RK4) against
   RotorPy's ``Multirotor`` + ``SE3Control`` stepped one control period at a time (its ``simulate``
-  loop: ``solve_ivp`` per step), flat outputs precomputed for both.
+  loop: ``solve_ivp`` per step), flat outputs precomputed for both (flatpilot's rate when each
+  call samples the circle is printed beside it).
 - Batches of 1,000 and 10,000: flatpilot against RotorPy's ``BatchedMultirotor`` (RK4) +
   ``BatchedSE3Control`` on the CPU (torch), flat outputs precomputed as tensors.
 
@@ -43,6 +44,7 @@ from flatpilot.sim.integrate import quad_rk4_one
 from flatpilot.sim.quadrotor_plant import actuate_speeds
 from flatpilot.vehicles.quadrotor import derivative_kernel
 from flatpilot.sim import ExitStatus, simulate
+from flatpilot.tuning.evaluate import SampledReference
 from flatpilot.vehicles import Quadrotor, preset
 
 DT = 0.002
@@ -83,14 +85,20 @@ def best_of(fn, repeats=3):
     return min(times)
 
 
-def flatpilot_flight(n_vehicles: int, steps: int, controller=SE3Controller, motors: bool = True):
-    """Vehicle-steps per second of one ``simulate`` call (best of 3) and its result."""
+def flatpilot_flight(n_vehicles: int, steps: int, controller=SE3Controller, motors: bool = True,
+                     sampled: bool = True):
+    """Vehicle-steps per second of one ``simulate`` call (best of 3) and its result.
+
+    ``sampled``: the circle's flat outputs are computed once, outside the timing, as the peer's
+    are (:class:`~flatpilot.tuning.evaluate.SampledReference`); otherwise every call samples them.
+    """
     p = preset(PRESET)
     quad = Quadrotor(p, motor_dynamics=motors)
     x0 = np.tile(quad.hover_state([0.6, 0.0, 1.0]), (n_vehicles, 1))
     ctrl = controller(p)
     stride = 1 if n_vehicles == 1 else steps  # a batch keeps the first and last state only
-    run = lambda: simulate(quad, ctrl, Circle(), duration=steps * DT, dt=DT,  # noqa: E731
+    reference = SampledReference(Circle()) if sampled else None
+    run = lambda: simulate(quad, ctrl, reference or Circle(), duration=steps * DT, dt=DT,  # noqa: E731
                            initial_state=x0[0] if n_vehicles == 1 else x0, record_every=stride)
     result = run()  # compile / load the cache outside the timing
     return n_vehicles * steps / best_of(run), result
@@ -281,11 +289,12 @@ def main():
     print("SE(3) tracking, one vehicle, closed loop, 500 Hz, motor dynamics on")
     ours, single = flatpilot_flight(1, 20_000)
     err = check_flight(single, 20_000)
+    unsampled, _ = flatpilot_flight(1, 20_000, sampled=False)
     off, _ = flatpilot_flight(1, 20_000, motors=False)
     hover, _ = flatpilot_flight(1, 20_000, HoverPD)
     peer = rotorpy_single_rate(500)
-    print(f"  flatpilot  {ours:12,.0f} steps/s  final error {err:.2e} m  (motors off {off:,.0f}; "
-          f"hover PD {hover:,.0f})")
+    print(f"  flatpilot  {ours:12,.0f} steps/s  (target >= 1,000,000) final error {err:.2e} m  (motors off {off:,.0f}; "
+          f"hover PD {hover:,.0f}; sampling the reference in each call {unsampled:,.0f})")
     if peer:
         print(f"  RotorPy    {peer:12,.0f} steps/s   ratio {ours / peer:,.0f}x  (target >= 100x)")
     for n in (1_000, 10_000):
