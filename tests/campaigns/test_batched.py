@@ -182,3 +182,28 @@ def test_meeting_the_floor_gently_in_the_descent_is_a_landing_and_fast_is_a_cras
     before_descent = judge_batch(res, pack_world(None), 0.0, 10.0, pad, 0.1, 0.1, touchdown_speed=0.5)
     no_touchdown = judge_batch(res, pack_world(None), 0.0, 0.0, pad, 0.1, 0.1)
     assert before_descent[:, 1].tolist() == no_touchdown[:, 1].tolist() == [0.0, 0.0]
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), step=st.sampled_from([0.002, 0.02, 0.2]))
+def test_the_judge_minimum_clearance_skips_no_row_that_matters(seed, step):
+    """Rows skipped by the 1-Lipschitz bound never hold a smaller clearance: the minimum equals the
+    brute-force minimum over every row, to the bit, on random walks through rubble's obstacles."""
+    from flatpilot.campaigns.judge import _reduce
+    from flatpilot.world.builtin import builtin_world
+
+    packed = pack_world(builtin_world("rubble"))
+    rng = np.random.default_rng(seed)
+    n, rows = 6, 300
+    walk = np.cumsum(rng.normal(0.0, step, (n, rows, 3)), axis=1) + rng.uniform([0.5, 0.5, 0.2], [9.5, 9.5, 3.5],
+                                                                               (n, 1, 3))
+    states = np.zeros((n, rows, 13))
+    states[:, :, :3] = walk
+    times = np.arange(rows) * 0.01
+    last = rng.integers(0, rows, n)
+    out = np.empty((n, 7))
+    _reduce(states, np.zeros((n, rows, 4)), np.zeros((1, rows, 18)), np.zeros(n, np.int64), times, last, *packed,
+            0.0, np.inf, out)
+    for v in range(n):
+        brute = min(min(clearance(*walk[v, r], *packed) for r in range(last[v] + 1)), walk[v, :last[v] + 1, 2].min())
+        assert out[v, 4] == brute

@@ -39,6 +39,9 @@ from flatpilot.sim.result import ExitStatus
 
 __all__ = ["judge_batch"]
 
+#: Metres a row's clearance bound must clear the minimum so far by for the row to be skipped.
+_SKIP_MARGIN = 1e-9
+
 
 def judge_batch(result, world: tuple, floor: float, descent_start: float, target, radius: float,
                 tolerance: float, touchdown_speed: float = 0.0) -> np.ndarray:
@@ -84,15 +87,25 @@ def judge_batch(result, world: tuple, floor: float, descent_start: float, target
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def _reduce(states, thrusts, refs, ref_index, times, last, boxes, planes, faces, hulls, bounds, floor, descent_start,
             out):
-    """RMSE (col 2), min clearance (col 4) and peak thrust (col 5) of every vehicle over its flown rows."""
+    """RMSE (col 2), min clearance (col 4) and peak thrust (col 5) of every vehicle over its flown rows.
+
+    The clearance is 1-Lipschitz in the point, so a row no closer to the last point where it was
+    computed (clearance ``c``) than ``c - gap`` cannot lower the minimum ``gap`` so far: such rows
+    are skipped (with a margin far above rounding), the minimum unchanged to the bit.
+    """
     for v in nb.prange(states.shape[0]):
         ref = refs[ref_index[v]]
         sq, gap, peak = 0.0, np.inf, -np.inf
+        cx, cy, cz, known = 0.0, 0.0, 0.0, -np.inf
         for r in range(last[v] + 1):
             px, py, pz = states[v, r, 0], states[v, r, 1], states[v, r, 2]
             ex, ey, ez = px - ref[r, 0], py - ref[r, 1], pz - ref[r, 2]
             sq += ex * ex + ey * ey + ez * ez
-            gap = min(gap, clearance(px, py, pz, boxes, planes, faces, hulls, bounds))
+            dx, dy, dz = px - cx, py - cy, pz - cz
+            if known - np.sqrt(dx * dx + dy * dy + dz * dz) - _SKIP_MARGIN < gap:
+                known = clearance(px, py, pz, boxes, planes, faces, hulls, bounds)
+                cx, cy, cz = px, py, pz
+                gap = min(gap, known)
             if times[r] < descent_start:
                 gap = min(gap, pz - floor)
             for i in range(thrusts.shape[2]):
