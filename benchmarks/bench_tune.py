@@ -19,8 +19,10 @@ Run: ``python benchmarks/bench_tune.py [--executor local|process|dask|dask://HOS
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
+import tempfile
 import time
 
 import numpy as np
@@ -55,6 +57,18 @@ def check_tuned(result, label):
     assert np.all(np.isfinite(v.tuned_rmse)) and v.tuned_rmse.mean() <= v.default_rmse.mean() * (1 + 1e-9), \
         f"{label}: tuned gains track worse than the defaults"
     return v
+
+
+@contextlib.contextmanager
+def _elsewhere():
+    """Run in a temporary working folder: pyswarms writes a ``report.log`` into the current one."""
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as folder:
+        os.chdir(folder)
+        try:
+            yield
+        finally:
+            os.chdir(here)
 
 
 def peer_rate(settings: dict) -> float | None:
@@ -118,7 +132,8 @@ def main():
     assert small.validation.tuned_rmse.mean() < 1.0, "flatpilot did not track the circle"
     ours = vehicle_steps(SMALL) / seconds
     print(f"  flatpilot se3          {ours:12,.0f} vehicle-steps/s")
-    peer = peer_rate(SMALL)
+    with _elsewhere():
+        peer = peer_rate(SMALL)
     if peer:
         print(f"  pyswarms + RotorPy     {peer:12,.0f} vehicle-steps/s   ratio {ours / peer:,.0f}x")
 

@@ -14,7 +14,7 @@ import flatpilot
 SOURCE = pathlib.Path(flatpilot.__file__).parent
 DEVELOP = SOURCE.parents[1] / "docs" / "develop.md"
 #: Every row may use these.
-EVERYWHERE = {"errors", "output"}
+EVERYWHERE = {"errors", "output", "kernels"}
 #: Imports inside functions that every row may make: plots are drawn lazily.
 LAZY = {"viz"}
 

@@ -44,3 +44,23 @@ def test_a_cached_loop_is_seen_and_not_warmed_again(name):
 def test_scenarios_that_fly_other_loops_are_not_warmed():
     for name in ("warehouse-car", "payload"):
         assert start_warmup(builtin_scenario(name)) is None
+
+
+def test_the_wait_does_its_idle_work_only_while_the_warmup_runs():
+    from flatpilot.scenario.warmup import Warmup
+
+    calls = []
+    running = Warmup(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(1.0)"]))
+    running.wait(idle=lambda: calls.append(running.process.poll()))
+    assert calls == [None] and running.process.returncode == 0
+    done = Warmup(subprocess.Popen([sys.executable, "-c", "pass"]))
+    done.process.wait()
+    done.wait(idle=lambda: calls.append("late"))
+    assert calls == [None]
+
+
+def test_the_report_modules_load_ahead_of_the_report():
+    from flatpilot.scenario.report import preload
+
+    preload()
+    assert {"flatpilot.viz.world_plot", "flatpilot.viz.viewer", "mpl_toolkits.mplot3d"} <= set(sys.modules)

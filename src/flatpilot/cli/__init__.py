@@ -104,7 +104,7 @@ def _out(args, default: str):
 
 def _cmd_fly(args) -> int:
     from flatpilot.scenario.pipeline import fly
-    from flatpilot.scenario.report import summary_of, write_report
+    from flatpilot.scenario.report import preload, summary_of, write_report
 
     if args.replay:
         from flatpilot.cli.sweep import run_replay
@@ -121,7 +121,8 @@ def _cmd_fly(args) -> int:
 
         given = Trajectory.load(args.trajectory)
     _say(args, f"flying {scenario.name}: {scenario.description}")
-    report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given, warmup=True)
+    report = fly(scenario, progress=not (args.quiet or args.json), trajectory=given, warmup=True,
+                 while_waiting=preload)
     out = write_report(report, target, scenario_text=text, animation=args.animation)
     if args.json:
         print(json.dumps(summary_of(report)))

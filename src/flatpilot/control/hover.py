@@ -28,6 +28,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.control.base import QuadController
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
@@ -89,12 +90,12 @@ class HoverPD(QuadController):
                 "z": np.roots([1.0, kd[2], kp[2]]).astype(complex), "yaw": np.roots([1.0, kb[2], ka[2]]).astype(complex)}
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _wrap(a):
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def hover_pd_kernel(x, ref, gains, model, out):
     """Compiled :class:`HoverPD` law; ``gains`` as :meth:`HoverPD.gains_vector` (12,)."""
     m, g = model[PLANT_MASS], model[PLANT_GRAVITY]

@@ -79,6 +79,7 @@ import numpy as np
 from flatpilot.control.dispatch import controller_batch, controller_kind, specialized
 from flatpilot.control.se3 import _cross, _dot, _lin, _lin3, _unit, attitude_moment, desired_attitude
 from flatpilot.errors import InvalidInput, check_array
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.payload import (
     CONTROL_REF_DIM, PAYLOAD_PLANT_DIM, PayloadParams, _rotmat, pack_payload_plant,
 )
@@ -352,7 +353,7 @@ def hover_row(params: PayloadParams, load_position, yaw: float = 0.0) -> np.ndar
 
 
 # ---- kernels -------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _cable_targets(x, r, gains, plant):
     """Thrust vector ``F`` and the cable-loop quantities of the CDC 2013 law (module docstring)."""
     kx, kv, kq, kw = gains[0], gains[1], gains[2], gains[3]
@@ -397,7 +398,7 @@ def _cable_targets(x, r, gains, plant):
     return F, q, qc, eq1
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def cable_kernel(x, r, gains, plant, out):
     """Compiled :class:`CableController`; ``gains = [k_x, k_v, k_q, k_w, k_R, k_Omega]``.
 
@@ -408,7 +409,7 @@ def cable_kernel(x, r, gains, plant, out):
     _attitude(x, r, F, gains[4], gains[5], plant, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _attitude(x, r, F, kR, kO, plant, out):
     """Thrust ``F . b3`` and Lee's attitude law towards ``b3c = F / |F|``, feed-forward from the reference."""
     R = _rotmat(x)
@@ -421,7 +422,7 @@ def _attitude(x, r, F, kR, kO, plant, out):
     attitude_moment(R, w, d1, d2, d3, d1, d2, d3, W, W1, (kR, kR, kR), (kO, kO, kO), plant[2:11], False, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def payload_se3_kernel(x, r, gains, plant, out):
     """Compiled :class:`PayloadSE3Controller`; ``gains = [k_x, k_v, k_R, k_Omega]``."""
     kx, kv = gains[0], gains[1]

@@ -75,6 +75,7 @@ import numpy as np
 
 from flatpilot.control.base import QuadController
 from flatpilot.errors import InvalidInput, check_array
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.layout import (
     FLAT_DIM, PLANT_AERO, PLANT_GRAVITY, PLANT_INERTIA, PLANT_K_THRUST, PLANT_MASS, STATE_DIM,
 )
@@ -200,28 +201,28 @@ class SE3Controller(QuadController):
 
 
 # ---- scalar 3-vector helpers (tuples: no allocation) -------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _lin(a, x, b, y):
     """``a x + b y`` for scalars ``a, b`` and 3-tuples ``x, y``."""
     return (a * x[0] + b * y[0], a * x[1] + b * y[1], a * x[2] + b * y[2])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _lin3(a, x, b, y, c, z):
     return (a * x[0] + b * y[0] + c * z[0], a * x[1] + b * y[1] + c * z[1], a * x[2] + b * y[2] + c * z[2])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _unit(q, q1, q2):
     """``u = q / |q|`` and its first two time derivatives from ``q, q', q''``."""
     i1 = 1.0 / np.sqrt(_dot(q, q))
@@ -235,7 +236,7 @@ def _unit(q, q1, q2):
     return u, u1, u2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _cross_d(a, a1, a2, b, b1, b2):
     """``a x b`` and its first two derivatives."""
     c = _cross(a, b)
@@ -244,7 +245,7 @@ def _cross_d(a, a1, a2, b, b1, b2):
     return c, c1, c2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
     """Desired frame ``R_d = [b1c, b2d, b3d]`` from the desired force and yaw, with ``W_d``, ``W_d'``.
 
@@ -287,7 +288,7 @@ def desired_attitude(A, A1, A2, psi, psi1, psi2, R, weight):
     return a, b2, b3, W, W1
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _large_angle_error(d1, d2, d3, c0, c1, c2, cos_angle, eR):
     """``e_R`` past 90 degrees of attitude error: the unit rotation axis ``n`` of ``R_d^T R``.
 
@@ -315,7 +316,7 @@ def _large_angle_error(d1, d2, d3, c0, c1, c2, cos_angle, eR):
     return (sign * inv * col[0], sign * inv * col[1], sign * inv * col[2])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out):
     """Attitude errors against ``R_d`` (columns ``d1..d3``) and the moment, written to ``out[1:5]``.
 
@@ -357,7 +358,7 @@ def attitude_moment(R, w, d1, d2, d3, f1, f2, f3, W, W1, kR, kW, J, scaled, out)
     out[4] = 0.5 * (3.0 - _dot(d1, c0) - _dot(d2, c1) - _dot(d3, c2))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def expected_aero_force(x, ref, A, R, model):
     """World-frame aerodynamic force (N) the model expects at the reference velocity, a 3-tuple.
 
@@ -378,13 +379,13 @@ def expected_aero_force(x, ref, A, R, model):
     return (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz, r20 * fx + r21 * fy + r22 * fz)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _integral_rate(held, e):
     """``I'`` of one component: the error, or 0 while the component is held at its bound."""
     return 0.0 if held else e
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _integral_terms(ex, ev, gains, model, memory):
     """The integral force ``-k_i I`` (N) and its first two derivatives, 3-tuples each."""
     ki = gains[4]
@@ -402,7 +403,7 @@ def _integral_terms(ex, ev, gains, model, memory):
     return F, F1, F2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def advance_integral(x, ref, bounds, memory, dt):
     """``I += e_x dt`` (forward Euler over the step, m s, world), component ``i`` held within ``+-bounds[i]``.
 
@@ -412,7 +413,7 @@ def advance_integral(x, ref, bounds, memory, dt):
         memory[i] = min(max(memory[i] + (x[i] - ref[i]) * dt, -bounds[i]), bounds[i])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _integrate(x, ref, gains, model, memory, dt):
     """Advance ``I`` over the step, each component within ``INTEGRAL_SHARE m g / k_i``."""
     ki = gains[4]
@@ -422,7 +423,7 @@ def _integrate(x, ref, gains, model, memory, dt):
     advance_integral(x, ref, (bound, bound, bound), memory, dt)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _se3_targets(x, ref, gains, model, memory):
     """Thrust (N), attitude ``R`` (9-tuple) and the desired frame with its exact rates."""
     m, g = model[PLANT_MASS], model[PLANT_GRAVITY]
@@ -455,7 +456,7 @@ def _se3_targets(x, ref, gains, model, memory):
     return f, R, w, d1, d2, d3, W, W1
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def se3_kernel(x, ref, gains, model, memory, dt, out):
     """Compiled :class:`SE3Controller` law; ``gains = [k_x, k_v, k_R, k_Omega, k_i]`` (5,).
 

@@ -48,6 +48,7 @@ import numpy as np
 from flatpilot.control.base import QuadController
 from flatpilot.control.se3 import (INTEGRAL_SHARE, advance_integral, attitude_moment, desired_attitude,
                                    expected_aero_force)
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.layout import PLANT_GRAVITY, PLANT_INERTIA, PLANT_MASS
 from flatpilot.vehicles.quadrotor import rotmat_of_state
 
@@ -105,7 +106,7 @@ class SO3Controller(QuadController):
                 f"Routh-Hurwitz on s^3 + kd s^2 + kp s + ki needs ki < kp kd = {limit[i]:g}")
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def so3_kernel(x, ref, gains, model, memory, dt, out):
     """Compiled :class:`SO3Controller` law; ``gains`` as :meth:`SO3Controller.gains_vector` (15,).
 

@@ -28,6 +28,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from flatpilot.kernels import LOOP_KERNEL
+
 __all__ = ["uniform", "normal_pair"]
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -35,7 +37,7 @@ _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def uniform(state):
     """A uniform number in ``[0, 1)`` from the splitmix64 state ``state`` (1,) uint64 (advanced)."""
     s = state[0] + _GOLDEN
@@ -46,7 +48,7 @@ def uniform(state):
     return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def normal_pair(state):
     """Two independent standard normal numbers from ``state`` (1,) uint64 (polar method).
 

@@ -18,10 +18,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from flatpilot.kernels import LOOP_KERNEL
+
 __all__ = ["quat_exp", "quat_log", "quat_multiply", "quat_rotmat", "yaw_zxy"]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quat_exp(d, out):
     """Unit quaternion of the rotation vector ``d`` (3,) (rad) into ``out`` (4,)."""
     angle = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -30,7 +32,7 @@ def quat_exp(d, out):
     out[0], out[1], out[2], out[3] = s * d[0], s * d[1], s * d[2], np.cos(half)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quat_log(q, out):
     """Rotation vector (3,) of the unit quaternion ``q`` (4,), angle in ``[0, pi]``, into ``out``."""
     sign = 1.0 if q[3] >= 0.0 else -1.0
@@ -40,7 +42,7 @@ def quat_log(q, out):
     out[0], out[1], out[2] = s * q[0], s * q[1], s * q[2]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quat_multiply(a, b, out):
     """Hamilton product ``a (x) b`` of scalar-last quaternions into ``out`` (may not alias a or b)."""
     out[0] = a[3] * b[0] + b[3] * a[0] + a[1] * b[2] - a[2] * b[1]
@@ -49,7 +51,7 @@ def quat_multiply(a, b, out):
     out[3] = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quat_rotmat(q, R):
     """Body-to-world rotation matrix of the unit quaternion ``q`` into ``R`` (3, 3)."""
     x, y, z, w = q[0], q[1], q[2], q[3]
@@ -64,13 +66,13 @@ def quat_rotmat(q, R):
     R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def yaw_zxy(R):
     """Yaw ``psi`` (rad) of ``R = Rz(psi) Rx(phi) Ry(theta)``: ``atan2(-R01, R11)``."""
     return np.arctan2(-R[0, 1], R[1, 1])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def normalize4(q):
     """Scale ``q`` (4,) to unit norm in place."""
     s = 1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])

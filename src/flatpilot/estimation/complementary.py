@@ -49,11 +49,12 @@ import numba as nb
 import numpy as np
 
 from flatpilot.estimation._so3 import normalize4, quat_exp, quat_multiply, quat_rotmat, yaw_zxy
+from flatpilot.kernels import LOOP_KERNEL
 
 __all__ = ["complementary_step", "complementary_fix", "complementary_heading"]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def complementary_step(x, aux, gyro, accel, gravity, dt, gains, ws):
     """Propagate over ``dt`` (s) with one IMU sample, correcting the attitude (in place)."""
     R = ws[0, 0:3, 0:3]
@@ -85,7 +86,7 @@ def complementary_step(x, aux, gyro, accel, gravity, dt, gains, ws):
     _rotate_body(x, d, ws)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def complementary_fix(x, aux, z, gains, period):
     """Correct position and velocity with a position fix ``z`` (3,) arriving every ``period`` s."""
     for i in range(3):
@@ -95,7 +96,7 @@ def complementary_fix(x, aux, z, gains, period):
         aux[i] = gains[1] * e
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def complementary_heading(x, psi, gains, period, ws):
     """Rotate the estimate about world z toward the heading fix ``psi`` (rad) arriving every ``period`` s."""
     R = ws[0, 0:3, 0:3]
@@ -109,7 +110,7 @@ def complementary_heading(x, psi, gains, period, ws):
     _rotate_body(x, d, ws)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _rotate_body(x, d, ws):
     dq = ws[1, 4, 0:4]
     qn = ws[1, 5, 0:4]

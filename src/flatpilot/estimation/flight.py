@@ -52,6 +52,7 @@ from flatpilot.estimation.mekf import (
     mekf_propagate_state, mekf_update_heading, mekf_update_position,
 )
 from flatpilot.estimation.sensors import HeadingFix, Imu, PositionFix, fix_period_steps, imu_for_preset, imu_step
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.disturbances import Disturbances
 from flatpilot.sim.kinds import EstimatorKind, register_estimator
 from flatpilot.sim.simulate import simulate
@@ -376,7 +377,7 @@ def _initial_estimate(x0, P0, rng):
     return xhat
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _imu_truth(x_prev, x, gravity, dt, rate, force, R, q_inv, dq):
     """Mean body rate and specific force (body frame at the step start) over one step."""
     quat_rotmat(x_prev[6:10], R)
@@ -401,7 +402,7 @@ def _imu_truth(x_prev, x, gravity, dt, rate, force, R, q_inv, dq):
         force[i] = R[0, i] * a0 + R[1, i] * a1 + R[2, i] * a2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quad_filter_kernel(k, dt, x, noise, params, memory, inputs, out):
     """Estimator-kind kernel of :class:`QuadFilter` and :class:`ComplementaryFilter` (module docstring)."""
     n = x.shape[0]

@@ -70,6 +70,7 @@ import numpy as np
 
 from flatpilot.errors import check_positive
 from flatpilot.estimation._so3 import normalize4, quat_exp, quat_log, quat_multiply, quat_rotmat, yaw_zxy
+from flatpilot.kernels import LOOP_KERNEL
 
 __all__ = [
     "MEKF_STATE_DIM", "MEKF_ERROR_DIM", "mekf_workspace", "initial_covariance", "mekf_predict",
@@ -108,7 +109,7 @@ def initial_covariance(position_std, velocity_std, attitude_std, gyro_bias_std, 
     return np.diag(np.repeat(np.square(stds), 3))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _transition_rows(P, A, B, E, T, Y):
     """Rows 0:9 of ``Y = F P`` for the block-sparse transition ``F`` over ``T`` (module docstring).
 
@@ -128,7 +129,7 @@ def _transition_rows(P, A, B, E, T, Y):
             Y[6 + i, c] = e0 * P[6, c] + e1 * P[7, c] + e2 * P[8, c] - T * P[9 + i, c]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _transition_columns(P, Y, A, B, E, T, q_block, row):
     """``P = Y F^T + Q`` from the rows :func:`_transition_rows` left in ``Y`` (in place, exactly symmetric).
 
@@ -159,7 +160,7 @@ def mekf_predict(x, P, gyro, accel, noise, gravity, dt, ws):
     mekf_propagate_covariance(x, P, noise, ws)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_propagate_state(x, gyro, accel, gravity, dt, ws):
     """Propagate the nominal state over ``dt`` and accumulate the transition's blocks in ``ws``.
 
@@ -204,7 +205,7 @@ def mekf_propagate_state(x, gyro, accel, gravity, dt, ws):
         x[6 + i] = qn[i]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_propagate_covariance(x, P, noise, ws):
     """Propagate ``P`` over the interval accumulated since the last call (no-op when empty)."""
     acc = ws[3, 9]
@@ -227,7 +228,7 @@ def mekf_propagate_covariance(x, P, noise, ws):
     acc[4] = 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _scalar_update(P, dx, i, h_i, j, h_j, residual, variance, scratch):
     """One Joseph-form scalar update of ``P`` and the error estimate ``dx`` for the row ``h`` with
     the two non-zeros ``h_i`` at ``i`` and ``h_j`` at ``j`` (``h_j = 0`` for a single one); returns
@@ -258,7 +259,7 @@ def _scalar_update(P, dx, i, h_i, j, h_j, residual, variance, scratch):
     return innov * innov * inv_s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_inject(x, P, dx, ws):
     """Add the error estimate ``dx`` (15,) to the nominal state and reset the covariance (in place)."""
     dq = ws[3, 0, 0:4]
@@ -300,7 +301,7 @@ def mekf_inject(x, P, dx, ws):
         dx[r] = 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_update_position(x, P, z, variance, ws):
     """Fuse a position fix ``z`` (3,) (m, world) with per-axis noise ``variance`` (m^2); returns its NIS."""
     dx = ws[3, 4]
@@ -313,7 +314,7 @@ def mekf_update_position(x, P, z, variance, ws):
     return nis
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_update_heading(x, P, z, variance, ws):
     """Fuse a heading (Z-X-Y yaw) fix ``z`` (rad) with noise ``variance`` (rad^2); returns its NIS.
 
@@ -335,7 +336,7 @@ def mekf_update_heading(x, P, z, variance, ws):
     return nis
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_error(x_hat, p, v, q, b_g, b_a, out, ws):
     """True error state (15,) of the estimate ``x_hat``: ``[p - p_hat, v - v_hat, Log(q_hat^-1 q), ...]``."""
     qi = ws[3, 7, 0:4]
@@ -351,7 +352,7 @@ def mekf_error(x_hat, p, v, q, b_g, b_a, out, ws):
     quat_log(d, out[6:9])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def mekf_nees(P, e, ws):
     """Normalized estimation error squared ``e^T P^-1 e`` by Cholesky (``ws`` from :func:`mekf_workspace`)."""
     L = ws[0]

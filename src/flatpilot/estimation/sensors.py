@@ -48,6 +48,7 @@ import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
 from flatpilot.estimation._random import normal_pair
+from flatpilot.kernels import LOOP_KERNEL
 
 __all__ = [
     "Imu", "PositionFix", "HeadingFix", "Odometry", "RangeBearing", "imu_for_preset", "IMU_PRESETS",
@@ -431,7 +432,7 @@ def range_bearing_samples(poses, landmarks, sensor: RangeBearing, rng: np.random
 BIAS_WALK_STEPS = 8
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def imu_step(rng, rate_mean, force_mean, bias, imu, dt, k, gyro, accel):
     """In-loop IMU sample ``k`` (compiled); the biases take a random-walk step every 8th sample.
 

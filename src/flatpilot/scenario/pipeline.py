@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import enum
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -401,7 +402,8 @@ def _plan_into(report, stages):
     return params
 
 
-def fly(scenario, *, progress: bool = False, trajectory=None, warmup: bool = False) -> FlightReport:
+def fly(scenario, *, progress: bool = False, trajectory=None, warmup: bool = False,
+        while_waiting: Callable[[], None] | None = None) -> FlightReport:
     """Plan and fly ``scenario``; see the module docstring for the stages.
 
     Parameters
@@ -416,6 +418,9 @@ def fly(scenario, *, progress: bool = False, trajectory=None, warmup: bool = Fal
     warmup : bool
         Compile the flight's loop in a second process while this one plans, when it is not in
         numba's cache yet (:mod:`flatpilot.scenario.warmup`; what ``flatpilot fly`` does).
+    while_waiting : callable, optional
+        Work that needs no compiled loop, run when the plan is ready and the warm-up is still
+        compiling (``flatpilot fly`` imports the report's modules here), before the wait.
 
     Returns
     -------
@@ -453,7 +458,7 @@ def fly(scenario, *, progress: bool = False, trajectory=None, warmup: bool = Fal
         params = _plan_into(report, stages) if trajectory is None else _given_trajectory(report, stages, trajectory)
         if report.trajectory is not None:
             if warm is not None:
-                warm.wait()
+                warm.wait(idle=while_waiting)
             _fly_into(report, stages, params)
     finally:
         if warm is not None:

@@ -36,7 +36,7 @@ from flatpilot.errors import InvalidInput
 from flatpilot.output import check_output_folder, write_marker
 from flatpilot.viz.scene import jsonable
 
-__all__ = ["write_report", "scene_of", "summary_of"]
+__all__ = ["write_report", "scene_of", "summary_of", "preload"]
 
 
 def _versions() -> dict:
@@ -258,6 +258,20 @@ def _write_contents(report, folder: Path, scenario_text: str | None, animation: 
             if shutil.which("ffmpeg"):
                 animate_scene(scene, folder / "flight.mp4")
     write_viewer(scene, folder / "index.html")
+
+
+def preload() -> None:
+    """Load what writing a report needs, ahead of it: the plotting modules, matplotlib's Agg canvas,
+    3-D axes and fonts (a throwaway figure drawn once). Work for a wait (``fly(while_waiting=)``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from flatpilot.viz import flight, viewer, world_plot  # noqa: F401
+
+    fig = Figure(figsize=(1.0, 1.0))
+    FigureCanvasAgg(fig)
+    fig.add_subplot(projection="3d").set_title("flatpilot")
+    fig.canvas.draw()
 
 
 def write_report(report, out_dir, scenario_text: str | None = None, option: str = "--out",

@@ -19,6 +19,7 @@ from __future__ import annotations
 import pickle
 import subprocess
 import sys
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,14 +38,18 @@ class Warmup:
     def __init__(self, process):
         self.process = process
 
-    def wait(self, timeout: float = 600.0) -> None:
+    def wait(self, timeout: float = 600.0, idle: Callable[[], None] | None = None) -> None:
         """Block until the warm-up has finished (at most ``timeout`` seconds, then stop it).
 
         Parameters
         ----------
         timeout : float
             Seconds to wait.
+        idle : callable, optional
+            Called first when the warm-up is still running: work for the otherwise idle wait.
         """
+        if idle is not None and self.process.poll() is None:
+            idle()
         try:
             self.process.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

@@ -42,6 +42,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput
+from flatpilot.kernels import LOOP_KERNEL
 
 __all__ = ["pack_world", "touches", "clearance", "empty_world"]
 
@@ -86,7 +87,7 @@ def pack_world(world):
     return boxes, planes, faces, hulls, bounds
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _box_sqdist(px, py, pz, box):
     dx = max(box[0] - px, 0.0, px - box[3])
     dy = max(box[1] - py, 0.0, py - box[4])
@@ -94,7 +95,7 @@ def _box_sqdist(px, py, pz, box):
     return dx * dx + dy * dy + dz * dz
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def touches(px, py, pz, radius, boxes, planes, faces, hulls, bounds):
     """Whether the sphere of ``radius`` (m) at ``(px, py, pz)`` collides with the packed world."""
     if (px - bounds[0] < radius or py - bounds[1] < radius or pz - bounds[2] < radius
@@ -113,7 +114,7 @@ def touches(px, py, pz, radius, boxes, planes, faces, hulls, bounds):
     return False
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def clearance(px, py, pz, boxes, planes, faces, hulls, bounds):
     """Clearance (m) of the point ``(px, py, pz)`` in the packed world: what :func:`touches` compares with the radius.
 

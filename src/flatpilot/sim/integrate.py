@@ -21,6 +21,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import check_positive
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.quadrotor import derivative_kernel
 
 __all__ = ["euler_step", "rk4_step", "integrate", "quad_rk4_batch", "quad_rk4_one"]
@@ -81,7 +82,7 @@ def integrate(f, x0, inputs, dt, *, method: str = "rk4"):
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def quad_rk4_one(x, u, plant, wind, force, torque, motors, dt, out, work):
     """One RK4 step of one quadrotor (``x`` (n,) -> ``out`` (n,)), quaternion renormalized.
 

@@ -46,6 +46,7 @@ from numba.extending import overload
 
 from flatpilot.control.dispatch import kernel_key
 from flatpilot.errors import InvalidInput
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.guards import clearance, touches
 from flatpilot.vehicles.layout import QUAT
 
@@ -365,13 +366,13 @@ def _estimate(key, k, dt, x, noise, params, memory, inputs, out):
 
 # ---- the built-in kinds ------------------------------------------------------------------------
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def centre_sphere_collides(x, limits, boxes, planes, faces, hulls, bounds):
     """The default ``collides``: the sphere of radius ``limits[2]`` at ``x[0:3]`` touches the world."""
     return touches(x[0], x[1], x[2], limits[2], boxes, planes, faces, hulls, bounds)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def centre_sphere_free_distance(x, limits, boxes, planes, faces, hulls, bounds):
     """The default ``free_distance``: the clearance of ``x[0:3]`` minus the sphere's radius ``limits[2]``.
 
@@ -384,7 +385,7 @@ def centre_sphere_free_distance(x, limits, boxes, planes, faces, hulls, bounds):
     return free - 1e-9 * (1.0 + abs(free))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def no_free_distance(x, limits, boxes, planes, faces, hulls, bounds):
     """``free_distance`` of a plant kind that does not give one: 0, its ``collides`` runs every step."""
     return 0.0
@@ -398,7 +399,7 @@ class Measured:
     """
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def measured_kernel(k, dt, x, noise, params, memory, inputs, out):
     """:class:`Measured`: ``out = x + noise`` on the first 13 entries (``out`` like ``x``)."""
     for i in range(x.shape[0]):

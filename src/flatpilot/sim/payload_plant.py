@@ -46,6 +46,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.guards import touches
 from flatpilot.vehicles.layout import PLANT_MIXING_INV
 from flatpilot.vehicles.mixing import allocate_one, allocate_to_speeds
@@ -113,7 +114,7 @@ def body_radius(vehicle) -> float:
     return 1.5 * vehicle.params.quad.arm_length
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def actuate_thrusts(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are the rotor thrusts themselves (N)."""
     saturated = allocate_one(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], applied)
@@ -122,26 +123,26 @@ def actuate_thrusts(command, plant, A_inv, inputs, applied):
     return saturated
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
     return allocate_to_speeds(command, A_inv, plant[LOOP_THRUST_MIN], plant[LOOP_THRUST_MAX], plant[LOOP_K_THRUST],
                               plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX], inputs, applied)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def step_thrusts(x, inputs, plant, wind, force, torque, dt, out, work):
     """One hybrid RK4 step with rotor thrusts held (``force`` (6,): quadrotor, load)."""
     step_kernel(x, inputs, plant, wind, force[0:3], torque, force[3:6], False, dt, work, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def step_speeds(x, inputs, plant, wind, force, torque, dt, out, work):
     """One hybrid RK4 step with first-order motor dynamics toward the commanded speeds."""
     step_kernel(x, inputs, plant, wind, force[0:3], torque, force[3:6], True, dt, work, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def state_ok(x):
     """Whether ``x`` is finite and within the finite range (module constants)."""
     for i in range(x.shape[0]):
@@ -153,13 +154,13 @@ def state_ok(x):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def kinematics(x):
     """Position (m) and velocity (m/s) of the load, world frame."""
     return x[0], x[1], x[2], x[3], x[4], x[5]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _clip(num, den, enter, leave):
     """Cyrus-Beck update of ``[enter, leave]`` by the half-line condition ``den s <= num``."""
     if den == 0.0:
@@ -169,7 +170,7 @@ def _clip(num, den, enter, leave):
     return enter, min(leave, num / den)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def segment_touches(ax, ay, az, bx, by, bz, boxes, planes, faces, hulls):
     """Whether the segment ``a -> b`` (m) meets a box or a polytope of the packed world (touching counts).
 
@@ -198,7 +199,7 @@ def segment_touches(ax, ay, az, bx, by, bz, boxes, planes, faces, hulls):
     return False
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def collides(x, limits, boxes, planes, faces, hulls, bounds):
     """Whether the quadrotor's sphere, the load's sphere or the cable touches the packed world.
 

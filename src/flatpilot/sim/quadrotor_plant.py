@@ -29,6 +29,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.integrate import quad_rk4_one
 from flatpilot.vehicles.layout import (
     LOOP_PLANT_DIM, LOOP_SPEED_MAX, LOOP_SPEED_MIN, PLANT_DIM, PLANT_K_THRUST, PLANT_MIXING_INV,
@@ -67,7 +68,7 @@ def actuator_matrix(vehicle) -> np.ndarray:
     return vehicle.plant[PLANT_MIXING_INV:PLANT_MIXING_INV + 16].reshape(4, 4).copy()
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def actuate_thrusts(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are the rotor thrusts themselves (N)."""
     saturated = allocate_one(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], applied)
@@ -76,26 +77,26 @@ def actuate_thrusts(command, plant, A_inv, inputs, applied):
     return saturated
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def actuate_speeds(command, plant, A_inv, inputs, applied):
     """Allocate the wrench; the inputs are commanded rotor speeds (rad/s) within the speed limits."""
     return allocate_to_speeds(command, A_inv, plant[PLANT_THRUST_MIN], plant[PLANT_THRUST_MAX], plant[PLANT_K_THRUST],
                               plant[LOOP_SPEED_MIN], plant[LOOP_SPEED_MAX], inputs, applied)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def step_thrusts(x, inputs, plant, wind, force, torque, dt, out, work):
     """One RK4 step with rotor thrusts held."""
     quad_rk4_one(x, inputs, plant, wind, force, torque, False, dt, out, work)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def step_speeds(x, inputs, plant, wind, force, torque, dt, out, work):
     """One RK4 step with first-order motor dynamics toward the commanded speeds."""
     quad_rk4_one(x, inputs, plant, wind, force, torque, True, dt, out, work)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def state_ok(x):
     """Whether ``x`` is finite and within the finite range (module constants)."""
     for i in range(x.shape[0]):
@@ -107,7 +108,7 @@ def state_ok(x):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def kinematics(x):
     """Position (m) and velocity (m/s) of the body centre, world frame."""
     return x[0], x[1], x[2], x[3], x[4], x[5]

@@ -34,6 +34,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.kinds import NOISE_DIM, EstimatorKind, register_estimator
 
 __all__ = ["normal", "SeededNoise", "seeded_gusts", "NOISE_STREAM", "GUST_STREAM", "MAX_SEED"]
@@ -48,7 +49,7 @@ _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _mix(z):
     """The splitmix64 finalizer of a uint64."""
     z = (z ^ (z >> np.uint64(30))) * _M1
@@ -56,19 +57,19 @@ def _mix(z):
     return z ^ (z >> np.uint64(31))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _uniform(key, counter):
     """A uniform number in ``(0, 1]`` from a stream key and a counter (53 random bits)."""
     z = _mix(key + np.uint64(counter + 1) * _GOLDEN)
     return (float(z >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _key(seed, stream):
     return _mix(_mix(np.uint64(seed) + _GOLDEN) ^ np.uint64(stream))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _normal_pair(key, pair):
     """Normal draws ``2 pair`` and ``2 pair + 1`` of a stream (both Box-Muller outputs of two uniforms)."""
     radius = np.sqrt(-2.0 * np.log(_uniform(key, 2 * pair)))
@@ -122,7 +123,7 @@ class SeededNoise:
         return self.rows
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def seeded_noise_kernel(k, dt, x, noise, params, memory, inputs, out):
     """:class:`SeededNoise`: ``out = x`` plus this step's draws on the first 13 entries."""
     key = _key(np.int64(params[4]), NOISE_STREAM)
@@ -139,7 +140,7 @@ def seeded_noise_kernel(k, dt, x, noise, params, memory, inputs, out):
             out[i + 1] += s1 * b
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _noise_std(params, i):
     """The standard deviation of state entry ``i`` (< 13) in a :class:`SeededNoise` row."""
     return params[0] if i < 3 else params[1] if i < 6 else params[2] if i < 10 else params[3]

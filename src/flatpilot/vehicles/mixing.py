@@ -36,6 +36,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import check_array
+from flatpilot.kernels import LOOP_KERNEL
 
 __all__ = ["rotor_thrusts_to_wrench", "wrench_to_rotor_thrusts", "allocate"]
 
@@ -89,7 +90,7 @@ def _raise_shape(name, shape):
     raise InvalidInput(f"{name}: expected shape (..., 4), got {shape}")
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _room(base, delta, f_min, f_max, s):
     """Shrink ``s`` so that ``f_min <= base + s delta <= f_max`` (``base`` assumed inside)."""
     if delta > 0.0:
@@ -99,7 +100,7 @@ def _room(base, delta, f_min, f_max, s):
     return s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _moment_scale(A_inv, Mx, My, f_min, f_max):
     """Largest ``beta`` in [0, 1] such that some collective thrust fits ``beta (Mx, My)`` in the limits.
 
@@ -118,7 +119,7 @@ def _moment_scale(A_inv, Mx, My, f_min, f_max):
     return max(beta, 0.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def allocate_one(wrench, A_inv, f_min, f_max, out):
     """Numba kernel of :func:`allocate` for one wrench ``(4,)``; writes ``out`` and returns saturated.
 
@@ -155,7 +156,7 @@ def allocate_batch(wrenches, A_inv, f_min, f_max, out, saturated):
         saturated[n] = allocate_one(wrenches[n], A_inv, f_min, f_max, out[n])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def allocate_to_speeds(wrench, A_inv, f_min, f_max, k_thrust, speed_min, speed_max, speeds, thrusts):
     """:func:`allocate_one` into ``thrusts`` (4,) (N), and the rotor speeds (rad/s) that give them,
     ``sqrt(f / k_thrust)`` clipped to ``[speed_min, speed_max]``, into ``speeds`` (4,); returns saturated.

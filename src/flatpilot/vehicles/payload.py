@@ -78,6 +78,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array, check_positive
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles.params import QuadrotorParams
 from flatpilot.vehicles.quadrotor import PLANT_DIM, pack_plant
 
@@ -191,7 +192,7 @@ def pack_payload_plant(params: PayloadParams) -> np.ndarray:
     return v
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _rotmat(x):
     """Row-major rotation 9-tuple of the quaternion ``x[12:16]`` (any non-zero norm)."""
     qx, qy, qz, qw = x[12], x[13], x[14], x[15]
@@ -201,7 +202,7 @@ def _rotmat(x):
             s * (qx * qz - qy * qw), s * (qy * qz + qx * qw), 1 - s * (qx * qx + qy * qy))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def derivative_kernel(x, u, plant, wind, force_q, torque, force_l, motors, taut, out):
     """State derivative of one vehicle in a fixed mode; returns the cable tension (N).
 
@@ -283,7 +284,7 @@ def derivative_kernel(x, u, plant, wind, force_q, torque, force_l, motors, taut,
     return T
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def impact(x, plant):
     """Apply the inelastic cable jerk in place (``|q| = 1`` assumed); returns the impulse ``P`` (N s).
 
@@ -301,7 +302,7 @@ def impact(x, plant):
     return mq * ml / (mq + ml) * L * wr
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, h, k1, k2, k3, k4, tmp, out, have_k1=False, T=0.0):
     """One classical RK4 step of length ``h`` in a fixed mode; returns the tension at its start.
 
@@ -324,7 +325,7 @@ def _rk4(x, u, plant, wind, fq, tq, fl, motors, taut, h, k1, k2, k3, k4, tmp, ou
     return T
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _normalize(x, taut):
     """Unit quaternion; taut: unit ``q`` and ``q'`` orthogonal to it (projection onto the constraint)."""
     s = 1.0 / np.sqrt(x[12] ** 2 + x[13] ** 2 + x[14] ** 2 + x[15] ** 2)
@@ -337,7 +338,7 @@ def _normalize(x, taut):
         x[9], x[10], x[11] = x[9] - d * x[6], x[10] - d * x[7], x[11] - d * x[8]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def step_kernel(x, u, plant, wind, fq, tq, fl, motors, dt, scratch, out):
     """One hybrid RK4 step of ``dt`` (s) for one vehicle; returns the tension (N, 0 when slack).
 

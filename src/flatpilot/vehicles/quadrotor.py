@@ -44,6 +44,7 @@ import numba as nb
 import numpy as np
 
 from flatpilot.errors import InvalidInput, check_array
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.vehicles import layout as L
 from flatpilot.vehicles.layout import (
     PLANT_DIM, PLANT_DRAG as _DRAG, PLANT_GRAVITY as _G, PLANT_INERTIA as _J, PLANT_INERTIA_INV as _JINV,
@@ -84,7 +85,7 @@ def pack_plant(params: QuadrotorParams) -> np.ndarray:
     return v
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def rotmat_of_state(x):
     """Rotation matrix of the quaternion ``x[6:10]`` (any non-zero norm) as a row-major 9-tuple.
 
@@ -98,7 +99,7 @@ def rotmat_of_state(x):
             s * (qx * qz - qy * qw), s * (qy * qz + qx * qw), 1 - s * (qx * qx + qy * qy))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def aero_wrench(x, w, plant, wind, R):
     """Body-frame aerodynamic force (N) and moment (N m) as a 6-tuple (module docstring's model).
 
@@ -111,7 +112,7 @@ def aero_wrench(x, w, plant, wind, R):
     return aero_wrench_at(airspeed, (x[10], x[11], x[12]), w, plant)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def aero_wrench_at(airspeed, rates, w, plant):
     """Body-frame aerodynamic force (N) and moment (N m), a 6-tuple, at a body airspeed.
 
@@ -143,7 +144,7 @@ def aero_wrench_at(airspeed, rates, w, plant):
     return Fx, Fy, Fz, Mx, My, Mz
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def _rotor_speeds(x, f0, f1, f2, f3, plant, motors):
     """Rotor speeds (rad/s): the state's with motor dynamics, else ``sqrt(f_i / k_thrust)``."""
     if motors:
@@ -153,7 +154,7 @@ def _rotor_speeds(x, f0, f1, f2, f3, plant, motors):
             np.sqrt(max(f3, 0.0) / kt))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(**LOOP_KERNEL)
 def derivative_kernel(x, u, plant, wind, force, torque, motors, out):
     """State derivative of one vehicle (scalar arithmetic only: no allocation in the hot loop).
 
