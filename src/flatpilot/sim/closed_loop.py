@@ -41,6 +41,7 @@ import numpy as np
 from numba import literally
 
 from flatpilot.control.dispatch import call_controller, specialized_entry
+from flatpilot.kernels import LOOP_KERNEL
 from flatpilot.sim.kinds import (call_actuate, call_collides, call_estimate, call_free_distance, call_kinematics,
                                  call_state_ok, call_step)
 from flatpilot.sim.result import ExitStatus
@@ -248,7 +249,7 @@ def run_closed_loop(plant_key, estimator_key, controller_key, first, last, x0, r
                  status, end_step, saturated_steps, end_kinematics, x, x_next, meas, ctrl, applied, inputs, work, free)
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(**LOOP_KERNEL)
 def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, model_v, ctrl_memory_v, plant, actuator,
              est_params_v, est_memory_v, wind_v, force_v, torque_v, noise_v, limits_v, world_boxes, world_planes,
              world_faces, world_hulls, world_bounds, dt, steps, stride, states_out, control_out, applied_out,
@@ -258,9 +259,9 @@ def _fly_one(plant_key, estimator_key, controller_key, v, x0, ref_v, gains_v, mo
 
     The last eight arguments are scratch rows (state, next state, estimate, command, applied and
     plant inputs, RK4 stages ``(5, n)``, guard memory ``(4,)``) allocated by the caller: this
-    function and every kernel it calls are compiled without numba's reference counting
-    (``_nrt=False``, inherited by the callees), which would otherwise cost an atomic increment
-    and decrement of every array argument of every kernel call (about 300 per step, 40 % of the
+    function, like every kernel it calls (:data:`flatpilot.kernels.LOOP_KERNEL`), is compiled
+    without numba's reference counting, which would otherwise cost an atomic increment and
+    decrement of every array argument of every kernel call (about 300 per step, 40 % of the
     loop's time). Nothing in the loop may allocate.
     """
     free[:] = -1.0
