@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 CHECK = """
+import numpy as np
 from flatpilot.control import SE3Controller
 from flatpilot.sim import Hover, closed_loop, simulate
 from flatpilot.vehicles import Quadrotor, preset
@@ -18,9 +19,24 @@ p = preset("crazyflie")
 quad, law = Quadrotor(p), SE3Controller(p)
 simulate(quad, law, Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
 simulate(quad, [law, law], Hover([0.0, 0.0, 1.0]), duration=0.01, dt=0.002)
+
+
+class Fixed:  # flat outputs handed over as one array, writable or not (a writable one is read in place)
+    duration = 0.01
+
+    def __init__(self, writeable):
+        self.rows = Hover([0.0, 0.0, 1.0]).flat_outputs(np.arange(6) * 0.002)
+        self.rows.flags.writeable = writeable
+
+    def flat_outputs(self, t):
+        return self.rows
+
+
+flown = [simulate(quad, law, ref, duration=0.01, dt=0.002).states for ref in (Fixed(True), Fixed(False))]
+assert np.array_equal(flown[0], flown[1])
 import inspect
 at = list(inspect.signature(closed_loop._fly_one.py_func).parameters).index("v")
-print(sorted(str(sig[at]) for sig in closed_loop._fly_one.signatures))
+print(len(closed_loop.run_closed_loop.signatures), sorted(str(sig[at]) for sig in closed_loop._fly_one.signatures))
 """
 
 
@@ -28,7 +44,7 @@ def test_the_per_vehicle_loop_takes_one_index_type(tmp_path):
     """Typed from scratch (a private numba cache: a loop loaded from the cache shows no callee signatures)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run([sys.executable, "-c", CHECK], env=env, capture_output=True, text=True, timeout=600, check=True)
-    assert out.stdout.strip().splitlines()[-1] == "['int64']"
+    assert out.stdout.strip().splitlines()[-1] == "1 ['int64']"
 
 
 def _loop_kernels():

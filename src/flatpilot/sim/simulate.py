@@ -290,7 +290,12 @@ def _distinct_references(references, t, n, rows_of):
     slot = {}
     for r in references:
         slot.setdefault(id(r), (len(slot), r))
-    refs = np.stack([rows_of(r) for _, r in slot.values()])
+    rows = [rows_of(r) for _, r in slot.values()]
+    one = rows[0]
+    if len(rows) == 1 and one.dtype == np.float64 and one.flags.c_contiguous and one.flags.writeable:
+        refs = one[None]        # the loop only reads it: no copy (a read-only one would type another loop)
+    else:
+        refs = np.stack(rows)
     index = np.array([slot[id(r)][0] for r in references], dtype=np.int64)
     return refs, np.broadcast_to(index, (n,)).copy() if len(index) == 1 else index
 
