@@ -40,12 +40,13 @@ from numba import literally
 
 from flatpilot.control import HoverPD, SE3Controller
 from flatpilot.control.dispatch import call_controller, specialized
+from flatpilot.kernels import LOOP_KERNEL
+from flatpilot.sim import ExitStatus, simulate
 from flatpilot.sim.integrate import quad_rk4_one
 from flatpilot.sim.quadrotor_plant import actuate_speeds
-from flatpilot.vehicles.quadrotor import derivative_kernel
-from flatpilot.sim import ExitStatus, simulate
 from flatpilot.tuning.evaluate import SampledReference
 from flatpilot.vehicles import Quadrotor, preset
+from flatpilot.vehicles.quadrotor import derivative_kernel
 
 DT = 0.002
 #: flatpilot's vehicle. With motor dynamics on, the crazyflie preset's 0.05 s motor lag under the
@@ -117,7 +118,7 @@ def check_flight(result, steps, single=None):
     return float(error.max())
 
 
-@nb.njit(_nrt=False)
+@nb.njit(**LOOP_KERNEL)
 def _controller_part(key, x, refs, gains, models, memory, out):
     """The controller kernel of ``key`` on every vehicle, compiled as in the loop (no reference counting)."""
     literally(key)
@@ -125,21 +126,21 @@ def _controller_part(key, x, refs, gains, models, memory, out):
         call_controller(key, x[n], refs[n], gains[n], models[n], memory, 0.0, out[n])
 
 
-@nb.njit(_nrt=False)
+@nb.njit(**LOOP_KERNEL)
 def _allocation_part(wrenches, plant, A_inv, speeds, thrusts, saturated):
     """The motor plant's actuation (allocation into commanded rotor speeds) on every vehicle."""
     for n in range(wrenches.shape[0]):
         saturated[n] = actuate_speeds(wrenches[n], plant, A_inv, speeds[n], thrusts[n])
 
 
-@nb.njit(_nrt=False)
+@nb.njit(**LOOP_KERNEL)
 def _rk4_part(x, u, plant, zeros, dt, out, work):
     """One RK4 step of every vehicle with motor dynamics, as the loop steps it."""
     for n in range(x.shape[0]):
         quad_rk4_one(x[n], u[n], plant, zeros[n], zeros[n], zeros[n], True, dt, out[n], work)
 
 
-@nb.njit(_nrt=False)
+@nb.njit(**LOOP_KERNEL)
 def _derivative_part(x, u, plant, zeros, out):
     """One state derivative of every vehicle with motor dynamics."""
     for n in range(x.shape[0]):

@@ -60,7 +60,14 @@ def test_the_wait_does_its_idle_work_only_while_the_warmup_runs():
 
 
 def test_the_report_modules_load_ahead_of_the_report():
-    from flatpilot.scenario.report import preload
-
-    preload()
-    assert {"flatpilot.viz.world_plot", "flatpilot.viz.viewer", "mpl_toolkits.mplot3d"} <= set(sys.modules)
+    """In a fresh process (this one may have loaded them already): not loaded before, loaded after."""
+    check = """
+import sys
+from flatpilot.scenario.report import preload
+wanted = {"flatpilot.viz.world_plot", "flatpilot.viz.viewer", "mpl_toolkits.mplot3d"}
+before = wanted & set(sys.modules)
+preload()
+print(sorted(before), sorted(wanted - set(sys.modules)))
+"""
+    out = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, check=True, timeout=300)
+    assert out.stdout.split() == ["[]", "[]"]

@@ -53,12 +53,15 @@ class QuadController:
         self._fill_and_shape_gains()
         for name in self.gain_names:
             g = check_array(name, getattr(self, name))
-            if name in self.zero_allowed:
-                if np.any(g < 0):
-                    raise InvalidInput(f"{name}: gain must be zero (off) or positive, got {g.tolist()}")
-            elif np.any(g <= 0):
-                raise InvalidInput(f"{name}: gains must be positive, got {g.tolist()}")
+            self._check_sign(name, g)
             object.__setattr__(self, name, g if g.ndim else float(g))
+
+    def _check_sign(self, name, g) -> None:
+        """Refuse gain ``name``'s values ``g`` unless all positive (zero allowed for ``zero_allowed``)."""
+        allowed = name in self.zero_allowed
+        if np.any(g < 0) if allowed else np.any(g <= 0):
+            what = "must be zero (off) or positive" if allowed else "must be positive"
+            raise InvalidInput(f"{name}: gains {what}, got {np.asarray(g).tolist()}")
 
     def gains_vector(self) -> np.ndarray:
         """The gains flattened in ``gain_names`` order, shape (G,)."""
@@ -128,12 +131,8 @@ class QuadController:
         rows = check_array("gains", rows, shape=(None, sum(sizes.values())))
         i = 0
         for name in self.gain_names:
-            g = rows[:, i:i + sizes[name]]
-            bad = np.any(g < 0, axis=1) if name in self.zero_allowed else np.any(g <= 0, axis=1)
-            if np.any(bad):
-                row = g[int(np.argmax(bad))]
-                what = "must be zero (off) or positive" if name in self.zero_allowed else "must be positive"
-                raise InvalidInput(f"{name}: gains {what}, got {row.tolist()}")
+            for row in rows[:, i:i + sizes[name]]:
+                self._check_sign(name, row)
             i += sizes[name]
         return np.ascontiguousarray(rows)
 

@@ -101,6 +101,8 @@ def simulate(vehicle, controller, reference, duration=None, dt: float = 0.002, *
         Objects with ``duration`` and ``flat_outputs(t) -> (K, 18)``, or what the controller
         kind's own sampler reads (the payload controllers: a load reference with
         ``load_outputs(t)``); each distinct object is evaluated once and shared through an index.
+        A single reference's writable, contiguous array is read in place, not copied, and the
+        result keeps it: a reference must not change an array it returned.
     duration : float, optional
         Simulated time (s); defaults to the longest finite reference duration.
     dt : float
